@@ -6,8 +6,11 @@ Conventions
   sharpness on that scale (REFERENCE.md section 3).
 * Transforms are orthonormal with ``mode="periodization"`` in the PyWavelets
   reference path, so every level exactly halves each side and energy is preserved.
-* The fast path is Haar only, computed with strided sums and differences of
-  even/odd rows and columns (divided by 2 per 2-D level); it equals
+* The fast path is Haar only. A Haar level is a sum and a difference of pixel
+  pairs, so every subband the paper's measures need is a fixed +-1 pattern over
+  2 x 2 (level 1) or 4 x 4 (level 2) pixel blocks: the fast path applies those
+  patterns as two small matrix products over the blocks (:func:`block_bands`),
+  one pass over the frame per axis instead of one per subband. It equals
   ``pywt.dwt2(g, "haar", mode="periodization")`` to rounding. Images are cropped
   at the bottom and right to a multiple of ``2**levels`` pixels (one row or column
   at most per level); both paths crop the same way so they agree.
@@ -73,19 +76,43 @@ def haar_dwt2(g: FloatImage) -> tuple[FloatImage, tuple[FloatImage, FloatImage, 
     )
 
 
-def _haar_h(g: FloatImage) -> FloatImage:
-    """Only the horizontal-detail (``h``) child of one Haar level."""
-    return ((g[0::2, 0::2] + g[0::2, 1::2]) - (g[1::2, 0::2] + g[1::2, 1::2])) * 0.5
+# Row/column patterns of the Haar subbands over pixel blocks: column 0 is the low-pass
+# (sum) pattern, column 1 the high-pass one. They are kept +-1 and the orthonormal scale
+# (1/2 per 2-D level) is applied after: with exact +-1 weights a flat block gives exact
+# zeros even where the matrix product uses fused multiply-adds.
+_LEVEL1 = (np.array([[1.0, 1.0], [1.0, -1.0]]), 0.5)
+# Level 2 of the wavelet packet, same orientation twice: high-pass of the high-pass.
+_PACKET2 = (np.array([[1.0, 1.0], [1.0, -1.0], [1.0, -1.0], [1.0, 1.0]]), 0.25)
+# Level 2 of the pyramid: high-pass of the level-1 low-pass.
+_PYRAMID2 = (np.array([[1.0, 1.0], [1.0, 1.0], [1.0, -1.0], [1.0, -1.0]]), 0.25)
 
 
-def _haar_v(g: FloatImage) -> FloatImage:
-    """Only the vertical-detail (``v``) child of one Haar level."""
-    return ((g[0::2, 0::2] - g[0::2, 1::2]) + (g[1::2, 0::2] - g[1::2, 1::2])) * 0.5
+def block_bands(
+    g: FloatImage, pattern: tuple[np.ndarray, float]
+) -> tuple[FloatImage, FloatImage, FloatImage]:
+    """The h, v and d bands of a separable Haar block transform of ``g``.
 
+    Parameters
+    ----------
+    g : ndarray, shape (H, W)
+        Float image; H and W multiples of the block size ``B = len(weights)``.
+    pattern : (weights, scale)
+        ``weights``, shape (B, 2): column 0 the low-pass signs over B pixels, column 1
+        the high-pass ones; ``scale`` the orthonormal factor of the 2-D transform.
 
-def _haar_d(g: FloatImage) -> FloatImage:
-    """Only the diagonal-detail (``d``) child of one Haar level."""
-    return ((g[0::2, 0::2] - g[0::2, 1::2]) - (g[1::2, 0::2] - g[1::2, 1::2])) * 0.5
+    Returns
+    -------
+    (h, v, d) : ndarrays, shape (H / B, W / B)
+        High-pass across rows and low-pass along them (``h``), the transpose (``v``),
+        high-pass both ways (``d``): PyWavelets' orientation names.
+    """
+    weights, scale = pattern
+    b = weights.shape[0]
+    h, w = g.shape
+    cols = (np.ascontiguousarray(g).reshape(h * w // b, b) @ weights).reshape(h // b, b, (w // b) * 2)
+    both = np.einsum("iaj,ab->ibj", cols, weights).reshape(h // b, 2, w // b, 2)
+    both *= scale
+    return both[:, 1, :, 0], both[:, 0, :, 1], both[:, 1, :, 1]
 
 
 def _method(method: str, wavelet: str) -> str:
@@ -109,7 +136,7 @@ def level1_details(g: FloatImage, *, wavelet: str = "haar", method: str = "auto"
     """Level-1 detail subbands (h, v, d) of ``g`` (cropped to even size)."""
     g = crop_to_levels(g, 1)
     if _method(method, wavelet) == "fast":
-        return haar_dwt2(g)[1]
+        return block_bands(g, _LEVEL1)
     return pywt.dwt2(g, wavelet, mode=PYWT_MODE)[1]
 
 
@@ -120,12 +147,12 @@ def packet_level2_same_orientation(
 
     Each level-1 detail band is decomposed once more and only the child with the
     parent's orientation is kept (Eq. 7). The fast path computes just those three
-    children; the reference path uses ``pywt.dwt2`` on each level-1 band.
+    children, as 4 x 4 block patterns; the reference path uses ``pywt.dwt2`` on each
+    level-1 band.
     """
     g = crop_to_levels(g, 2)
     if _method(method, wavelet) == "fast":
-        h1, v1, d1 = haar_dwt2(g)[1]
-        return _haar_h(h1), _haar_v(v1), _haar_d(d1)
+        return block_bands(g, _PACKET2)
     h1, v1, d1 = pywt.dwt2(g, wavelet, mode=PYWT_MODE)[1]
     return (
         pywt.dwt2(h1, wavelet, mode=PYWT_MODE)[1][0],
@@ -138,18 +165,74 @@ def level2_details(g: FloatImage, *, wavelet: str = "haar", method: str = "auto"
     """Level-2 detail subbands of the standard (pyramid) DWT: details of LL1."""
     g = crop_to_levels(g, 2)
     if _method(method, wavelet) == "fast":
-        return haar_dwt2(haar_dwt2(g)[0])[1]
+        return block_bands(g, _PYRAMID2)
     return pywt.wavedec2(g, wavelet, mode=PYWT_MODE, level=2)[1]
 
 
 # --- entropy --------------------------------------------------------------------------
 
 
+_TINY = np.finfo(np.float64).tiny
+# Coefficients per block of the entropy sum: 64 KB of float64, small enough for the
+# temporaries to stay in cache and be reused from the allocator's free list. Whole-band
+# temporaries (0.6-1.8 MB each) are fresh pages on every call, and faulting them in costs
+# more than the logarithm itself (measured 8 ms against 0.7 ms for 230,400 coefficients).
+_CHUNK = 8192
+
+
 def additive_shannon_entropy(coefficients: FloatImage) -> float:
-    """Non-normalised additive Shannon entropy, Eq. 3-4: ``-sum c^2 ln(c^2)`` over ``c != 0``."""
-    c2 = np.square(coefficients)
-    log_c2 = np.log(c2, out=np.zeros_like(c2), where=c2 > 0.0)
-    return float(-np.sum(c2 * log_c2))
+    """Non-normalised additive Shannon entropy, Eq. 3-4: ``-sum c^2 ln(c^2)`` over ``c != 0``.
+
+    ``c^2`` is floored at the smallest normal float64 (2.2e-308) inside the logarithm,
+    so zeros contribute 0 without a mask; a subnormal ``c^2`` then contributes at most
+    1.6e-305 instead of its own (smaller) term. The sum runs over blocks of rows of
+    about 8192 coefficients (see ``_CHUNK``); views need not be contiguous.
+    """
+    c = np.asarray(coefficients, dtype=np.float64)
+    if c.ndim != 2:
+        c = c.reshape(1, -1) if c.ndim < 2 else c.reshape(-1, c.shape[-1])
+    n_rows, n_cols = c.shape
+    if c.size == 0:
+        return 0.0
+    step = max(1, _CHUNK // max(n_cols, 1))
+    square = np.empty((min(step, n_rows), n_cols))
+    log = np.empty_like(square)
+    total = 0.0
+    for start in range(0, n_rows, step):
+        block = c[start : start + step]
+        sq, lg = square[: block.shape[0]], log[: block.shape[0]]
+        np.square(block, out=sq)
+        np.maximum(sq, _TINY, out=lg)
+        np.log(lg, out=lg)
+        total += float(np.vdot(sq, lg))
+    return -total
+
+
+# Output rows of a band per block of :func:`blockwise_band_entropy`, as coefficients.
+_BAND_BLOCK = 5120
+
+
+def blockwise_band_entropy(g: FloatImage, pattern: tuple[np.ndarray, float]) -> float:
+    """``E(h) + E(v) + E(d)`` of a Haar block transform, computed over blocks of image rows.
+
+    The fast path of E_THF1 and E_PHF2: the same sum as :func:`additive_shannon_entropy`
+    of each band of :func:`block_bands`, but the transform and the entropy run on a block
+    of rows at a time (about 5120 coefficients a band), so no full-size temporary is
+    made. ``g``'s sides must be multiples of the block size.
+    """
+    b = pattern[0].shape[0]
+    rows = b * max(1, _BAND_BLOCK // max(g.shape[1] // b, 1))
+    square = log = None
+    total = 0.0
+    for start in range(0, g.shape[0], rows):
+        for band in block_bands(g[start : start + rows], pattern):
+            if square is None or square.shape != band.shape:
+                square, log = np.empty(band.shape), np.empty(band.shape)
+            np.square(band, out=square)
+            np.maximum(square, _TINY, out=log)
+            np.log(log, out=log)
+            total += float(np.vdot(square, log))
+    return -total
 
 
 # --- the paper's measures -------------------------------------------------------------
@@ -168,6 +251,8 @@ def e_thf1(g: FloatImage, *, wavelet: str = "haar", method: str = "auto") -> flo
     ``E(HL1) + E(LH1) + E(HH1)`` with ``E`` the additive entropy of Eq. 4; LL1 is dropped.
     Flat image: 0.
     """
+    if _method(method, wavelet) == "fast":
+        return blockwise_band_entropy(crop_to_levels(g, 1), _LEVEL1)
     return sum(additive_shannon_entropy(b) for b in level1_details(g, wavelet=wavelet, method=method))
 
 
@@ -185,6 +270,8 @@ def e_phf2(g: FloatImage, *, wavelet: str = "haar", method: str = "auto") -> flo
     keeping the child of the same orientation (PyWavelets packet nodes ``hh``,
     ``vv``, ``dd``). Flat image: 0.
     """
+    if _method(method, wavelet) == "fast":
+        return blockwise_band_entropy(crop_to_levels(g, 2), _PACKET2)
     bands = packet_level2_same_orientation(g, wavelet=wavelet, method=method)
     return sum(additive_shannon_entropy(b) for b in bands)
 
@@ -211,7 +298,7 @@ def m_w(g: FloatImage, *, wavelet: str = "haar", method: str = "auto") -> float:
     """
     g = crop_to_levels(g, 3)
     if _method(method, wavelet) == "fast":
-        high = sum(float(np.sum(np.square(b))) for b in haar_dwt2(g)[1]) / g.size
+        high = sum(float(np.sum(np.square(b))) for b in block_bands(g, _LEVEL1)) / g.size
         low = 3.0 * float(np.mean(g))
     else:
         coeffs = pywt.wavedec2(g, wavelet, mode=PYWT_MODE, level=3)

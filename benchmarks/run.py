@@ -1,0 +1,124 @@
+"""``make bench``: every benchmark in this folder, one table, and ``bench.json``.
+
+Usage: ``python benchmarks/run.py [--quick] [--only NAME ...] [--out DIR]``.
+Each module ``bench_<name>.py`` here exposes ``run(quick) -> list[Entry]``
+(:mod:`harness`). The entries go to ``DIR/bench.json`` (default ``results/bench``,
+where the report reads them) and are copied to ``reports/out/bench.json``; the
+machine they were measured on goes to ``DIR/bench_machine.json``. ``--quick``
+shortens every benchmark (fewer repeats, smaller sweeps) to check that they run;
+its figures are not the ones to quote.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import json
+import os
+import platform
+import shutil
+import sys
+import time
+from pathlib import Path
+
+HERE = Path(__file__).resolve().parent
+ROOT = HERE.parent
+MODULES = ("focus", "tracking", "rig", "sweep")
+
+
+def machine() -> dict[str, object]:
+    """What the figures were measured on: CPU model, cores, memory, Python and library versions."""
+    import cv2
+    import numpy as np
+    import pywt
+
+    cpu = platform.processor() or platform.machine()
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                cpu = line.split(":", 1)[1].strip()
+                break
+    except OSError:
+        pass
+    mem_gb = os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES") / 2**30
+    return {
+        "cpu": cpu,
+        "cores": os.cpu_count(),
+        "memory_gb": round(mem_gb, 1),
+        "python": platform.python_version(),
+        "numpy": np.__version__,
+        "opencv": cv2.__version__,
+        "pywavelets": pywt.__version__,
+        "date": time.strftime("%Y-%m-%d"),
+    }
+
+
+def _fmt(value: object, digits: int = 4) -> str:
+    if value is None:
+        return "-"
+    if isinstance(value, float):
+        return f"{value:.{digits}g}"
+    return str(value)
+
+
+def print_table(rows: list[dict]) -> None:
+    """Name, our median, the reference's, the ratio, peak memory and the target, one line each."""
+    header = ("name", "median_ms", "reference", "ref_ms", "ratio", "peak_MB", "target", "met")
+    lines = [header]
+    for r in rows:
+        lines.append(
+            (
+                r["name"],
+                _fmt(r["median_s"] * 1e3),
+                r["reference"] or "-",
+                _fmt(r["reference_median_s"] * 1e3 if r["reference_median_s"] is not None else None),
+                _fmt(r["ratio"], 3),
+                _fmt(r["peak_rss_mb"], 4),
+                r["target"] or "-",
+                {True: "yes", False: "NO", None: "-"}[r["met"]],
+            )
+        )
+    widths = [max(len(line[i]) for line in lines) for i in range(len(header))]
+    for line in lines:
+        print("  ".join(cell.ljust(w) for cell, w in zip(line, widths, strict=True)))
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--quick", action="store_true", help="short runs, to check the benchmarks work")
+    parser.add_argument("--only", nargs="+", choices=MODULES, help="run only these benchmark modules")
+    parser.add_argument("--out", type=Path, default=ROOT / "results" / "bench", help="folder for bench.json")
+    parser.add_argument(
+        "--report-copy",
+        type=Path,
+        default=ROOT / "reports" / "out" / "bench.json",
+        help="where the copy for the report goes ('' for none)",
+    )
+    args = parser.parse_args(argv)
+    sys.path.insert(0, str(HERE))
+    rows: list[dict] = []
+    for name in args.only or MODULES:
+        module = importlib.import_module(f"bench_{name}")
+        start = time.perf_counter()
+        entries = module.run(quick=args.quick)
+        print(f"bench_{name}: {len(entries)} entries in {time.perf_counter() - start:.0f} s", flush=True)
+        rows.extend(e.as_dict() for e in entries)
+    args.out.mkdir(parents=True, exist_ok=True)
+    target = args.out / "bench.json"
+    tmp = target.with_suffix(".json.tmp")
+    tmp.write_text(json.dumps(rows, indent=1) + "\n")
+    tmp.replace(target)
+    (args.out / "bench_machine.json").write_text(json.dumps(machine(), indent=1) + "\n")
+    if str(args.report_copy):
+        args.report_copy.parent.mkdir(parents=True, exist_ok=True)
+        shutil.copyfile(target, args.report_copy)
+    print_table(rows)
+    print(f"written {target}" + (f" and {args.report_copy}" if str(args.report_copy) else ""))
+    missed = [r["name"] for r in rows if r["met"] is False]
+    if missed:
+        print(f"targets missed: {', '.join(missed)}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
