@@ -46,10 +46,11 @@ What is modelled (a modelling choice at each point; every number is a
 * **Optics** (:mod:`workbench.synth.optics`): the focus drive sets the focal
   plane; tips, arms, beads and floor are each blurred by the PSF of their own
   defocus. Camera noise is the paper's Gaussian variance (0.0008 on [0, 1]).
-  For speed, PSFs are cached by defocus (0.5 um), the blurred jaws-and-arms
-  layer by (opening, defocus, pixel offset), the blurred floor by focus; beads
-  are blurred on patches; wide PSFs blur whole layers at half resolution. The
-  well floor's texture is fixed to the camera (as in :mod:`workbench.synth.sequence`).
+  Frames are drawn by :mod:`rig.sim.render`, which caches what does not move
+  (PSFs, the blurred floor, the blurred jaws and arms) for every world of the
+  same optics and geometry; beads are blurred on patches; wide PSFs blur at half
+  resolution. The well floor's texture is fixed to the camera (as in
+  :mod:`workbench.synth.sequence`).
 * **Limits of the model**: no bead-jaw collisions outside the notch, no
   hydrodynamics beyond the notch's shelter, beads do not sediment or lift; the
   jaws close instantly (piezo, milliseconds).
@@ -61,31 +62,17 @@ runs as fast as it can be computed: simulated time is virtual.
 from __future__ import annotations
 
 import math
-from collections import OrderedDict
 from dataclasses import dataclass, field
 
-import cv2
 import numpy as np
 
 from rig.protocols import JawModel
+from rig.sim.render import HALF_RES_KERNEL_PX, renderer_for
 from workbench.errors import ConfigError
 from workbench.synth.motion import place_beads
-from workbench.synth.optics import Optics, convolve
-from workbench.synth.scene import (
-    Bead,
-    BeadAppearance,
-    Scene,
-    Tips,
-    add_patch,
-    bead_patch,
-    floor_layer,
-    tips_layer,
-)
+from workbench.synth.optics import Optics
 
-__all__ = ["REFERENCE_CONCENTRATION_PER_MM2", "FaultSpec", "World", "WorldSpec"]
-
-#: PSFs wider than this (px) blur whole layers at half resolution (see :meth:`World._blur`).
-HALF_RES_KERNEL_PX = 15
+__all__ = ["HALF_RES_KERNEL_PX", "REFERENCE_CONCENTRATION_PER_MM2", "FaultSpec", "World", "WorldSpec"]
 
 #: Concentration at which ``WorldSpec.pair_fraction`` holds (25 beads per 1592 x 1194 um field of view).
 REFERENCE_CONCENTRATION_PER_MM2 = 13.0
@@ -224,17 +211,8 @@ class World:
         self.contacts_tried: set[tuple[int, int]] = set()
         self.events: list[tuple[float, str]] = []
         self.arms_down_prev = False
-        # render caches
-        self._psf_cache: OrderedDict[float, np.ndarray] = OrderedDict()
-        self._psf_half: dict[float, np.ndarray] = {}
-        self._layer_cache: OrderedDict[tuple, np.ndarray] = OrderedDict()
-        self._jaw_canvas: OrderedDict[float, np.ndarray] = OrderedDict()
-        self._floor_cache: OrderedDict[float, np.ndarray] = OrderedDict()
-        self._margin_px = 420
-        self._illum = self._illumination()
-        scene = Scene(shape=spec.shape, floor_texture=spec.floor_texture)
-        self._floor = floor_layer(scene)
-        self._arms_canvas = self._make_arms_canvas()
+        # the frames' static parts, shared with every world of the same optics and geometry
+        self._render = renderer_for(spec)
 
     # ------------------------------------------------------------------------------------- beads
     def _make_beads(self, max_duration_s: float) -> None:
@@ -394,6 +372,10 @@ class World:
             self.trapped[:] = False
         self.trapped &= (y < end_y) & ~held
         trapped = self.trapped.copy()
+        if not arms and not held.any() and self._groups_of_two_at_most():
+            # free flow: every group's mean velocity is the platform's (exactly, for one or two members)
+            self.xy += v_plat * dt
+            return
         v = np.tile(v_plat, (len(x), 1))
         if arms:
             v[trapped] = s.leak * v_plat  # sheltered from the flow; the walls push when they reach a bead
@@ -416,21 +398,37 @@ class World:
         self._jaw_contacts(trapped)
         self._bead_contacts(trapped)
 
+    def _groups_of_two_at_most(self) -> bool:
+        """True when no adhesion group has more than two beads."""
+        return not self.group.size or int(np.bincount(self.group).max()) <= 2
+
     def _shift_groups(self, idx: np.ndarray, shift: np.ndarray) -> None:
         """Shift beads ``idx`` by ``shift`` (n, 2), moving their whole adhesion groups with them."""
         if idx.size == 0:
             return
+        # the largest push on any member wins, per axis (the first of equal ones)
+        gshift: dict[int, list[float]] = {}
+        pushes = zip(self.group[idx].tolist(), shift[:, 0].tolist(), shift[:, 1].tolist(), strict=True)
+        for g, sx, sy in pushes:
+            best = gshift.setdefault(g, [0.0, 0.0])
+            if abs(sx) > abs(best[0]):
+                best[0] = sx
+            if abs(sy) > abs(best[1]):
+                best[1] = sy
+        free = self.state != _GRIP_HELD
+        if len(gshift) == 1:
+            ((g, sh),) = gshift.items()
+            members = (self.group == g) & free
+            self.xy[members] += np.array(sh)
+            return
         n_groups = int(self.group.max()) + 1
-        gshift = np.zeros((n_groups, 2))
-        for i, sh in zip(idx, shift, strict=True):
-            g = self.group[i]
-            # the largest push on any member wins, per axis
-            for k in range(2):
-                if abs(sh[k]) > abs(gshift[g, k]):
-                    gshift[g, k] = sh[k]
-        moved = np.unique(self.group[idx])
-        members = np.isin(self.group, moved) & (self.state != _GRIP_HELD)
-        self.xy[members] += gshift[self.group[members]]
+        table = np.zeros((n_groups, 2))
+        moved = np.zeros(n_groups, dtype=bool)
+        for g, sh in gshift.items():
+            table[g] = sh
+            moved[g] = True
+        members = moved[self.group] & free
+        self.xy[members] += table[self.group[members]]
 
     def _walls(self, left: float, right: float, end_y: float, trapped: np.ndarray) -> None:
         s = self.spec
@@ -593,147 +591,13 @@ class World:
         return float(x), float(y)
 
     # ------------------------------------------------------------------------------- rendering
-    def _illumination(self) -> np.ndarray:
-        rows, cols = self.spec.shape
-        scene = Scene(shape=self.spec.shape, background=self.spec.background, vignetting=self.spec.vignetting)
-        yy = (np.arange(rows) - self.cy) / max(self.cy, 1.0)
-        xx = (np.arange(cols) - self.cx) / max(self.cx, 1.0)
-        r2 = (yy[:, None] ** 2 + xx[None, :] ** 2) / 2.0
-        base = scene.background * (1.0 - scene.vignetting * r2)
-        u = self.spec.faults.uneven_illumination
-        if u:
-            base = base * (1.0 + u * (xx[None, :] + 1.0) / 2.0) / (1.0 + u / 2.0)
-        return base
-
     def psf(self, dz_um: float) -> np.ndarray:
         """PSF at defocus ``dz_um``, cached at 0.5 um resolution."""
-        key = round(abs(dz_um) * 2.0) / 2.0
-        k = self._psf_cache.get(key)
-        if k is None:
-            k = self.spec.optics.psf(key)
-            self._psf_cache[key] = k
-            if len(self._psf_cache) > 512:
-                self._psf_cache.popitem(last=False)
-        return k
-
-    def _blur(self, layer: np.ndarray, dz_um: float) -> np.ndarray:
-        """Blur a whole layer by the PSF at ``dz_um``.
-
-        A wide PSF (more than ``HALF_RES_KERNEL_PX`` across) is applied at half resolution
-        (area-averaged down, the PSF of doubled pixels, bilinear up): the blurred layer
-        then has no detail finer than the PSF anyway, and the convolution costs a
-        quarter. This keeps the frames of a global focus search cheap.
-        """
-        k = self.psf(dz_um)
-        if k.shape[0] <= 1:
-            return layer
-        if k.shape[0] <= HALF_RES_KERNEL_PX:
-            return convolve(layer, k)
-        key = round(abs(dz_um) * 2.0) / 2.0
-        k2 = self._psf_half.get(key)
-        if k2 is None:
-            o = self.spec.optics
-            k2 = Optics(o.na, o.wavelength_um, 2 * o.pixel_um_x, 2 * o.pixel_um_y, o.defocus_model).psf(key)
-            self._psf_half[key] = k2
-        rows, cols = layer.shape
-        small = cv2.resize(layer, ((cols + 1) // 2, (rows + 1) // 2), interpolation=cv2.INTER_AREA)
-        return cv2.resize(convolve(small, k2), (cols, rows), interpolation=cv2.INTER_LINEAR)
-
-    def _canvas_shape(self) -> tuple[int, int]:
-        rows, cols = self.spec.shape
-        return rows + 2 * self._margin_px, cols + 2 * self._margin_px
-
-    def _jaws_in_focus(self, opening_um: float) -> np.ndarray:
-        key = round(opening_um)
-        layer = self._jaw_canvas.get(key)
-        if layer is None:
-            m = self._margin_px
-            tx, ty = self.spec.tips_px_at_origin
-            tips = Tips(
-                axis_x_px=tx + m, tip_y_px=ty + m, opening_um=float(key), jaw_width_um=self.spec.jaw_width_um
-            )
-            scene = Scene(shape=self._canvas_shape(), floor_texture=0.0)
-            layer = tips_layer(tips, scene, 0.5 * (self.px[0] + self.px[1]), supersample=2).astype(np.float32)
-            self._jaw_canvas[key] = layer
-            if len(self._jaw_canvas) > 8:
-                self._jaw_canvas.popitem(last=False)
-        return layer
-
-    def _make_arms_canvas(self) -> np.ndarray:
-        s = self.spec
-        m = self._margin_px
-        tx, ty = s.tips_px_at_origin
-        canvas = np.zeros(self._canvas_shape(), dtype=np.float32)
-        half_px = s.notch_half_width_um / self.px[0]
-        w_px = s.arm_width_um / self.px[0]
-        end_px = ty + m + s.arm_length_um / self.px[1]
-        for x0 in (tx + m - half_px - w_px, tx + m + half_px):
-            c0, c1 = round(x0), round(x0 + w_px)
-            canvas[: round(end_px), c0:c1] = -0.25
-        return cv2.GaussianBlur(canvas, (0, 0), 1.5)
-
-    def _gripper_layers(self) -> np.ndarray:
-        """Modulation of jaws and arms in the frame: ``(1 + jaws) * (1 + arms) - 1``."""
-        rows, cols = self.spec.shape
-        m = self._margin_px
-        off = self.stage_pos[:2] / np.array(self.px)
-        ox, oy = round(off[0]), round(off[1])
-        ox, oy = max(-m + 1, min(m - 1, ox)), max(-m + 1, min(m - 1, oy))
-        dz_tips = self.focus_z - self.tips_z_um
-        arms_z = max(self.tips_z_um - self.spec.arm_reach_um, 0.0)
-        dz_arms = self.focus_z - arms_z
-        opening = self.opening_um()
-        key = (round(opening), round(dz_tips), round(dz_arms), ox, oy)
-        hit = self._layer_cache.get(key)
-        if hit is not None:
-            return hit
-        jaws = self._jaws_in_focus(opening)
-        pad = 60
-        r0, c0 = max(m - oy - pad, 0), max(m - ox - pad, 0)
-        r1, c1 = m - oy + rows + pad, m - ox + cols + pad
-        crop_j = self._blur(jaws[r0:r1, c0:c1].astype(np.float64), dz_tips)
-        crop_a = self._blur(self._arms_canvas[r0:r1, c0:c1].astype(np.float64), dz_arms)
-        i0, j0 = (m - oy) - r0, (m - ox) - c0
-        out = (1.0 + crop_j[i0 : i0 + rows, j0 : j0 + cols]) * (
-            1.0 + crop_a[i0 : i0 + rows, j0 : j0 + cols]
-        ) - 1.0
-        self._layer_cache[key] = out
-        if len(self._layer_cache) > 16:
-            self._layer_cache.popitem(last=False)
-        return out
-
-    def _floor_blurred(self) -> np.ndarray:
-        key = round(self.focus_z)
-        layer = self._floor_cache.get(key)
-        if layer is None:
-            layer = self._blur(self._floor, self.focus_z)
-            self._floor_cache[key] = layer
-            if len(self._floor_cache) > 64:
-                self._floor_cache.popitem(last=False)
-        return layer
+        return self._render.psf(dz_um)
 
     def irradiance(self) -> np.ndarray:
         """Noise-free irradiance on the sensor now (float in about [0, 1])."""
-        rows, cols = self.spec.shape
-        pixel_um = 0.5 * (self.px[0] + self.px[1])
-        beads = np.zeros((rows, cols))
-        pos = self.to_px(self.xy + self.jitter_um)
-        rad = self.r_um / pixel_um
-        vis = (pos[:, 0] > -3 * rad - 30) & (pos[:, 0] < cols + 3 * rad + 30)
-        vis &= (pos[:, 1] > -3 * rad - 30) & (pos[:, 1] < rows + 3 * rad + 30)
-        appearance = BeadAppearance()
-        for i in np.flatnonzero(vis):
-            psf = self.psf(self.focus_z - self.z_um[i])
-            pad = psf.shape[0] // 2 + 1
-            bead = Bead(float(pos[i, 0]), float(pos[i, 1]), float(self.d_um[i]), float(self.z_um[i]))
-            patch, row0, col0 = bead_patch(bead, pixel_um, appearance, pad)
-            blurred = convolve(patch, psf) if psf.shape[0] > 1 else patch
-            add_patch(beads, blurred, row0, col0)
-        image = self._illum * (1.0 + beads)
-        if self.spec.floor_texture > 0:
-            image *= 1.0 + self._floor_blurred()
-        image *= 1.0 + self._gripper_layers()
-        return image
+        return self._render.irradiance(self)
 
     def frame(self) -> np.ndarray:
         """A camera frame now: irradiance plus the paper's Gaussian noise, 8-bit."""

@@ -164,29 +164,36 @@ def floor_layer(scene: Scene) -> np.ndarray:
 def bead_patch(
     bead: Bead, pixel_um: float, appearance: BeadAppearance, pad_px: int
 ) -> tuple[np.ndarray, int, int]:
-    """In-focus modulation of one bead on a local patch.
+    """In-focus modulation of one bead on a local patch with a zero border of ``pad_px``.
+
+    The profile is computed on the bead's own square (every pixel farther than its
+    radius plus one is zero) and padded, so a wide border costs no more than a copy.
 
     Returns
     -------
     (patch, row0, col0) : the patch and the image coordinates of its top-left pixel.
     """
     radius_px = bead.diameter_um / 2.0 / pixel_um
-    half = int(np.ceil(radius_px)) + 1 + pad_px
+    core = int(np.ceil(radius_px)) + 1
+    half = core + pad_px
     col0 = int(np.floor(bead.x_px)) - half
     row0 = int(np.floor(bead.y_px)) - half
-    n = 2 * half + 2
-    yy = np.arange(row0, row0 + n)[:, None] - bead.y_px
-    xx = np.arange(col0, col0 + n)[None, :] - bead.x_px
+    yy = np.arange(row0 + pad_px, row0 + pad_px + 2 * core + 2)[:, None] - bead.y_px
+    xx = np.arange(col0 + pad_px, col0 + pad_px + 2 * core + 2)[None, :] - bead.x_px
     r = np.hypot(xx, yy)
     inside = np.clip(radius_px - r + 0.5, 0.0, 1.0)  # 1-px anti-aliased disk edge
     rim_inner = radius_px * (1.0 - appearance.rim_width_fraction)
     rim = np.clip(r - rim_inner + 0.5, 0.0, 1.0) * inside
     centre = np.exp(-0.5 * (r / (appearance.centre_radius_fraction * radius_px)) ** 2)
-    patch = (
+    profile = (
         inside * appearance.interior
         + rim * (appearance.rim - appearance.interior)
         + inside * centre * (appearance.centre - appearance.interior)
     )
+    if pad_px <= 0:
+        return profile, row0, col0
+    patch = np.zeros((2 * half + 2, 2 * half + 2))
+    patch[pad_px:-pad_px, pad_px:-pad_px] = profile
     return patch, row0, col0
 
 
