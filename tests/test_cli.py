@@ -14,7 +14,10 @@ from hydra import compose, initialize_config_dir
 
 from workbench.cli import CONFIG_DIR, run_experiment
 from workbench.datatypes import FocusStack
-from workbench.io import write_stack
+from workbench.experiments.datasets import noise_spec, rng_for
+from workbench.focus import score_stack
+from workbench.io import read_stack, write_stack
+from workbench.synth import apply_noise
 
 CONFIGS = Path(CONFIG_DIR)
 GROUPS = ["dataset", "noise", "focus", "experiment"]
@@ -115,6 +118,34 @@ def test_recorded_stack_runs_with_noise_none(tmp_path, default_stack):
     assert summary["measure"].tolist() == ["e_phf2"]
     assert summary.loc[0, "peak_frame"] == 4 and summary.loc[0, "true_frame"] == 4
     assert json.loads((run_dir / "run.json").read_text())["snr_db_mean"] is None  # no noise: infinite
+
+
+def test_recorded_stack_streams_and_scores_as_the_loaded_stack(tmp_path, default_stack, monkeypatch):
+    frames = default_stack.frames[6:18, ::4, ::4]
+    path = write_stack(tmp_path / "rec.tif", FocusStack(frames, default_stack.z_um[6:18], "rec", "test", 6.0))
+    cfg = _compose(
+        [
+            "dataset=tiff_stack",
+            f"dataset.path={path}",
+            "focus=paper",
+            "experiment.print_table=false",
+            "experiment.save_stack=true",
+        ]
+    )
+
+    def no_whole_stack(*args, **kwargs):
+        raise AssertionError("focus_compare loaded the whole recorded stack")
+
+    monkeypatch.setattr("workbench.experiments.datasets.read_stack", no_whole_stack)
+    run_experiment(cfg, tmp_path / "out")
+    curves = pd.read_csv(tmp_path / "out" / "focus_curves.csv")
+    noisy = read_stack(tmp_path / "out" / "stack.tif")  # the noisy frames, written one at a time
+    assert noisy.n_frames == 12 and noisy.true_frame == 6.0
+    expected = score_stack(noisy.frames, list(cfg.focus.measures), z_um=noisy.z_um, stack_name="rec")
+    np.testing.assert_allclose(curves["value"], expected.curves["value"], rtol=1e-12)
+    # the noise drawn frame by frame is the noise drawn for the whole stack at once
+    whole, _ = apply_noise(frames, noise_spec(cfg.noise), rng_for(cfg.seed, 1))
+    np.testing.assert_array_equal(noisy.frames, whole)
 
 
 def _cli(*args: str) -> subprocess.CompletedProcess:

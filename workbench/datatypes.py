@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Iterator
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -38,3 +39,17 @@ class FocusStack:
     def n_frames(self) -> int:
         """Number of frames."""
         return int(self.frames.shape[0])
+
+    @property
+    def frame_shape(self) -> tuple[int, int]:
+        """Height and width of a frame (px)."""
+        return int(self.frames.shape[1]), int(self.frames.shape[2])
+
+    @property
+    def dtype(self) -> np.dtype:
+        """Pixel type of the frames."""
+        return self.frames.dtype
+
+    def iter_frames(self) -> Iterator[np.ndarray]:
+        """The frames in order, as :class:`workbench.io.StackReader` yields those of a file."""
+        return iter(self.frames)

@@ -8,7 +8,7 @@ import numpy as np
 
 from workbench.datatypes import FocusStack
 from workbench.errors import ConfigError
-from workbench.io import read_stack
+from workbench.io import StackReader, open_stack, read_stack
 from workbench.synth import Camera, NoiseSpec, Optics, Scene, default_scene, synth_focus_stack
 
 
@@ -75,6 +75,22 @@ def load_focus_stack(dataset: Any, seed: int) -> FocusStack:
             name=dataset.name,
         )
     raise ConfigError(f"dataset kind {kind!r} is not a focus stack; expected synth_stack or tiff_stack")
+
+
+def open_focus_stack(dataset: Any, seed: int) -> FocusStack | StackReader:
+    """Like :func:`load_focus_stack`, but a recorded stack is opened to stream, not loaded.
+
+    Both results have ``iter_frames()``, ``n_frames``, ``frame_shape``, ``dtype``,
+    ``z_um``, ``name``, ``source``, ``true_frame`` and ``notes``.
+    """
+    if dataset.kind == "tiff_stack":
+        return open_stack(
+            dataset.path,
+            z_step_um=dataset.z_step_um,
+            true_frame=dataset.true_frame,
+            name=dataset.name,
+        )
+    return load_focus_stack(dataset, seed)
 
 
 def noise_spec(noise: Any) -> NoiseSpec:

@@ -7,22 +7,28 @@ the ``focus`` group on every frame, and write:
 * ``fig5_common.png``: E_THF1, E_PHF2 and the common functions (Figure 5);
 * ``fig6_wavelet.png``: E_THF1, E_PHF2 and the wavelet functions (Figure 6);
 * optionally ``stack.tif``, the noisy stack that was scored.
+
+Frames stream: a recorded stack is read, noised, scored (and written) one frame at
+a time, so memory does not grow with the number of frames (``make bench`` measures
+it for two stack lengths). The noise is drawn frame after frame from one generator,
+the same numbers as noising the whole stack at once.
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Iterator
 from typing import Any
 
 import numpy as np
 
 from workbench.datatypes import FocusStack
-from workbench.experiments.datasets import load_focus_stack, noise_spec, rng_for
+from workbench.experiments.datasets import noise_spec, open_focus_stack, rng_for
 from workbench.figures import focus_curves_figure
-from workbench.focus import get_measure, score_stack, summarise_curves
-from workbench.io import write_stack
+from workbench.focus import StackScorer, get_measure, summarise_curves
+from workbench.io import StackReader, write_stack_frames
 from workbench.io.results import RunOutput
-from workbench.synth import apply_noise
+from workbench.synth import NoiseSpec, apply_noise
 
 WAVELET_OPTIONS = ("wavelet", "method")
 
@@ -50,20 +56,29 @@ def run(cfg: Any, out: RunOutput) -> dict[str, Any]:
     """Run the comparison; see the module docstring for what is written."""
     measures = list(cfg.focus.measures)
     options = measure_options(cfg.focus)  # checks every name before any work
-    stack = load_focus_stack(cfg.dataset, cfg.seed)
-    noisy, snr = apply_noise(stack.frames, noise_spec(cfg.noise), rng_for(cfg.seed, 1))
-    scores = score_stack(noisy, measures, z_um=stack.z_um, options=options, stack_name=stack.name)
+    stack = open_focus_stack(cfg.dataset, cfg.seed)
+    scorer = StackScorer(measures, options=options, name=stack.name)
+    snr: list[float] = []
+    frames = _noised_and_scored(stack, noise_spec(cfg.noise), rng_for(cfg.seed, 1), scorer, snr)
+    if cfg.experiment.save_stack:
+        write_stack_frames(
+            out.path("stack.tif"),
+            frames,
+            n_frames=stack.n_frames,
+            frame_shape=stack.frame_shape,
+            dtype=stack.dtype,
+            metadata=_stack_metadata(stack),
+        )
+    else:
+        for _ in frames:
+            pass
+    scores = scorer.result(stack.z_um)
     summary = summarise_curves(scores.curves, true_frame=stack.true_frame, ms_per_frame=scores.ms_per_frame)
 
     out.write_csv("focus_curves.csv", scores.curves)
     out.write_csv("focus_summary.csv", summary)
     _figures(out, scores.curves, measures, stack)
-    if cfg.experiment.save_stack:
-        write_stack(
-            out.path("stack.tif"),
-            FocusStack(noisy, stack.z_um, stack.name, stack.source, stack.true_frame),
-        )
-    snr_mean, snr_sd = _snr_stats(snr)
+    snr_mean, snr_sd = _snr_stats(np.asarray(snr))
     if cfg.experiment.print_table:
         _print_table(summary, snr_mean, snr_sd)
     return {
@@ -80,7 +95,34 @@ def run(cfg: Any, out: RunOutput) -> dict[str, Any]:
     }
 
 
-def _figures(out: RunOutput, curves: Any, measures: list[str], stack: FocusStack) -> None:
+def _noised_and_scored(
+    stack: FocusStack | StackReader,
+    spec: NoiseSpec,
+    rng: np.random.Generator,
+    scorer: StackScorer,
+    snr: list[float],
+) -> Iterator[np.ndarray]:
+    """Yield each noisy frame after scoring it and appending its Eq. 8 SNR (dB) to ``snr``."""
+    for frame in stack.iter_frames():
+        noisy, frame_snr = apply_noise(frame[None], spec, rng)
+        scorer.add(noisy[0])
+        snr.append(float(frame_snr[0]))
+        yield noisy[0]
+
+
+def _stack_metadata(stack: FocusStack | StackReader) -> dict[str, object]:
+    """What :func:`workbench.io.write_stack` stores with a stack, so reading it back finds z and truth."""
+    meta: dict[str, object] = {
+        "name": stack.name,
+        "source": stack.source,
+        "z_um": [float(z) for z in stack.z_um],
+    }
+    if stack.true_frame is not None:
+        meta["true_frame"] = stack.true_frame
+    return meta
+
+
+def _figures(out: RunOutput, curves: Any, measures: list[str], stack: FocusStack | StackReader) -> None:
     common = [m for m in measures if get_measure(m).paper_set == "common" or m in ("e_thf1", "e_phf2")]
     wavelet = [m for m in measures if get_measure(m).paper_set == "wavelet"]
     others = [m for m in measures if get_measure(m).paper_set is None]

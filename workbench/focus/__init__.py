@@ -27,13 +27,14 @@ from workbench.focus.registry import (
     paper_measures,
     score,
 )
-from workbench.focus.stack import CURVE_COLUMNS, StackScores, normalise_curve, score_stack
+from workbench.focus.stack import CURVE_COLUMNS, StackScorer, StackScores, normalise_curve, score_stack
 
 __all__ = [
     "CURVE_COLUMNS",
     "EXTRA_COLUMNS",
     "SUMMARY_COLUMNS",
     "FocusMeasure",
+    "StackScorer",
     "StackScores",
     "UnknownMeasureError",
     "available_measures",

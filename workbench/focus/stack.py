@@ -12,7 +12,7 @@ from numpy.typing import ArrayLike
 
 from workbench.errors import InvalidStackError
 from workbench.focus.registry import get_measure
-from workbench.imaging import as_float_stack
+from workbench.imaging import as_float_image, as_float_stack
 
 CURVE_COLUMNS = ["stack", "frame", "z_um", "measure", "value", "value_norm"]
 
@@ -48,6 +48,115 @@ def normalise_curve(values: ArrayLike) -> np.ndarray:
     return (v - lo) / (hi - lo)
 
 
+class StackScorer:
+    """Scores frames one at a time, so a stack of any length is scored in constant memory.
+
+    Parameters
+    ----------
+    measures : sequence of str
+        Registry names, checked (with their options) on construction, before any work.
+    options : mapping, optional
+        Per-measure keyword options, e.g. ``{"e_phf2": {"wavelet": "db2"}}``.
+    name : str
+        Stack name, for error messages and the ``stack`` column.
+
+    Examples
+    --------
+    >>> scorer = StackScorer(["e_phf2"])          # doctest: +SKIP
+    >>> for frame in reader.frames():             # doctest: +SKIP
+    ...     scorer.add(frame)
+    >>> scores = scorer.result(z_um=reader.z_um)  # doctest: +SKIP
+    """
+
+    def __init__(
+        self,
+        measures: Sequence[str],
+        *,
+        options: Mapping[str, Mapping[str, object]] | None = None,
+        name: str = "stack",
+    ) -> None:
+        if len(measures) == 0:
+            raise InvalidStackError("no focus measures given; expected at least one name")
+        self.entries = [get_measure(m) for m in measures]
+        opts = dict(options or {})
+        self._kwargs = {e.name: e.check_options(dict(opts.get(e.name, {}))) for e in self.entries}
+        self.name = name
+        self._values: dict[str, list[float]] = {e.name: [] for e in self.entries}
+        self._seconds = dict.fromkeys(self._values, 0.0)
+        self._shape: tuple[int, ...] | None = None
+
+    @property
+    def n_frames(self) -> int:
+        """Frames scored so far."""
+        return len(next(iter(self._values.values())))
+
+    def add(self, frame: ArrayLike) -> None:
+        """Score one 2-D frame (any integer dtype, or float in [0, 1]) with every measure.
+
+        Raises
+        ------
+        InvalidStackError
+            A frame of another size than the first.
+        InvalidImageError
+            Not 2-D, NaN/inf pixels or floats outside [0, 1].
+        """
+        k = self.n_frames + 1
+        g = as_float_image(frame, name=f"{self.name} frame {k}")
+        if self._shape is None:
+            self._shape = g.shape
+        elif g.shape != self._shape:
+            raise InvalidStackError(
+                f"{self.name} frame {k} is {g.shape}; frames differ in size (frame 1 is {self._shape})"
+            )
+        self._score(g)
+
+    def _score(self, g: np.ndarray) -> None:
+        """Score a frame already checked and converted to float64 on [0, 1]."""
+        for entry in self.entries:
+            start = time.perf_counter()
+            value = entry.core(g, **self._kwargs[entry.name])
+            self._seconds[entry.name] += time.perf_counter() - start
+            self._values[entry.name].append(value)
+
+    def result(self, z_um: ArrayLike | None = None, *, min_frames: int = 2) -> StackScores:
+        """The tidy curves of the frames added, with ``z_um`` (um, NaN when not given).
+
+        Raises
+        ------
+        InvalidStackError
+            Fewer than ``min_frames`` frames, or ``z_um`` of another length.
+        """
+        n = self.n_frames
+        if n == 0:
+            raise InvalidStackError(f"{self.name} is empty; expected at least {min_frames} frames")
+        if n < min_frames:
+            raise InvalidStackError(f"{self.name} has {n} frame(s); expected at least {min_frames}")
+        if z_um is None:
+            z = np.full(n, np.nan)
+        else:
+            z = np.asarray(z_um, dtype=np.float64)
+            if z.shape != (n,):
+                raise InvalidStackError(f"z_um has {z.size} value(s) for a stack of {n} frames")
+        frames = np.arange(1, n + 1)
+        blocks = []
+        for entry in self.entries:
+            values = np.asarray(self._values[entry.name], dtype=np.float64)
+            blocks.append(
+                pd.DataFrame(
+                    {
+                        "stack": self.name,
+                        "frame": frames,
+                        "z_um": z,
+                        "measure": entry.name,
+                        "value": values,
+                        "value_norm": normalise_curve(values),
+                    }
+                )
+            )
+        timings = {name: s * 1e3 / n for name, s in self._seconds.items()}
+        return StackScores(pd.concat(blocks, ignore_index=True)[CURVE_COLUMNS], timings)
+
+
 def score_stack(
     stack: ArrayLike | Sequence[ArrayLike],
     measures: Sequence[str],
@@ -80,40 +189,17 @@ def score_stack(
     ------
     InvalidStackError, InvalidImageError
         Bad stack; UnknownMeasureError for an unknown name (checked before any work).
-    """
-    if len(measures) == 0:
-        raise InvalidStackError("no focus measures given; expected at least one name")
-    entries = [get_measure(name) for name in measures]
-    options = dict(options or {})
-    checked = {e.name: e.check_options(dict(options.get(e.name, {}))) for e in entries}
-    g = as_float_stack(stack, min_frames=2, name=stack_name)
-    n = g.shape[0]
-    if z_um is None:
-        z = np.full(n, np.nan)
-    else:
-        z = np.asarray(z_um, dtype=np.float64)
-        if z.shape != (n,):
-            raise InvalidStackError(f"z_um has {z.size} value(s) for a stack of {n} frames")
 
-    frames = np.arange(1, n + 1)
-    blocks, timings = [], {}
-    for entry in entries:
-        kwargs = checked[entry.name]
-        values = np.empty(n)
-        start = time.perf_counter()
-        for k in range(n):
-            values[k] = entry.core(g[k], **kwargs)
-        timings[entry.name] = (time.perf_counter() - start) * 1e3 / n
-        blocks.append(
-            pd.DataFrame(
-                {
-                    "stack": stack_name,
-                    "frame": frames,
-                    "z_um": z,
-                    "measure": entry.name,
-                    "value": values,
-                    "value_norm": normalise_curve(values),
-                }
-            )
+    See Also
+    --------
+    StackScorer : the same, a frame at a time (for stacks read from disk as they stream).
+    """
+    scorer = StackScorer(measures, options=options, name=stack_name)
+    g = as_float_stack(stack, min_frames=2, name=stack_name)
+    if z_um is not None and np.asarray(z_um).shape != (g.shape[0],):
+        raise InvalidStackError(
+            f"z_um has {np.asarray(z_um).size} value(s) for a stack of {g.shape[0]} frames"
         )
-    return StackScores(pd.concat(blocks, ignore_index=True)[CURVE_COLUMNS], timings)
+    for frame in g:  # checked and converted once, above
+        scorer._score(frame)
+    return scorer.result(z_um)

@@ -1,14 +1,24 @@
 """Reading and writing stacks and sequences, and the results of runs."""
 
 from workbench.io.sequences import ImageSequence, read_sequence, read_truth_csv, write_sequence
-from workbench.io.stacks import ColourConversionWarning, read_stack, write_stack
+from workbench.io.stacks import (
+    ColourConversionWarning,
+    StackReader,
+    open_stack,
+    read_stack,
+    write_stack,
+    write_stack_frames,
+)
 
 __all__ = [
     "ColourConversionWarning",
     "ImageSequence",
+    "StackReader",
+    "open_stack",
     "read_sequence",
     "read_stack",
     "read_truth_csv",
     "write_sequence",
     "write_stack",
+    "write_stack_frames",
 ]

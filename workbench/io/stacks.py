@@ -1,5 +1,10 @@
 """Read and write focus stacks: multi-page TIFF and folders of images.
 
+:func:`read_stack` loads a whole stack into memory; :func:`open_stack` opens it to
+be read a frame at a time (:class:`StackReader`), so a recording of thousands of
+frames is scored in constant memory, and :func:`write_stack_frames` writes one the
+same way.
+
 Frame order is kept: a TIFF's page order, or a folder's file names in natural
 order (``img2`` before ``img10``). Pixels keep their dtype (8/16-bit integers or
 float). Float data outside [0, 1] is rescaled by the stack's global minimum and
@@ -12,6 +17,8 @@ from __future__ import annotations
 
 import re
 import warnings
+from collections.abc import Iterable, Iterator
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import cv2
@@ -212,5 +219,266 @@ def write_stack(path: str | Path, stack: FocusStack | np.ndarray) -> Path:
     p.parent.mkdir(parents=True, exist_ok=True)
     tmp = p.with_name(p.name + ".partial")
     tifffile.imwrite(tmp, frames, metadata=meta or None, photometric="minisblack")
+    tmp.replace(p)
+    return p
+
+
+# --- streaming ---------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class StackReader:
+    """A focus stack on disk, read one frame at a time by :meth:`iter_frames`.
+
+    The attributes mirror :class:`~workbench.datatypes.FocusStack` (``name``,
+    ``source``, ``z_um``, ``true_frame``, ``notes``, ``n_frames``) so code that only
+    iterates frames takes either.
+
+    Attributes
+    ----------
+    path : Path
+        The TIFF file or the folder.
+    frame_shape : (int, int)
+        Height and width of every frame (px).
+    dtype : numpy.dtype
+        Pixel type of the frames :meth:`iter_frames` yields (float data rescaled to [0, 1]
+        comes as float64).
+    """
+
+    path: Path
+    name: str
+    source: str
+    n_frames: int
+    frame_shape: tuple[int, int]
+    dtype: np.dtype
+    z_um: np.ndarray
+    true_frame: float | None = None
+    notes: tuple[str, ...] = ()
+    files: tuple[Path, ...] = field(default=(), repr=False)
+    float_range: tuple[float, float] | None = field(default=None, repr=False)
+
+    def iter_frames(self) -> Iterator[np.ndarray]:
+        """Yield the frames in order as 2-D grey arrays; only one frame is held at a time.
+
+        Raises
+        ------
+        DataReadError
+            A file or page that cannot be read.
+        InvalidStackError
+            A frame of another size or type than the first.
+        """
+        for k, raw in enumerate(self._iter_raw(), start=1):
+            yield self._convert(raw, k)
+
+    def _iter_raw(self) -> Iterator[np.ndarray]:
+        if self.files:
+            for f in self.files:
+                yield _read_image_file(f)
+            return
+        try:
+            with tifffile.TiffFile(self.path) as tif:
+                for page in tif.series[0].pages:
+                    yield page.asarray()
+        except (DataReadError, InvalidStackError):
+            raise
+        except Exception as exc:  # tifffile raises several types for corrupt files
+            raise DataReadError(f"cannot read {self.path}: {exc}") from exc
+
+    def _convert(self, raw: np.ndarray, k: int) -> np.ndarray:
+        frame = _grey_frame(raw, f"{self.source} frame {k}")
+        if frame.shape != self.frame_shape:
+            raise InvalidStackError(
+                f"{self.source} frame {k} is {frame.shape}; "
+                f"frames differ in size (frame 1 is {self.frame_shape})"
+            )
+        if np.issubdtype(frame.dtype, np.floating):
+            if not np.all(np.isfinite(frame)):
+                raise InvalidStackError(f"{self.source} frame {k} has NaN or infinite pixels")
+            if self.float_range is not None:  # as read_stack: one linear map to [0, 1] for all frames
+                lo, hi = self.float_range
+                return (frame.astype(np.float64) - lo) / ((hi - lo) or 1.0)
+        if frame.dtype != self.dtype:
+            raise InvalidStackError(
+                f"{self.source} frame {k} has dtype {frame.dtype}; "
+                f"frames differ in type (frame 1 is {self.dtype})"
+            )
+        return frame
+
+
+def _grey_frame(data: np.ndarray, source: str) -> np.ndarray:
+    """One page or file as a 2-D grey frame (RGB(A) converted, warning once per stack)."""
+    data = np.asarray(data)
+    if data.ndim == 3 and data.shape[-1] in (3, 4):
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", ColourConversionWarning)
+            data = _to_grey(data[None], source, [])[0]
+    if data.ndim != 2:
+        raise InvalidStackError(f"{source}: image data of shape {data.shape} is not a 2-D grey frame")
+    if not (
+        data.dtype == np.bool_
+        or np.issubdtype(data.dtype, np.integer)
+        or np.issubdtype(data.dtype, np.floating)
+    ):
+        raise DataReadError(
+            f"{source}: pixel type {data.dtype} is not supported; expected integer or float grey"
+        )
+    return data
+
+
+def _tiff_layout(p: Path) -> tuple[int, bool]:
+    """Number of frames of a TIFF's first series, and whether its pages are RGB(A)."""
+    try:
+        with tifffile.TiffFile(p) as tif:
+            if len(tif.series) == 0:
+                raise DataReadError(f"cannot read {p}: no image data")
+            if len(tif.series) > 1:
+                raise InvalidStackError(
+                    f"{p}: pages differ in size or type ({len(tif.series)} series); expected one stack"
+                )
+            series = tif.series[0]
+            n_pages = len(series.pages)
+            rgb = (
+                len(series.shape) >= 3 and series.shape[-1] in (3, 4) and series.keyframe.samplesperpixel > 1
+            )
+    except (DataReadError, InvalidStackError):
+        raise
+    except Exception as exc:
+        raise DataReadError(f"cannot read {p}: {exc}") from exc
+    return n_pages, rgb
+
+
+def open_stack(
+    path: str | Path,
+    *,
+    z_step_um: float | None = None,
+    true_frame: float | None = None,
+    name: str | None = None,
+    min_frames: int = 2,
+) -> StackReader:
+    """Open a focus stack (multi-page TIFF or folder of images) to read a frame at a time.
+
+    Same parameters, checks and conversions as :func:`read_stack`, without loading
+    the frames: only the first frame is read here (and, for float data, every frame
+    once, one at a time, for the global range that :func:`read_stack` rescales by).
+
+    Raises
+    ------
+    DataReadError
+        Missing path, unreadable or unknown file, empty folder.
+    InvalidStackError
+        Too few frames, pages of different sizes, NaN/inf pixels.
+    """
+    p = Path(path)
+    if not p.exists():
+        raise DataReadError(f"stack path {p} does not exist")
+    notes: list[str] = []
+    files: tuple[Path, ...] = ()
+    z_saved: list[float] | None = None
+    true_saved: float | None = None
+    if p.is_dir():
+        files = tuple(
+            sorted((f for f in p.iterdir() if f.suffix.lower() in IMAGE_SUFFIXES), key=_natural_key)
+        )
+        if not files:
+            raise DataReadError(f"folder {p} holds no image files ({', '.join(IMAGE_SUFFIXES)})")
+        n, rgb = len(files), _read_image_file(files[0]).ndim == 3
+        notes.append(f"{n} files in natural order: {files[0].name} .. {files[-1].name}")
+    elif p.suffix.lower() in (".tif", ".tiff"):
+        n, rgb = _tiff_layout(p)
+        if z_step_um is None and true_frame is None:
+            z_saved, true_saved = _workbench_metadata(p)
+    else:
+        raise DataReadError(f"{p} is neither a folder nor a TIFF file (.tif, .tiff)")
+    if n < min_frames:
+        raise InvalidStackError(f"{p} has {n} frame(s); a focus stack needs at least {min_frames}")
+    if rgb:
+        warnings.warn(
+            f"{p}: RGB frames converted to grey (Rec. 709 luma)", ColourConversionWarning, stacklevel=2
+        )
+        notes.append("RGB converted to grey (skimage.color.rgb2gray)")
+    z = np.arange(n) * z_step_um if z_step_um is not None else np.full(n, np.nan)
+    if z_saved is not None and len(z_saved) == n:
+        z, true_frame = np.asarray(z_saved, dtype=np.float64), true_saved
+        notes.append("z_um and true_frame from the workbench's TIFF metadata")
+    probe = StackReader(p, name or p.stem, str(p.resolve()), n, (0, 0), np.dtype(np.float64), z, files=files)
+    first = _grey_frame(next(probe._iter_raw()), f"{probe.source} frame 1")
+    reader = StackReader(
+        path=p,
+        name=probe.name,
+        source=probe.source,
+        n_frames=n,
+        frame_shape=(int(first.shape[0]), int(first.shape[1])),
+        dtype=first.dtype,
+        z_um=z,
+        true_frame=true_frame,
+        notes=tuple(notes),
+        files=files,
+    )
+    if np.issubdtype(first.dtype, np.floating):
+        lo, hi = _float_range(reader)
+        if lo < 0.0 or hi > 1.0:
+            notes.append(f"float data rescaled from [{lo:.6g}, {hi:.6g}] to [0, 1]")
+            rescaled = {"notes": tuple(notes), "float_range": (lo, hi), "dtype": np.dtype(np.float64)}
+            return StackReader(**{**reader.__dict__, **rescaled})
+    return reader
+
+
+def _float_range(reader: StackReader) -> tuple[float, float]:
+    """Global minimum and maximum of a float stack, one frame at a time (checks NaN/inf on the way)."""
+    lo, hi = np.inf, -np.inf
+    for frame in reader.iter_frames():
+        lo, hi = min(lo, float(frame.min())), max(hi, float(frame.max()))
+    return lo, hi
+
+
+def write_stack_frames(
+    path: str | Path,
+    frames: Iterable[np.ndarray],
+    *,
+    n_frames: int,
+    frame_shape: tuple[int, int],
+    dtype: np.dtype,
+    metadata: dict[str, object] | None = None,
+) -> Path:
+    """Write ``n_frames`` frames from an iterable as one multi-page TIFF, a frame at a time, atomically.
+
+    The file is the same series :func:`write_stack` writes; it appears under ``path``
+    only once every frame is written (a ``.partial`` file is renamed).
+
+    Raises
+    ------
+    InvalidStackError
+        The iterable yields another number of frames, or a frame of another shape or dtype.
+    """
+    p = Path(path)
+    p.parent.mkdir(parents=True, exist_ok=True)
+    tmp = p.with_name(p.name + ".partial")
+    expected = (tuple(frame_shape), np.dtype(dtype))
+
+    def checked() -> Iterator[np.ndarray]:
+        count = 0
+        for frame in frames:
+            count += 1
+            if count > n_frames or (frame.shape, frame.dtype) != expected:
+                raise InvalidStackError(
+                    f"frame {count} of {frame.shape} {frame.dtype} does not fit a stack of "
+                    f"{n_frames} x {frame_shape} {np.dtype(dtype)}"
+                )
+            yield frame
+        if count != n_frames:
+            raise InvalidStackError(f"{count} frame(s) written; expected {n_frames}")
+
+    try:
+        tifffile.imwrite(
+            tmp,
+            checked(),
+            shape=(n_frames, *frame_shape),
+            dtype=dtype,
+            metadata=metadata or None,
+            photometric="minisblack",
+        )
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
     tmp.replace(p)
     return p
