@@ -1,67 +1,203 @@
-"""Benchmark: time per 640 x 480 frame of every registered focus measure, and of stack generation.
+"""Benchmark the focus measures: the wavelet entropies against PyWavelets, every measure over a stack,
+and the memory of scoring long recorded stacks.
 
-Run with ``make bench`` (or ``python benchmarks/bench_focus.py --out DIR``). Prints a
-table and writes ``DIR/bench_focus.csv`` (default ``results/bench``): measure, path
-(``fast``/``reference`` for the wavelet measures), ms_per_frame as the median of repeated
-timings on a float64 frame. Timings are of this machine; nothing here is asserted.
+``run(quick)`` (``make bench``, through ``benchmarks/run.py``) returns the entries of
+``bench.json``:
+
+* ``e_phf2 frame`` / ``e_thf1 frame``: one 640 x 480 float64 frame, the fast Haar path
+  against PyWavelets (``WaveletPacket2D`` nodes ``hh``, ``vv``, ``dd`` for E_PHF2,
+  ``dwt2`` for E_THF1, each followed by the same additive entropy), after checking that
+  both give the same value to 1e-9 relative; target 10x. The ``... vs one pass``
+  entries compare the same call with one numpy pass over the frame (``frame.sum()``),
+  the memory floor: ``ratio`` is then the fraction of a pass (below 1: slower than it).
+* ``paper measures, 29-frame stack``: the eleven of the paper scored over the default
+  stack (:func:`workbench.focus.score_stack`), and ``stack: NAME`` for every registry
+  measure alone.
+* ``stream N frames``: ``experiment=focus_compare`` (26 dB noise, E_PHF2) on a TIFF of
+  N 640 x 480 8-bit frames, read, noised and scored a frame at a time; ``peak_rss_mb``
+  for two lengths shows whether memory grows with the stack (``extra.stack_mb`` is
+  what the stack would take loaded as float64).
+
+``python benchmarks/bench_focus.py [--out DIR]`` prints the per-frame time of every
+measure (both wavelet paths) and writes ``DIR/bench_focus.csv`` (default
+``results/bench``), the table the report shows. Timings are of this machine; nothing
+is asserted except that compared paths agree.
 """
 
 from __future__ import annotations
 
 import argparse
-import statistics
 import sys
-import time
+import tempfile
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
+import pywt
 
 import workbench.focus as focus
+from workbench.focus.wavelet import PYWT_MODE, additive_shannon_entropy, e_phf2, e_thf1
 from workbench.synth import Optics, default_scene, synth_focus_stack
 from workbench.synth.render import render
 
-REPEATS = 7
-NUMBER = 10
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from harness import Entry, entry, time_call
+
+ROOT = Path(__file__).resolve().parents[1]
 
 
-def _median_ms(fn, number: int = NUMBER, repeats: int = REPEATS) -> float:
-    fn()  # warm-up (imports, OpenCV's first-call set-up)
-    samples = []
-    for _ in range(repeats):
-        start = time.perf_counter()
-        for _ in range(number):
-            fn()
-        samples.append((time.perf_counter() - start) * 1e3 / number)
-    return statistics.median(samples)
+def default_frame() -> np.ndarray:
+    """The default scene rendered at the bead layer's mid-plane: one 640 x 480 float64 frame on [0, 1]."""
+    return np.clip(render(default_scene(np.random.default_rng([0, 0])), Optics(), 20.0), 0.0, 1.0)
 
 
-def main() -> int:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--out", type=Path, default=Path("results/bench"), help="folder for bench_focus.csv")
-    out = parser.parse_args().out
-    frame = np.clip(render(default_scene(np.random.default_rng([0, 0])), Optics(), 20.0), 0.0, 1.0)
+def phf2_wavelet_packet(g: np.ndarray) -> float:
+    """E_PHF2 (Eq. 7) the PyWavelets way: a level-2 ``WaveletPacket2D``, nodes hh + vv + dd."""
+    packet = pywt.WaveletPacket2D(g, "haar", mode=PYWT_MODE, maxlevel=2)
+    return sum(additive_shannon_entropy(packet[node].data) for node in ("hh", "vv", "dd"))
+
+
+def thf1_dwt2(g: np.ndarray) -> float:
+    """E_THF1 (Eq. 6) the PyWavelets way: ``dwt2`` and the three detail bands."""
+    return sum(additive_shannon_entropy(b) for b in pywt.dwt2(g, "haar", mode=PYWT_MODE)[1])
+
+
+def _same_value(name: str, ours: float, reference: float) -> None:
+    if abs(ours - reference) > 1e-9 * abs(reference):
+        raise AssertionError(f"{name}: fast path {ours!r} differs from the reference {reference!r}")
+
+
+def wavelet_entries(frame: np.ndarray, repeats: int, number: int) -> list[Entry]:
+    """E_PHF2 and E_THF1 on one frame against PyWavelets and against one numpy pass."""
+    fast_phf2 = e_phf2.__wrapped__
+    fast_thf1 = e_thf1.__wrapped__
+    cases = [
+        (
+            "e_phf2",
+            lambda: fast_phf2(frame, method="fast"),
+            "pywt WaveletPacket2D",
+            lambda: phf2_wavelet_packet(frame),
+        ),
+        ("e_thf1", lambda: fast_thf1(frame, method="fast"), "pywt dwt2", lambda: thf1_dwt2(frame)),
+    ]
+    floor = time_call(frame.sum, repeats=repeats, number=number * 10)
+    entries = []
+    for name, ours_fn, ref_name, ref_fn in cases:
+        _same_value(name, ours_fn(), ref_fn())
+        ours = time_call(ours_fn, repeats=repeats, number=number)
+        ref = time_call(ref_fn, repeats=repeats, number=number)
+        entries.append(entry(f"{name} frame 640x480", ours, ref_name, ref, target_ratio=10.0))
+        entries.append(
+            entry(
+                f"{name} frame 640x480 vs one pass",
+                ours,
+                "numpy frame.sum()",
+                floor,
+                note="ratio = one pass / ours: the fraction of a memory pass",
+            )
+        )
+    return entries
+
+
+def stack_entries(quick: bool) -> list[Entry]:
+    """The paper's eleven over the default 29-frame stack, then every registry measure alone."""
+    stack = synth_focus_stack(default_scene(np.random.default_rng([0, 0])))
+    frames = stack.frames[:5] if quick else stack.frames
+    n = frames.shape[0]
+    repeats = 1 if quick else 3
+    paper = focus.paper_measures()
+    t = time_call(lambda: focus.score_stack(frames, paper), repeats=repeats)
+    entries = [entry(f"paper measures (11), {n}-frame stack", t, frames=n, ms_per_frame=1e3 * t.median_s / n)]
+    for name in focus.available_measures():
+        t = time_call(lambda name=name: focus.score_stack(frames, [name]), repeats=repeats)
+        entries.append(entry(f"stack {n} frames: {name}", t, frames=n, ms_per_frame=1e3 * t.median_s / n))
+    return entries
+
+
+def _write_long_tiff(path: Path, n_frames: int) -> None:
+    """A TIFF of ``n_frames`` 8-bit frames: the default 29-frame stack, repeated."""
+    from workbench.io import write_stack_frames
+
+    stack = synth_focus_stack(default_scene(np.random.default_rng([0, 0])))
+    frames = (stack.frames[k % stack.n_frames] for k in range(n_frames))
+    write_stack_frames(path, frames, n_frames=n_frames, frame_shape=stack.frame_shape, dtype=stack.dtype)
+
+
+def stream_entries(quick: bool) -> list[Entry]:
+    """Peak memory and time of focus_compare on recorded stacks of two lengths."""
+    from hydra import compose, initialize_config_dir
+
+    from workbench.cli import run_experiment
+
+    lengths = (40, 160) if quick else (500, 2000)
+    entries = []
+    with tempfile.TemporaryDirectory(prefix="bench-stream-") as tmp:
+        for n in lengths:
+            path = Path(tmp) / f"long_{n}.tif"
+            _write_long_tiff(path, n)
+            with initialize_config_dir(config_dir=str(ROOT / "configs"), version_base="1.3"):
+                cfg = compose(
+                    "config",
+                    overrides=[
+                        "dataset=tiff_stack",
+                        f"dataset.path={path}",
+                        "focus=e_phf2",
+                        "experiment.print_table=false",
+                    ],
+                )
+            run = Path(tmp) / f"run_{n}"
+            t = time_call(lambda cfg=cfg, run=run: run_experiment(cfg, run), warmup=0, repeats=1)
+            entries.append(
+                entry(
+                    f"stream {n} frames: focus_compare e_phf2 26 dB",
+                    t,
+                    frames=n,
+                    ms_per_frame=1e3 * t.median_s / n,
+                    stack_mb=round(n * 640 * 480 * 8 / 2**20, 1),
+                )
+            )
+            path.unlink()
+    return entries
+
+
+def run(quick: bool = False) -> list[Entry]:
+    """Every focus entry of ``bench.json`` (see the module docstring)."""
+    frame = default_frame()
+    repeats, number = (3, 5) if quick else (9, 20)
+    return [*wavelet_entries(frame, repeats, number), *stack_entries(quick), *stream_entries(quick)]
+
+
+def per_frame_table() -> pd.DataFrame:
+    """ms per 640 x 480 frame of every registry measure (both paths of the wavelet ones)."""
+    frame = default_frame()
     rows = []
     for name in focus.available_measures():
-        entry = focus.get_measure(name)
-        paths = ["fast", "reference"] if "method" in entry.options else ["default"]
+        measure = focus.get_measure(name)
+        paths = ["fast", "reference"] if "method" in measure.options else ["default"]
         for path in paths:
             kwargs = {} if path == "default" else {"method": path}
-            ms = _median_ms(lambda entry=entry, kwargs=kwargs: entry.core(frame, **kwargs))
-            rows.append({"measure": name, "path": path, "ms_per_frame": round(ms, 4)})
+            t = time_call(lambda m=measure, kw=kwargs: m.core(frame, **kw), repeats=7, number=10)
+            rows.append({"measure": name, "path": path, "ms_per_frame": round(t.median_s * 1e3, 4)})
     scene = default_scene(np.random.default_rng([0, 0]))
-    ms_stack = _median_ms(lambda: synth_focus_stack(scene), number=1, repeats=3)
+    t = time_call(lambda: synth_focus_stack(scene), repeats=3)
     rows.append(
         {
             "measure": "synth_focus_stack (29 frames)",
             "path": "render",
-            "ms_per_frame": round(ms_stack / 29, 3),
+            "ms_per_frame": round(t.median_s * 1e3 / 29, 3),
         }
     )
-    table = pd.DataFrame(rows)
+    return pd.DataFrame(rows)
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description="ms per frame of every focus measure")
+    parser.add_argument("--out", type=Path, default=Path("results/bench"), help="folder for bench_focus.csv")
+    out = parser.parse_args().out
+    table = per_frame_table()
     out.mkdir(parents=True, exist_ok=True)
     table.to_csv(out / "bench_focus.csv", index=False)
-    print(f"focus measures on one 640 x 480 float64 frame (median of {REPEATS} x {NUMBER})")
+    print("focus measures on one 640 x 480 float64 frame (median of 7 x 10)")
     print(table.to_string(index=False))
     print(f"written {out / 'bench_focus.csv'}")
     return 0

@@ -90,8 +90,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--out", type=Path, default=ROOT / "results" / "bench", help="folder for bench.json")
     parser.add_argument(
         "--report-copy",
-        type=Path,
-        default=ROOT / "reports" / "out" / "bench.json",
+        default=str(ROOT / "reports" / "out" / "bench.json"),
         help="where the copy for the report goes ('' for none)",
     )
     args = parser.parse_args(argv)
@@ -109,11 +108,12 @@ def main(argv: list[str] | None = None) -> int:
     tmp.write_text(json.dumps(rows, indent=1) + "\n")
     tmp.replace(target)
     (args.out / "bench_machine.json").write_text(json.dumps(machine(), indent=1) + "\n")
-    if str(args.report_copy):
-        args.report_copy.parent.mkdir(parents=True, exist_ok=True)
-        shutil.copyfile(target, args.report_copy)
+    if args.report_copy:
+        copy = Path(args.report_copy)
+        copy.parent.mkdir(parents=True, exist_ok=True)
+        shutil.copyfile(target, copy)
     print_table(rows)
-    print(f"written {target}" + (f" and {args.report_copy}" if str(args.report_copy) else ""))
+    print(f"written {target}" + (f" and {args.report_copy}" if args.report_copy else ""))
     missed = [r["name"] for r in rows if r["met"] is False]
     if missed:
         print(f"targets missed: {', '.join(missed)}")

@@ -208,24 +208,38 @@ def additive_shannon_entropy(coefficients: FloatImage) -> float:
     return -total
 
 
-# Output rows of a band per block of :func:`blockwise_band_entropy`, as coefficients.
-_BAND_BLOCK = 5120
+def _level1_bands_strided(g: FloatImage) -> tuple[FloatImage, FloatImage, FloatImage]:
+    """Level-1 Haar h, v, d by sums and differences of even/odd columns, then rows.
+
+    Same values as ``block_bands(g, _LEVEL1)``; faster for 2 x 2 blocks, where the
+    matrix product's inner dimension of 2 is too small to pay.
+    """
+    even, odd = g[:, 0::2], g[:, 1::2]
+    low, high = even + odd, even - odd
+    h = low[0::2] - low[1::2]
+    v = high[0::2] + high[1::2]
+    d = high[0::2] - high[1::2]
+    for band in (h, v, d):
+        band *= 0.5
+    return h, v, d
 
 
 def blockwise_band_entropy(g: FloatImage, pattern: tuple[np.ndarray, float]) -> float:
     """``E(h) + E(v) + E(d)`` of a Haar block transform, computed over blocks of image rows.
 
     The fast path of E_THF1 and E_PHF2: the same sum as :func:`additive_shannon_entropy`
-    of each band of :func:`block_bands`, but the transform and the entropy run on a block
-    of rows at a time (about 5120 coefficients a band), so no full-size temporary is
-    made. ``g``'s sides must be multiples of the block size.
+    of each band of :func:`block_bands`, but the transform and the entropy run on 32
+    image rows at a time, so every temporary stays under 128 KB (cache-resident, and
+    below glibc's threshold for handing out fresh pages). ``g``'s sides must be
+    multiples of the block size.
     """
     b = pattern[0].shape[0]
-    rows = b * max(1, _BAND_BLOCK // max(g.shape[1] // b, 1))
+    rows = 32 if g.shape[1] <= 1024 else b * max(1, 8192 // g.shape[1])
+    bands_of = _level1_bands_strided if b == 2 else lambda block: block_bands(block, pattern)
     square = log = None
     total = 0.0
     for start in range(0, g.shape[0], rows):
-        for band in block_bands(g[start : start + rows], pattern):
+        for band in bands_of(g[start : start + rows]):
             if square is None or square.shape != band.shape:
                 square, log = np.empty(band.shape), np.empty(band.shape)
             np.square(band, out=square)
