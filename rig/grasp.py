@@ -207,10 +207,12 @@ class OperatorStop:
 class _TargetTrack:
     """One target followed frame pair by frame pair with the workbench's linker (enhanced PCSS)."""
 
-    def __init__(self, spec: GraspSpec, frame: np.ndarray, xy: tuple[float, float]) -> None:
+    def __init__(
+        self, spec: GraspSpec, frame: np.ndarray, xy: tuple[float, float], det: pd.DataFrame | None = None
+    ) -> None:
         self.spec = spec
         self.prev_frame = frame
-        self.prev_det = detect(frame, spec.detector)
+        self.prev_det = detect(frame, spec.detector) if det is None else det
         self.xy = np.array(xy, dtype=np.float64)
         self.velocity = np.zeros(2)
         self.lost = 0
@@ -423,20 +425,21 @@ class GraspProcedure:
         rig.stage.move_to_um(z=target)
         self.z_work = target
 
-    def _candidates(self, frame: np.ndarray) -> tuple[np.ndarray, tuple[float, float]]:
+    def _candidates(self, frame: np.ndarray) -> tuple[np.ndarray, tuple[float, float], pd.DataFrame]:
+        """Beads detected in the working space, the tips' position, and all the frame's detections."""
         gx, gy = self.tips_px(frame)
         det = detect(frame, self.spec.detector)
         xy = det[["x", "y"]].to_numpy()
         x0, y0, x1, y1 = self.spec.working_space_px
         inside = (xy[:, 0] >= gx + x0) & (xy[:, 0] <= gx + x1) & (xy[:, 1] >= gy + y0) & (xy[:, 1] <= gy + y1)
-        return xy[inside], (gx, gy)
+        return xy[inside], (gx, gy), det
 
     def step_select(self) -> None:
         """(3) Choose the target in the working space; with none, lift the arms, let beads in, retry."""
         rig, spec = self.rig, self.spec
         for attempt in range(spec.no_target_retries + 1):
             frame = self.snap()
-            cands, (gx, gy) = self._candidates(frame)
+            cands, (gx, gy), det = self._candidates(frame)
             if len(cands):
                 break
             self.emit("no_target", attempt=attempt + 1)
@@ -458,7 +461,7 @@ class GraspProcedure:
         else:
             raise GraspFailure("no_target", f"unknown target rule {spec.target!r}")
         xy = (float(cands[k, 0]), float(cands[k, 1]))
-        self.track = _TargetTrack(spec, frame, xy)
+        self.track = _TargetTrack(spec, frame, xy, det)  # the tracker starts from the same detections
         self.emit("target_selected", x_px=xy[0], y_px=xy[1], n_candidates=len(cands))
 
     def _window(self, frame: np.ndarray) -> np.ndarray:

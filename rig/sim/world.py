@@ -332,16 +332,20 @@ class World:
         else:
             v_plat = np.zeros(2)
         # manipulator: straight line at its speed
-        old_stage = self.stage_pos.copy()
-        delta = self.stage_target - self.stage_pos
-        dist = float(np.linalg.norm(delta))
-        step = self.stage_speed_um_s * dt
-        if dist <= step:
-            self.stage_pos = self.stage_target.copy()
+        if np.array_equal(self.stage_target, self.stage_pos):
+            v_grip = np.zeros(3)  # at rest
+            self.last_stage_speed_um_s = 0.0
         else:
-            self.stage_pos = self.stage_pos + delta * (step / dist)
-        v_grip = (self.stage_pos - old_stage) / dt
-        self.last_stage_speed_um_s = float(np.max(np.abs(v_grip))) if dist > 0 else 0.0
+            old_stage = self.stage_pos.copy()
+            delta = self.stage_target - self.stage_pos
+            dist = float(np.linalg.norm(delta))
+            step = self.stage_speed_um_s * dt
+            if dist <= step:
+                self.stage_pos = self.stage_target.copy()
+            else:
+                self.stage_pos = self.stage_pos + delta * (step / dist)
+            v_grip = (self.stage_pos - old_stage) / dt
+            self.last_stage_speed_um_s = float(np.max(np.abs(v_grip))) if dist > 0 else 0.0
         self.move_peak_speed_um_s = max(self.move_peak_speed_um_s, self.last_stage_speed_um_s)
         # focus drive
         fd = self.focus_target - self.focus_z
@@ -415,11 +419,11 @@ class World:
                 best[0] = sx
             if abs(sy) > abs(best[1]):
                 best[1] = sy
-        free = self.state != _GRIP_HELD
-        if len(gshift) == 1:
-            ((g, sh),) = gshift.items()
-            members = (self.group == g) & free
-            self.xy[members] += np.array(sh)
+        if len(gshift) <= 4:  # a few groups (the usual case): one by one
+            for g, sh in gshift.items():
+                members = np.flatnonzero(self.group == g)
+                members = members[self.state[members] != _GRIP_HELD]
+                self.xy[members] += np.array(sh)
             return
         n_groups = int(self.group.max()) + 1
         table = np.zeros((n_groups, 2))
@@ -427,17 +431,24 @@ class World:
         for g, sh in gshift.items():
             table[g] = sh
             moved[g] = True
-        members = moved[self.group] & free
+        members = moved[self.group] & (self.state != _GRIP_HELD)
         self.xy[members] += table[self.group[members]]
 
     def _walls(self, left: float, right: float, end_y: float, trapped: np.ndarray) -> None:
         s = self.spec
-        x, y, r = self.xy[:, 0], self.xy[:, 1], self.r_um
         _, gy = self.tips_xy_um()
         top = gy - 2000.0
+        # only beads trapped or beside an arm can touch one (computed on those alone)
+        x_all, y_all = self.xy[:, 0], self.xy[:, 1]
+        reach = s.arm_width_um + (float(self.r_um.max()) if self.r_um.size else 0.0)
+        near = (x_all > left - reach) & (x_all < right + reach) & (y_all < end_y) & (y_all > top)
+        cand = np.flatnonzero(trapped | near)
+        if cand.size == 0:
+            return
+        x, y, r, trapped = x_all[cand], y_all[cand], self.r_um[cand], trapped[cand]
         # inside the notch: keep clear of the inner faces
         lo, hi = left + r, right - r
-        push = np.zeros_like(self.xy)
+        push = np.zeros((cand.size, 2))
         push[:, 0] = np.where(trapped & (x < lo), lo - x, 0.0) + np.where(trapped & (x > hi), hi - x, 0.0)
         # outside: stopped by the outer faces, sliding along them towards the open end
         out_l = ~trapped & (x > left - s.arm_width_um - r) & (x < left + r) & (y < end_y) & (y > top)
@@ -452,38 +463,42 @@ class World:
         push[side, 1] = slide[side]
         rounding = side & (y + slide > end_y - r)
         push[rounding, 1] = (end_y + r[rounding] + 1.0) - y[rounding]
-        idx = np.flatnonzero(np.any(push != 0.0, axis=1))
-        self._shift_groups(idx, push[idx])
+        moved = np.flatnonzero(np.any(push != 0.0, axis=1))
+        self._shift_groups(cand[moved], push[moved])
 
     def _jaw_contacts(self, trapped: np.ndarray) -> None:
         s = self.spec
+        cand = np.flatnonzero(trapped)  # the jaws touch only beads inside the notch
+        if cand.size == 0:
+            return
         gx, gy = self.tips_xy_um()
         gap = self.opening_um() / 2.0
-        x, y, r = self.xy[:, 0], self.xy[:, 1], self.r_um
-        near_z = np.abs(self.z_um - self.tips_z_um) <= s.grip_z_tolerance_um + 100.0
+        x, y, r = self.xy[cand, 0], self.xy[cand, 1], self.r_um[cand]
+        near_z = np.abs(self.z_um[cand] - self.tips_z_um) <= s.grip_z_tolerance_um + 100.0
         dx = np.abs(x - gx)
         in_gap = dx <= gap - 0.6 * r
         under_jaw = (dx < gap + s.jaw_width_um + r) & ~in_gap
         front = gy + r
-        hit = trapped & near_z & under_jaw & (y < front) & (y > gy - 2.0 * r)
-        palm = trapped & near_z & in_gap & (y < gy - s.grip_depth_um)
-        push = np.zeros_like(self.xy)
+        hit = near_z & under_jaw & (y < front) & (y > gy - 2.0 * r)
+        palm = near_z & in_gap & (y < gy - s.grip_depth_um)
+        push = np.zeros((cand.size, 2))
         push[hit, 1] = front[hit] - y[hit]
         push[palm, 1] = (gy - s.grip_depth_um) - y[palm]
-        idx = np.flatnonzero(hit | palm)
-        self._shift_groups(idx, push[idx])
+        moved = np.flatnonzero(hit | palm)
+        self._shift_groups(cand[moved], push[moved])
 
     def _bead_contacts(self, trapped: np.ndarray) -> None:
         idx = np.flatnonzero(trapped)
         if idx.size < 2:
             return
+        upper = np.arange(idx.size)[:, None] < np.arange(idx.size)[None, :]
         for _ in range(2):
             p = self.xy[idx]
             d = np.hypot(*(p[:, None, :] - p[None, :, :]).transpose(2, 0, 1))
             need = self.r_um[idx][:, None] + self.r_um[idx][None, :]
             same = self.group[idx][:, None] == self.group[idx][None, :]
             overlap = (d < need + 0.5) & ~same
-            overlap = np.triu(overlap, 1)
+            overlap &= upper  # each pair once
             if not overlap.any():
                 return
             for a, b in zip(*np.nonzero(overlap), strict=True):
