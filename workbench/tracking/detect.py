@@ -104,9 +104,48 @@ class DetectorSpec:
             raise ConfigError("detector min_dist_px, canny_high and accumulator must be positive")
 
 
-def _to_uint8(image: np.ndarray, sigma: float) -> np.ndarray:
-    g = cv2.GaussianBlur(image, (0, 0), sigma) if sigma > 0 else image
-    return np.rint(np.clip(g, 0.0, 1.0) * 255.0).astype(np.uint8)
+_CLOSE_KERNEL = np.ones((3, 3), np.uint8)
+_EPS32 = float(np.finfo(np.float32).eps)
+
+
+def _frame(image: ArrayLike) -> np.ndarray:
+    """The frame to read pixels from: integer and bool frames as given, others as float64 in [0, 1].
+
+    Integer frames are scaled by :func:`_scaled` only where pixels are read (patches), so a
+    640 x 480 uint8 frame is never converted as a whole; the checks are those of
+    :func:`~workbench.imaging.as_float_image`.
+    """
+    arr = np.asarray(image)
+    if arr.ndim == 2 and arr.size and (arr.dtype == np.bool_ or np.issubdtype(arr.dtype, np.integer)):
+        return arr
+    return as_float_image(arr)
+
+
+def _scaled(values: np.ndarray) -> np.ndarray:
+    """Pixel values of a :func:`_frame` as float64 in [0, 1], by the rule of ``as_float_image``."""
+    if values.dtype == np.bool_:
+        return values.astype(np.float64)
+    if np.issubdtype(values.dtype, np.integer):
+        info = np.iinfo(values.dtype)
+        return (values.astype(np.float64) - info.min) / (float(info.max) - info.min)
+    return values.astype(np.float64, copy=False)
+
+
+def _to_uint8(frame: np.ndarray, sigma: float) -> np.ndarray:
+    """Smoothed 8-bit copy of a :func:`_frame` for OpenCV's edge and Hough stages.
+
+    ``rint(clip(blur(g), 0, 1) * 255)``; the blur runs in float32 (for a uint8 frame on the
+    grey levels themselves), which changes the result only where it lies within 1e-6 of a
+    half grey level.
+    """
+    if frame.dtype == np.uint8:
+        g, scale = frame.astype(np.float32), 1.0
+    else:
+        g, scale = _scaled(frame).astype(np.float32), 255.0
+    if sigma > 0:
+        g = cv2.GaussianBlur(g, (0, 0), sigma)
+    # saturate_cast rounds half to even, as np.rint; blurred values are >= 0, so the abs is a no-op.
+    return cv2.convertScaleAbs(np.maximum(g, 0.0), alpha=scale)
 
 
 def _empty() -> pd.DataFrame:
@@ -130,8 +169,9 @@ def refine_centres(
     median of the annulus ``1.3 r < rho < 1.3 r + 3`` px; the weights are
     ``|I - b|`` inside a disk of radius ``r + 2`` px (soft 1-px edge), and the
     centre moves to their centroid. Pixels nearer another bead's centre than
-    this one's (a Voronoi split: touching beads) and pixels outside the image
-    get no weight. Vectorised over beads (one (n, P, P) patch array).
+    this one's (a Voronoi split with the 6 nearest other centres: touching
+    beads) and pixels outside the image get no weight. Vectorised over beads
+    (one (n, P, P) patch array).
 
     Parameters
     ----------
@@ -156,7 +196,28 @@ def refine_centres(
     ndarray, shape (n, 2)
         Refined centres (px). Beads whose disk crosses the frame edge keep their guess.
     """
-    img = as_float_image(image)
+    return _refine(
+        _frame(image),
+        xy,
+        radius_px,
+        iterations=iterations,
+        min_radius_px=min_radius_px,
+        max_shift_px=max_shift_px,
+        others=others,
+    )
+
+
+def _refine(
+    frame: np.ndarray,
+    xy: ArrayLike,
+    radius_px: ArrayLike,
+    *,
+    iterations: int = 3,
+    min_radius_px: float = 8.0,
+    max_shift_px: float = 3.0,
+    others: ArrayLike | None = None,
+) -> np.ndarray:
+    """:func:`refine_centres` on a frame already checked by :func:`_frame`."""
     pts = np.asarray(xy, dtype=np.float64).reshape(-1, 2)
     n = pts.shape[0]
     if n == 0:
@@ -164,50 +225,130 @@ def refine_centres(
     r = np.maximum(np.broadcast_to(np.asarray(radius_px, dtype=np.float64), (n,)), min_radius_px)
     half = int(np.ceil(r.max() * 1.3 + 4.0))
     offs = np.arange(-half, half + 1)
-    rows, cols = img.shape
-    padded = np.pad(img, half + 2, mode="constant", constant_values=np.nan)
+    rows, cols = frame.shape
     neighbours = (
         pts if others is None else np.vstack([pts, np.asarray(others, dtype=np.float64).reshape(-1, 2)])
     )
+    # Only pixels within `reach` of a centre carry weight (disk r + 2.5, annulus 1.3 r + 3): a
+    # neighbour further than 2 reach away cannot be nearer than the centre to any of them.
+    reach = float(np.max(np.maximum(r + 2.5, 1.3 * r + 3.0)))
+    windows = _Windows(frame, half)
+    rr = r[:, None, None]
     out = pts.copy()
     bg = has_ring = None
     for it in range(max(int(iterations), 1)):
-        cx = np.clip(np.rint(out[:, 0]).astype(int), 0, cols - 1)
-        cy = np.clip(np.rint(out[:, 1]).astype(int), 0, rows - 1)
-        px = cx[:, None, None] + offs[None, None, :]  # (n, 1, P) image columns
-        py = cy[:, None, None] + offs[None, :, None]  # (n, P, 1) image rows
-        patch = padded[py + half + 2, px + half + 2]  # (n, P, P), NaN outside the image
-        dx, dy = px - out[:, 0, None, None], py - out[:, 1, None, None]
-        rho = np.hypot(dx, dy)
-        # Voronoi split: distance to the nearest other bead centre (up to 6 neighbours each).
-        d_other = np.full(rho.shape, np.inf)
-        if neighbours.shape[0] > 1:
-            k = min(7, neighbours.shape[0])
-            _, nb = cKDTree(neighbours).query(out, k=k)
-            nb = nb[:, 1:] if k > 1 else nb[:, :0]  # the first is the bead itself (or its twin)
-            for j in range(nb.shape[1]):  # a few passes, each vectorised over all patches
-                q = neighbours[nb[:, j]]
-                dj = np.hypot(px - q[:, 0, None, None], py - q[:, 1, None, None])
-                d_other = np.minimum(d_other, dj)
-        mine = rho <= d_other
-        rr = r[:, None, None]
-        if it == 0:  # background of the annulus, once (median by sorting: NaN and non-ring sort last)
-            ring = (rho > 1.3 * rr) & (rho < 1.3 * rr + 3.0) & mine & np.isfinite(patch)
+        cx = np.clip(np.rint(out[:, 0]).astype(np.intp), 0, cols - 1)
+        cy = np.clip(np.rint(out[:, 1]).astype(np.intp), 0, rows - 1)
+        px = cx[:, None] + offs[None, :]  # (n, P) image columns
+        py = cy[:, None] + offs[None, :]  # (n, P) image rows
+        inside = ((py >= 0) & (py < rows))[:, :, None] & ((px >= 0) & (px < cols))[:, None, :]
+        patch = windows.at(cx, cy)  # (n, P, P), float64 in [0, 1]; arbitrary outside the image
+        ddx, ddy = (px - out[:, 0, None]) ** 2, (py - out[:, 1, None]) ** 2
+        rho2 = ddy[:, :, None] + ddx[:, None, :]
+        rho = np.sqrt(rho2)
+        mine = _voronoi_mine(neighbours, out, 2.0 * reach + 2.0, px, py, rho2.shape)
+        if it == 0:  # background of the annulus, once (median by sorting: non-ring pixels sort last)
+            ring = (rho > 1.3 * rr) & (rho < 1.3 * rr + 3.0) & inside
+            if mine is not None:
+                ring &= mine
             vals = np.sort(np.where(ring, patch, np.inf).reshape(n, -1), axis=1)
             count = ring.reshape(n, -1).sum(axis=1)
             has_ring = count > 0
             bg = np.where(has_ring, vals[np.arange(n), np.maximum(count - 1, 0) // 2], 0.0)
         disk = np.clip(rr + 2.0 - rho + 0.5, 0.0, 1.0)
-        w = np.abs(patch - bg[:, None, None]) * disk * mine
-        at_edge = np.any(np.isnan(w) & (disk > 0), axis=(1, 2))
-        w = np.nan_to_num(w, nan=0.0)
+        at_edge = np.any(~inside & (disk > 0), axis=(1, 2))
+        w = np.abs(patch - bg[:, None, None]) * disk
+        if mine is not None:
+            w *= mine
+        w *= inside
         total = w.sum(axis=(1, 2))
         ok = (total > 0) & ~at_edge & has_ring
         safe = np.where(ok, total, 1.0)
-        new = np.stack([(w * px).sum(axis=(1, 2)) / safe, (w * py).sum(axis=(1, 2)) / safe], axis=1)
-        out = np.where(ok[:, None], new, out)
+        sx = np.einsum("nij,nj->n", w, px.astype(np.float64))
+        sy = np.einsum("nij,ni->n", w, py.astype(np.float64))
+        out = np.where(ok[:, None], np.column_stack([sx / safe, sy / safe]), out)
     moved = np.hypot(out[:, 0] - pts[:, 0], out[:, 1] - pts[:, 1])
     return np.where((moved <= max_shift_px)[:, None], out, pts)
+
+
+class _Windows:
+    """Square (2 half + 1) windows of a :func:`_frame` about integer centres, gathered at once."""
+
+    def __init__(self, frame: np.ndarray, half: int) -> None:
+        self.half = half
+        # Padded once (edge values: they get no weight, the caller masks pixels outside the image).
+        if frame.dtype in (np.uint8, np.uint16, np.int16, np.float32, np.float64):
+            self.padded = cv2.copyMakeBorder(frame, half, half, half, half, cv2.BORDER_REPLICATE)
+        else:
+            self.padded = np.pad(frame, half, mode="edge")
+        size = 2 * half + 1
+        self.view = np.lib.stride_tricks.sliding_window_view(self.padded, (size, size))
+
+    def at(self, cx: np.ndarray, cy: np.ndarray) -> np.ndarray:
+        """Windows centred on (cx, cy) (integer px inside the frame), shape (n, P, P), float64."""
+        return _scaled(self.view[cy, cx])
+
+
+def _voronoi_mine(
+    neighbours: np.ndarray,
+    centres: np.ndarray,
+    reach_px: float,
+    px: np.ndarray,
+    py: np.ndarray,
+    shape: tuple[int, ...],
+) -> np.ndarray | None:
+    """Pixels of each (n, P, P) patch no nearer to one of the 6 nearest other centres; None if all.
+
+    The first of the 7 centres nearest to a patch's centre is the bead itself (or
+    its twin) and is skipped; the others split pixels with it when they lie within
+    ``reach_px`` (further ones split no pixel that carries weight).
+    """
+    k = min(7, neighbours.shape[0])
+    if k < 2:
+        return None
+    d2 = (centres[:, None, 0] - neighbours[None, :, 0]) ** 2 + (
+        centres[:, None, 1] - neighbours[None, :, 1]
+    ) ** 2
+    nb = (
+        np.argpartition(d2, k - 1, axis=1)[:, :k]
+        if k < neighbours.shape[0]
+        else np.tile(np.arange(k), (len(d2), 1))
+    )
+    nb = np.take_along_axis(nb, np.argsort(np.take_along_axis(d2, nb, axis=1), axis=1, kind="stable"), axis=1)
+    near = np.take_along_axis(d2, nb, axis=1)[:, 1:] <= reach_px**2
+    nb = nb[:, 1:]
+    # p is nearer to c than to q (or as near) iff a px <= t - b py with (a, b) = q - c and
+    # t = (|q|^2 - |c|^2) / 2: on each patch row an interval of columns, intersected over the
+    # neighbours on (n, 6, P) arrays; one (n, P, P) comparison at the end.
+    q = neighbours[nb]  # (n, 6, 2)
+    a = q[:, :, 0] - centres[:, None, 0]
+    b = q[:, :, 1] - centres[:, None, 1]
+    t = 0.5 * ((q * q).sum(axis=2) - (centres * centres).sum(axis=1)[:, None])
+    a = np.where(near, a, 0.0)[:, :, None]  # far ones: 0 <= s, no bound
+    s_row = np.where(near, t, 0.0)[:, :, None] - np.where(near, b, 0.0)[:, :, None] * py[:, None, :]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        bound = s_row / a  # (n, 6, P)
+    lo = np.max(np.where(a < 0, bound, -np.inf), axis=1)  # (n, P) per patch row
+    hi = np.min(np.where(a > 0, bound, np.inf), axis=1)
+    blocked = np.any((a == 0) & (s_row < 0), axis=1)  # a bisector along the row, on the wrong side
+    lo = np.where(blocked, np.inf, lo)
+    cols = px[:, None, :]
+    return (cols >= lo[:, :, None]) & (cols <= hi[:, :, None])
+
+
+def _hough(g8: np.ndarray, spec: DetectorSpec) -> np.ndarray:
+    """OpenCV ``HOUGH_GRADIENT`` circles (x, y, r) of an 8-bit frame, shape (n, 3), strongest first."""
+    circles = cv2.HoughCircles(
+        g8,
+        cv2.HOUGH_GRADIENT,
+        dp=1,
+        minDist=spec.min_dist_px,
+        param1=spec.canny_high,
+        param2=spec.accumulator,
+        minRadius=int(np.floor(spec.radius_px[0])),
+        maxRadius=int(np.ceil(spec.radius_px[1])),
+    )
+    return np.zeros((0, 3)) if circles is None else circles[0].astype(np.float64)
 
 
 def detect_hough(image: ArrayLike, spec: DetectorSpec | None = None) -> pd.DataFrame:
@@ -225,21 +366,11 @@ def detect_hough(image: ArrayLike, spec: DetectorSpec | None = None) -> pd.DataF
     DataFrame with columns ``x, y, r`` (px), one row per bead; empty when none.
     """
     spec = spec or DetectorSpec()
-    img = as_float_image(image)
-    g8 = _to_uint8(img, spec.blur_sigma_px)
-    circles = cv2.HoughCircles(
-        g8,
-        cv2.HOUGH_GRADIENT,
-        dp=1,
-        minDist=spec.min_dist_px,
-        param1=spec.canny_high,
-        param2=spec.accumulator,
-        minRadius=int(np.floor(spec.radius_px[0])),
-        maxRadius=int(np.ceil(spec.radius_px[1])),
-    )
-    if circles is None:
+    frame = _frame(image)
+    g8 = _to_uint8(frame, spec.blur_sigma_px)  # one smoothed copy for both the Hough and the edge stage
+    c = _hough(g8, spec)
+    if c.shape[0] == 0:
         return _empty()
-    c = circles[0].astype(np.float64)
     xy, r = c[:, :2], c[:, 2]
     if spec.refine == "none":
         return _table(xy, r)
@@ -247,22 +378,173 @@ def detect_hough(image: ArrayLike, spec: DetectorSpec | None = None) -> pd.DataF
     refined = xy.copy()
     if spec.refine == "edges":
         # The paper's combination: edge detection gives the centroid, Hough finds the bead.
-        edge = detect_edges(img, replace(spec, kind="edges", refine="none"))
-        if len(edge):
-            dist, idx = cKDTree(edge[["x", "y"]].to_numpy()).query(xy)
+        exy, _ = _edge_beads(g8, spec)
+        if exy.shape[0]:
+            dist, idx = cKDTree(exy).query(xy)
             near = dist <= spec.snap_edges_px + 0.75  # Hough centres are up to ~0.7 px off the grid
-            refined[near] = edge[["x", "y"]].to_numpy()[idx[near]]
+            refined[near] = exy[idx[near]]
     rest = ~near  # no closed edge contour (touching beads, faint beads): the contrast centroid
     if rest.any():
-        refined[rest] = refine_centres(
-            img, xy[rest], r[rest], iterations=spec.refine_iterations, others=refined[near]
+        refined[rest] = _refine(
+            frame, xy[rest], r[rest], iterations=spec.refine_iterations, others=refined[near]
         )
     return _table(refined, r)
 
 
 def _table(xy: np.ndarray, r: np.ndarray) -> pd.DataFrame:
-    t = pd.DataFrame({"x": xy[:, 0], "y": xy[:, 1], "r": r})
-    return t.sort_values(["y", "x"], kind="stable").reset_index(drop=True)
+    order = np.lexsort((xy[:, 0], xy[:, 1]))  # by y, then x; stable, as sort_values(kind="stable")
+    return pd.DataFrame({"x": xy[order, 0], "y": xy[order, 1], "r": r[order]})
+
+
+def _polygon_moments(pts: np.ndarray, starts: np.ndarray) -> tuple[np.ndarray, ...]:
+    """Area moments of closed polygons, as ``cv2.moments`` of a contour, for all contours at once.
+
+    Parameters
+    ----------
+    pts : ndarray, shape (N, 2)
+        The vertices of every contour, one after the other (float64, px).
+    starts : ndarray of int, shape (K,)
+        Index of each contour's first vertex (every contour non-empty).
+
+    Returns
+    -------
+    (m00, m10, m01) : ndarrays of shape (K,)
+        Area and first moments (Green's theorem over each polygon's edges,
+        orientation made positive); zero where the area is below float32 epsilon, as OpenCV.
+    """
+    n = pts.shape[0]
+    ends = np.append(starts[1:], n) - 1
+    prev = np.arange(-1, n - 1)
+    prev[starts] = ends  # each contour closes from its last vertex to its first
+    x, y = pts[:, 0], pts[:, 1]
+    xp, yp = x[prev], y[prev]
+    dxy = xp * y - x * yp
+    xs, ys = xp + x, yp + y
+
+    def total(v: np.ndarray) -> np.ndarray:
+        return np.add.reduceat(v, starts)
+
+    a00 = total(dxy)
+    a10, a01 = total(dxy * xs), total(dxy * ys)
+    sign = np.where(np.abs(a00) > _EPS32, np.sign(a00), 0.0)
+    return sign * a00 * 0.5, sign * a10 * (1.0 / 6.0), sign * a01 * (1.0 / 6.0)
+
+
+def _fit_ellipse_axes(pts: np.ndarray, starts: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Axes (px) of ``cv2.fitEllipse`` of every contour, vectorised over contours.
+
+    OpenCV's least-squares conic fit (Weiss' algorithm in ``fitEllipseNoDirect``):
+    points centred (in float32, as OpenCV) and scaled, a five-parameter fit, the
+    centre from it, a three-parameter re-fit about that centre, axes from the
+    quadratic form. Solved here by normal equations (OpenCV uses an SVD; the axes
+    agree to 1e-10). Contours with exactly 5 points (OpenCV's direct fit) and
+    near-singular systems (OpenCV perturbs those points at random) are handed to
+    ``cv2.fitEllipse`` one by one.
+
+    Parameters
+    ----------
+    pts : ndarray of int, shape (N, 2)
+        The points of every contour (at least 5 each), one contour after the other.
+    starts : ndarray of int, shape (K,)
+        Index of each contour's first point.
+
+    Returns
+    -------
+    (small, large) : ndarrays of float, shape (K,)
+        Full axis lengths (px) as ``cv2.fitEllipse`` returns them (float32 precision).
+    """
+    n = np.diff(np.append(starts, pts.shape[0]))
+    seg = np.repeat(np.arange(starts.size), n)
+    f = pts.astype(np.float32)
+    c = (np.add.reduceat(f, starts, axis=0) / n.astype(np.float32)[:, None]).astype(np.float32)
+    d = (f - c[seg]).astype(np.float64)
+    s = np.add.reduceat(np.abs(d[:, 0]) + np.abs(d[:, 1]), starts)
+    scale = 100.0 / np.maximum(s, _EPS32)
+    d *= scale[seg, None]
+    x, y = d[:, 0], d[:, 1]
+    x2, y2, xy = x * x, y * y, x * y
+    mono = [x2 * x2, x2 * xy, x2 * y2, xy * y2, y2 * y2, x2 * x, x2 * y, xy * y, y2 * y, x2, xy, y2, x, y]
+    x4, x3y, x2y2, xy3, y4, x3, x2y, xy2, y3, sx2, sxy, sy2, sx, sy = np.add.reduceat(
+        np.column_stack(mono), starts, axis=0
+    ).T
+    # Normal equations of the rows [-x^2, -y^2, -xy, x, y] = 10000 (OpenCV's first fit).
+    m5 = np.stack(
+        [
+            np.stack([x4, x2y2, x3y, -x3, -x2y], -1),
+            np.stack([x2y2, y4, xy3, -xy2, -y3], -1),
+            np.stack([x3y, xy3, x2y2, -x2y, -xy2], -1),
+            np.stack([-x3, -xy2, -x2y, sx2, sxy], -1),
+            np.stack([-x2y, -y3, -xy2, sxy, sy2], -1),
+        ],
+        -2,
+    )
+    # det <= lambda_min trace^4: a system OpenCV would call singular (cond > 1 / eps32) fails this.
+    ok = (n > 5) & (np.linalg.det(m5) > np.trace(m5, axis1=1, axis2=2) ** 5 * _EPS32**2 * 100.0)
+    rhs = 10000.0 * np.stack([-sx2, -sy2, -sxy, sx, sy], -1)
+    g = np.linalg.solve(np.where(ok[:, None, None], m5, np.eye(5)), rhs[:, :, None])[:, :, 0]
+    a, b, cc = 2.0 * g[:, 0], g[:, 2], 2.0 * g[:, 1]
+    det = a * cc - b * b
+    ok &= np.abs(det) > 1e-12 * np.maximum(np.abs(a * cc), b * b)
+    det = np.where(ok, det, 1.0)
+    r0, r1 = (cc * g[:, 3] - b * g[:, 4]) / det, (a * g[:, 4] - b * g[:, 3]) / det
+    qx, qy = x - r0[seg], y - r1[seg]
+    qx2, qy2, qxy = qx * qx, qy * qy, qx * qy
+    q4, q31, q22, q13, q04, b1, b2, b3 = np.add.reduceat(
+        np.column_stack([qx2 * qx2, qx2 * qxy, qx2 * qy2, qxy * qy2, qy2 * qy2, qx2, qy2, qxy]),
+        starts,
+        axis=0,
+    ).T
+    # Re-fit [x^2, y^2, xy] = 1 about the centre.
+    m3 = np.stack(
+        [np.stack([q4, q22, q31], -1), np.stack([q22, q04, q13], -1), np.stack([q31, q13, q22], -1)], -2
+    )
+    ok &= np.linalg.det(m3) > np.trace(m3, axis1=1, axis2=2) ** 3 * 1e-12
+    h = np.linalg.solve(np.where(ok[:, None, None], m3, np.eye(3)), np.stack([b1, b2, b3], -1)[:, :, None])[
+        :, :, 0
+    ]
+    angle = -0.5 * np.arctan2(h[:, 2], h[:, 1] - h[:, 0])
+    turned = np.abs(h[:, 2]) > 1e-8
+    t = np.where(turned, h[:, 2] / np.where(turned, np.sin(-2.0 * angle), 1.0), h[:, 1] - h[:, 0])
+    axes = []
+    for v in (np.abs(h[:, 0] + h[:, 1] - t), np.abs(h[:, 0] + h[:, 1] + t)):
+        v = np.where(v > 1e-8, np.sqrt(2.0 / np.where(v > 1e-8, v, 1.0)), v)
+        axes.append((v * 2.0 / scale).astype(np.float32).astype(np.float64))
+    ax0, ax1 = axes
+    for k in np.flatnonzero(~ok):  # the few OpenCV would treat otherwise
+        _, (w, hh), _ = cv2.fitEllipse(pts[starts[k] : starts[k] + n[k]].reshape(-1, 1, 2).astype(np.int32))
+        ax0[k], ax1[k] = w, hh
+    return np.minimum(ax0, ax1), np.maximum(ax0, ax1)
+
+
+def _edge_beads(g8: np.ndarray, spec: DetectorSpec) -> tuple[np.ndarray, np.ndarray]:
+    """Centres (n, 2) and radii (n,) of the bead-sized closed Canny contours of a smoothed 8-bit frame."""
+    edges = cv2.Canny(g8, spec.canny_high / 2.0, spec.canny_high)
+    closed = cv2.morphologyEx(edges, cv2.MORPH_CLOSE, _CLOSE_KERNEL)
+    contours, _ = cv2.findContours(closed, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)
+    if not contours:
+        return np.zeros((0, 2)), np.zeros(0)
+    lengths = np.fromiter((len(c) for c in contours), dtype=np.int64, count=len(contours))
+    pts = np.concatenate(contours).reshape(-1, 2)
+    starts = np.concatenate([[0], np.cumsum(lengths)[:-1]])
+    rows, cols = g8.shape
+    # Cut by the frame edge (bounding box touching it): the centroid would be biased inwards.
+    x_lo, x_hi = np.minimum.reduceat(pts[:, 0], starts), np.maximum.reduceat(pts[:, 0], starts)
+    y_lo, y_hi = np.minimum.reduceat(pts[:, 1], starts), np.maximum.reduceat(pts[:, 1], starts)
+    keep = (x_lo > 0) & (y_lo > 0) & (x_hi + 1 < cols) & (y_hi + 1 < rows)
+    m00, m10, m01 = _polygon_moments(pts.astype(np.float64), starts)
+    keep &= m00 > 0
+    r_eq = np.sqrt(np.where(keep, m00, 0.0) / np.pi)
+    lo, hi = spec.radius_px
+    keep &= (r_eq >= lo - 2.0) & (r_eq <= hi + 2.0)
+    # Elongated (two touching beads, debris): an ellipse fitted to the contour, axis ratio above 1.5.
+    fit = np.flatnonzero(keep & (lengths >= 5))
+    if fit.size:
+        sel = np.repeat(np.isin(np.arange(lengths.size), fit), lengths)
+        small, large = _fit_ellipse_axes(pts[sel], np.concatenate([[0], np.cumsum(lengths[fit])[:-1]]))
+        keep[fit] = (small > 0) & (large <= 1.5 * np.where(small > 0, small, 1.0))
+    safe = np.where(keep, m00, 1.0)
+    xy = np.column_stack([m10[keep] / safe[keep], m01[keep] / safe[keep]])
+    return xy, np.clip(r_eq[keep], lo, hi)
 
 
 def detect_edges(image: ArrayLike, spec: DetectorSpec | None = None) -> pd.DataFrame:
@@ -271,40 +553,18 @@ def detect_edges(image: ArrayLike, spec: DetectorSpec | None = None) -> pd.DataF
     The edges are closed by a 3x3 morphological closing and their outer
     contours filled; contours whose equivalent radius lies in
     ``spec.radius_px`` (with 2 px of slack for the edge width), that are not
-    elongated (two touching beads) and not cut by the frame edge count as
-    beads, located at the centroid (moments) of the filled contour, which is
-    already sub-pixel; ``spec.refine`` adds :func:`refine_centres`.
+    elongated (axis ratio of a fitted ellipse above 1.5: two touching
+    beads) and not cut by the frame edge count as beads, located at the
+    centroid (moments) of the filled contour, which is already sub-pixel;
+    ``spec.refine`` adds :func:`refine_centres`. Vectorised over contours.
     """
     spec = spec or DetectorSpec(kind="edges", refine="none")
-    img = as_float_image(image)
-    g8 = _to_uint8(img, spec.blur_sigma_px)
-    edges = cv2.Canny(g8, spec.canny_high / 2.0, spec.canny_high)
-    closed = cv2.morphologyEx(edges, cv2.MORPH_CLOSE, np.ones((3, 3), np.uint8))
-    contours, _ = cv2.findContours(closed, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)
-    lo, hi = spec.radius_px
-    xy, rad = [], []
-    rows, cols = img.shape
-    for cnt in contours:  # one iteration per connected edge set, not per pixel
-        bx, by, bw, bh = cv2.boundingRect(cnt)
-        if bx <= 0 or by <= 0 or bx + bw >= cols or by + bh >= rows:
-            continue  # cut by the frame edge: its centroid would be biased inwards
-        m = cv2.moments(cnt)
-        if m["m00"] <= 0:
-            continue
-        r_eq = float(np.sqrt(m["m00"] / np.pi))
-        if not (lo - 2.0 <= r_eq <= hi + 2.0):
-            continue
-        if len(cnt) >= 5:
-            _, axes, _ = cv2.fitEllipse(cnt)
-            if min(axes) <= 0 or max(axes) / min(axes) > 1.5:
-                continue  # elongated: two touching beads or debris
-        xy.append((m["m10"] / m["m00"], m["m01"] / m["m00"]))
-        rad.append(min(max(r_eq, lo), hi))
-    if not xy:
+    frame = _frame(image)
+    pts, r = _edge_beads(_to_uint8(frame, spec.blur_sigma_px), spec)
+    if pts.shape[0] == 0:
         return _empty()
-    pts, r = np.array(xy), np.array(rad)
     if spec.refine == "centroid":
-        pts = refine_centres(img, pts, r, iterations=spec.refine_iterations)
+        pts = _refine(frame, pts, r, iterations=spec.refine_iterations)
     return _table(pts, r)
 
 
@@ -349,19 +609,9 @@ def bead_template(
     arr = np.asarray(frames)
     img = as_float_image(arr[frame_index] if arr.ndim == 3 else arr)
     g8 = _to_uint8(img, spec.blur_sigma_px)
-    circles = cv2.HoughCircles(
-        g8,
-        cv2.HOUGH_GRADIENT,
-        dp=1,
-        minDist=spec.min_dist_px,
-        param1=spec.canny_high,
-        param2=spec.accumulator,
-        minRadius=int(np.floor(spec.radius_px[0])),
-        maxRadius=int(np.ceil(spec.radius_px[1])),
-    )
     h = int(spec.template_half_px)
     rows, cols = img.shape
-    xy = np.zeros((0, 2)) if circles is None else circles[0][:, :2].astype(np.float64)
+    xy = _hough(g8, spec)[:, :2]
     inside = (xy[:, 0] > h + 1) & (xy[:, 0] < cols - h - 2) & (xy[:, 1] > h + 1) & (xy[:, 1] < rows - h - 2)
     xy = xy[inside][:n_best]
     if xy.shape[0] == 0:
