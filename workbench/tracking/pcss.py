@@ -80,7 +80,7 @@ def neighbour_patterns(points: np.ndarray, spec: PatternSpec) -> tuple[np.ndarra
     -------
     (r, theta, valid) : ndarrays of shape (n, K)
         Polar radius (px) and angle (rad, atan2 of dy, dx) of each neighbour
-        about its pole; ``valid`` marks real entries.
+        about its pole; ``valid`` marks real entries (first in each row).
     """
     pts = np.asarray(points, dtype=np.float64).reshape(-1, 2)
     n = pts.shape[0]
@@ -93,14 +93,19 @@ def neighbour_patterns(points: np.ndarray, spec: PatternSpec) -> tuple[np.ndarra
         dist, idx = dist[:, 1:], idx[:, 1:]
         valid = np.isfinite(dist)
     else:
-        lists = tree.query_ball_point(pts, spec.radius_px)
-        width = max((len(lst) for lst in lists), default=1) - 1
-        idx = np.zeros((n, max(width, 0)), dtype=np.int64)
-        valid = np.zeros((n, max(width, 0)), dtype=bool)
-        for i, lst in enumerate(lists):  # one pass per particle to pad the ragged lists
-            others = [j for j in lst if j != i]
-            idx[i, : len(others)] = others
-            valid[i, : len(others)] = True
+        # All pairs within R at once, both ways round, grouped by pole (ragged rows padded).
+        pairs = tree.query_pairs(spec.radius_px, output_type="ndarray")
+        pole = np.concatenate([pairs[:, 0], pairs[:, 1]])
+        other = np.concatenate([pairs[:, 1], pairs[:, 0]])
+        order = np.lexsort((other, pole))
+        pole, other = pole[order], other[order]
+        count = np.bincount(pole, minlength=n)
+        width = int(count.max()) if count.size else 0
+        slot = np.arange(pole.size) - np.repeat(np.cumsum(count) - count, count)
+        idx = np.zeros((n, width), dtype=np.int64)
+        valid = np.zeros((n, width), dtype=bool)
+        idx[pole, slot] = other
+        valid[pole, slot] = True
     d = pts[idx] - pts[:, None, :]
     r = np.where(valid, np.hypot(d[..., 0], d[..., 1]), 0.0)
     theta = np.where(valid, np.arctan2(d[..., 1], d[..., 0]), 0.0)
@@ -117,6 +122,12 @@ def similarity(
     return_residual: bool = False,
 ) -> tuple[np.ndarray, ...]:
     """Normalised similarity of candidate pairs (i of frame k, j of frame k + 1), vectorised.
+
+    Only neighbour pairs (m, n) with ``|r_im - r_jn| < eps_r`` can count, so rather
+    than comparing all M x N of them, each neighbour m of i looks up the band of
+    j's neighbours sorted by radius (one ``searchsorted`` for all pairs) and the
+    angle test runs on those few: the same S, M and residual as the full
+    comparison, in time proportional to the candidates in the bands.
 
     Parameters
     ----------
@@ -136,26 +147,54 @@ def similarity(
     rb, tb, vb = pattern_b
     pairs_i = np.asarray(pairs_i, dtype=np.int64)
     pairs_j = np.asarray(pairs_j, dtype=np.int64)
-    m_count = va[pairs_i].sum(axis=1) if va.shape[1] else np.zeros(pairs_i.size, dtype=np.int64)
-    n_count = vb[pairs_j].sum(axis=1) if vb.shape[1] else np.zeros(pairs_j.size, dtype=np.int64)
-    if pairs_i.size == 0 or ra.shape[1] == 0 or rb.shape[1] == 0:
-        zeros = np.zeros(pairs_i.size)
+    c = pairs_i.size
+    m_count = va[pairs_i].sum(axis=1) if va.shape[1] else np.zeros(c, dtype=np.int64)
+    n_count = vb[pairs_j].sum(axis=1) if vb.shape[1] else np.zeros(c, dtype=np.int64)
+    if c == 0 or ra.shape[1] == 0 or rb.shape[1] == 0:
+        zeros = np.zeros(c)
         return (zeros, m_count, zeros.copy()) if return_residual else (zeros, m_count)
-    dr = np.abs(ra[pairs_i][:, :, None] - rb[pairs_j][:, None, :])  # (C, M, N)
-    dtheta = ta[pairs_i][:, :, None] - tb[pairs_j][:, None, :]
-    dtheta = np.abs(np.angle(np.exp(1j * dtheta)))  # wrapped to (-pi, pi], then |.|
-    hit = (spec.eps_r_px - dr > 0) & (np.deg2rad(spec.eps_theta_deg) - dtheta > 0)
-    hit &= va[pairs_i][:, :, None] & vb[pairs_j][:, None, :]
-    matched = hit.any(axis=2)
-    s_once = matched.sum(axis=1).astype(np.float64)  # each neighbour m counted at most once
+    eps_r, eps_t = spec.eps_r_px, np.deg2rad(spec.eps_theta_deg)
+    # Triples (pair, m): every real neighbour m of every candidate pair's i.
+    pair_of, slot = np.nonzero(va[pairs_i])
+    r_m, t_m = ra[pairs_i[pair_of], slot], ta[pairs_i[pair_of], slot]
+    row_b = pairs_j[pair_of]
+    # j's neighbours sorted by radius, all rows in one ascending array (row k offset by k * span).
+    span = 2.0 * (max(float(ra.max()), float(rb.max())) + 2.0 * eps_r + 2.0)
+    r_sorted, t_sorted = _sorted_rows(
+        rb, tb, vb, pad=0.5 * span
+    )  # padding between the bands and the next row
+    flat = (np.arange(rb.shape[0])[:, None] * span + r_sorted).ravel()
+    margin = 1e-6 * span  # wider than the band by far more than rounding; the exact test follows
+    base = row_b * span
+    lo = np.searchsorted(flat, base + (r_m - eps_r - margin), side="left")
+    hi = np.searchsorted(flat, base + (r_m + eps_r + margin), side="right")
+    count = hi - lo
+    triple = np.repeat(np.arange(pair_of.size), count)
+    cand = np.arange(triple.size) - np.repeat(np.cumsum(count) - count, count) + np.repeat(lo, count)
+    dr = np.abs(r_m[triple] - r_sorted.ravel()[cand])
+    dtheta = np.abs(np.remainder(t_m[triple] - t_sorted.ravel()[cand] + np.pi, 2.0 * np.pi) - np.pi)
+    hit = (eps_r - dr > 0) & (eps_t - dtheta > 0)
+    # Closest matching n of each matched m, in units of the thresholds (0 = exactly, 2 = at both).
+    dev = np.full(pair_of.size, np.inf)
+    np.minimum.at(dev, triple[hit], (dr / eps_r + dtheta / eps_t)[hit])
+    matched = np.isfinite(dev)
+    s_once = np.bincount(pair_of[matched], minlength=c).astype(np.float64)  # each m counted at most once
     if spec.normalisation == "s_over_m":
         score = s_once / np.maximum(m_count, 1)
     else:
         score = np.minimum(2.0 * s_once / np.maximum(m_count + n_count, 1), 1.0)
-    # How closely the matched neighbours agree, in units of the thresholds (0 = exactly, 2 = at both
-    # thresholds): S/M takes few values, so this breaks ties between candidates of equal S.
-    dev = np.where(hit, dr / spec.eps_r_px + dtheta / np.deg2rad(spec.eps_theta_deg), np.inf).min(axis=2)
-    residual = np.where(matched, dev, 0.0).sum(axis=1) / np.maximum(s_once, 1.0)
-    if return_residual:
-        return score, m_count, residual
-    return score, m_count
+    if not return_residual:
+        return score, m_count
+    # S/M takes few values, so the residual breaks ties between candidates of equal S.
+    residual = np.bincount(pair_of[matched], weights=dev[matched], minlength=c) / np.maximum(s_once, 1.0)
+    return score, m_count, residual
+
+
+def _sorted_rows(
+    r: np.ndarray, theta: np.ndarray, valid: np.ndarray, *, pad: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """Each row's real (r, theta) sorted by r, padding last with r = ``pad``."""
+    key = np.where(valid, r, np.inf)
+    order = np.argsort(key, axis=1, kind="stable")
+    r_sorted = np.take_along_axis(key, order, axis=1)
+    return np.where(np.isfinite(r_sorted), r_sorted, pad), np.take_along_axis(theta, order, axis=1)
