@@ -1,6 +1,12 @@
-"""Join the runs of a ``focus_noise_sweep`` multirun into one table, its figures and a ranking.
+"""Join the runs of a multirun into one table; for ``focus_noise_sweep``, its figures and a ranking.
 
     python -m workbench.collect results/multirun/focus_noise_sweep [--out DIR] [--rank-snr 26]
+    python -m workbench.collect results/multirun/focus_compare/DATE --table focus_summary.csv
+
+With ``--table NAME`` (any experiment): every run under DIR that has ``run.json`` and
+the table NAME contributes its rows, prefixed by ``run`` (the run's path relative to
+DIR) and one column per swept override (``seed``, ``noise.snr_db``, ...: those whose
+value differs between runs), into ``DIR/collected/NAME`` (:func:`collect_table`).
 
 Finds every run directory under DIR (recursively) whose ``run.json`` names the
 experiment ``focus_noise_sweep`` and concatenates their ``focus_summary.csv`` (adding the
@@ -63,6 +69,68 @@ def find_runs(root: Path) -> list[Path]:
         if experiment == EXPERIMENT and (info.parent / "focus_summary.csv").exists():
             runs.append(info.parent)
     return runs
+
+
+def _override_columns(overrides: list[str]) -> dict[str, str]:
+    """``["noise.snr_db=26", "seed=1"]`` -> ``{"noise.snr_db": "26", "seed": "1"}`` (values as given)."""
+    columns = {}
+    for item in overrides:
+        key, sep, value = item.partition("=")
+        if sep:
+            columns[key.lstrip("+~")] = value
+    return columns
+
+
+def collect_table(root: Path, table: str, *, experiment: str | None = None) -> pd.DataFrame:
+    """The rows of ``table`` from every run under ``root``, with the run and its overrides as columns.
+
+    Parameters
+    ----------
+    root : Path
+        A multirun directory (searched recursively for ``run.json``).
+    table : str
+        File name of a CSV table every run writes, e.g. ``focus_summary.csv``.
+    experiment : str, optional
+        Only runs of this experiment.
+
+    Returns
+    -------
+    pandas.DataFrame
+        ``run``, then one column per override whose value differs between the runs (the
+        swept parameters; a run without it has ""), then the table's columns.
+
+    Raises
+    ------
+    DataReadError
+        ``root`` missing, or no run under it with that table.
+    """
+    root = Path(root)
+    if not root.is_dir():
+        raise DataReadError(f"multirun directory {root} does not exist")
+    prefixes, tables = [], []
+    for info_path in sorted(root.rglob("run.json")):
+        run_dir = info_path.parent
+        if run_dir.name == "collected" or not (run_dir / table).exists():
+            continue
+        try:
+            info = json.loads(info_path.read_text(encoding="utf-8"))
+        except (OSError, json.JSONDecodeError):
+            continue
+        if experiment is not None and info.get("experiment") != experiment:
+            continue
+        prefixes.append(
+            {"run": str(run_dir.relative_to(root)), **_override_columns(info.get("overrides", []))}
+        )
+        tables.append(pd.read_csv(run_dir / table))
+    if not tables:
+        raise DataReadError(f"no run under {root} has run.json and {table}")
+    keys = list(dict.fromkeys(k for p in prefixes for k in p if k != "run"))
+    swept = [k for k in keys if len({p.get(k) for p in prefixes}) > 1]  # the same in every run: not a column
+    prefixes = [{"run": p["run"], **{k: p.get(k, "") for k in swept}} for p in prefixes]
+    prefix_cols = ["run", *swept]
+    table_cols = [c for c in dict.fromkeys(c for t in tables for c in t.columns) if c not in prefix_cols]
+    joined = pd.concat([t.assign(**p) for p, t in zip(prefixes, tables, strict=True)], ignore_index=True)
+    return joined[prefix_cols + table_cols]
 
 
 def load_sweep(root: Path) -> pd.DataFrame:
@@ -208,7 +276,14 @@ def main(argv: list[str] | None = None) -> int:
         help="comma-separated criteria of the combined score (default Sun's five: "
         "error_steps,range_steps,false_maxima,width50_steps,noise_level)",
     )
+    parser.add_argument(
+        "--table",
+        default=None,
+        help="join this CSV table of every run (any experiment) into ROOT/collected/TABLE instead",
+    )
     args = parser.parse_args(argv)
+    if args.table:
+        return _collect_table_main(args.root, args.table, args.out)
     names = [c.strip() for c in args.criteria.split(",") if c.strip()] if args.criteria else None
     try:
         info = collect(args.root, args.out, rank_snr_db=args.rank_snr, criteria=names)
@@ -219,6 +294,24 @@ def main(argv: list[str] | None = None) -> int:
     print(f"top five at {info['rank_snr_db']:g} dB (measure, score, width50 steps):")
     for name, score, width in info["top5"]:  # type: ignore[union-attr]
         print(f"  {name:<22} {score:.4f} {width if math.isfinite(width) else float('nan'):.3f}")
+    return 0
+
+
+def _collect_table_main(root: Path, table: str, out_dir: Path | None) -> int:
+    try:
+        joined = collect_table(root, table)
+    except WorkbenchError as exc:
+        print(f"workbench.collect: error: {exc}", file=sys.stderr)
+        return 2
+    target = Path(out_dir) if out_dir is not None else Path(root) / "collected"
+    out = RunOutput(target)
+    try:
+        out.write_csv(Path(table).name, joined)
+        out.commit()
+    except BaseException:
+        out.abort()
+        raise
+    print(f"{joined['run'].nunique()} runs, {len(joined)} rows -> {target / Path(table).name}")
     return 0
 
 

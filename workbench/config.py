@@ -8,6 +8,7 @@ start with Hydra's own message. Physical units are in the field names.
 from __future__ import annotations
 
 import importlib
+import warnings
 from dataclasses import dataclass, field
 from importlib.metadata import entry_points
 from typing import Any
@@ -151,8 +152,16 @@ SCHEMA_MODULES: tuple[str, ...] = ("workbench.focus.config", "workbench.tracking
 PLUGIN_GROUP = "workbench.plugins"
 
 
+#: ``configs/hydra/launcher/joblib.yaml`` has the name of the joblib plugin's own schema, so
+#: Hydra validates it against that schema (which is what it should do) and warns that matching
+#: a schema by name is deprecated. The warning is about Hydra's mechanism, not about the
+#: user's config; this is the message it starts with.
+JOBLIB_SCHEMA_MATCH = r"\s*'hydra/launcher/joblib' is validated against ConfigStore schema with the same name"
+
+
 def register_configs() -> None:
     """Store the schemas in Hydra's ConfigStore, then let each installed plugin register (idempotent)."""
+    warnings.filterwarnings("ignore", message=JOBLIB_SCHEMA_MATCH, category=UserWarning)
     cs = ConfigStore.instance()
     for module in SCHEMA_MODULES:
         importlib.import_module(module).register(cs)
