@@ -213,13 +213,14 @@ class _TargetTrack:
         self.spec = spec
         self.prev_frame = frame
         self.prev_det = detect(frame, spec.detector) if det is None else det
+        self.prev_xy = _xy(self.prev_det)
         self.xy = np.array(xy, dtype=np.float64)
         self.velocity = np.zeros(2)
         self.lost = 0
 
-    def _near(self, det: pd.DataFrame) -> np.ndarray:
+    def _near(self, xy: np.ndarray) -> np.ndarray:
+        """The detections (n, 2) within the Eq. 14 window around the target."""
         spec = self.spec
-        xy = det[["x", "y"]].to_numpy().reshape(-1, 2)
         hx = spec.r_max_px + spec.v_px_s[0] * spec.sampling_s
         hy = spec.r_max_px + spec.v_px_s[1] * spec.sampling_s
         keep = (np.abs(xy[:, 0] - self.xy[0]) <= hx) & (np.abs(xy[:, 1] - self.xy[1]) <= hy)
@@ -228,10 +229,11 @@ class _TargetTrack:
     def update(self, frame: np.ndarray) -> tuple[float, float]:
         spec = self.spec
         det = detect(frame, spec.detector)
+        det_xy = _xy(det)
         # the linker sees the Eq. 14 neighbourhood of the target only: beads trapped between the arms
         # do not share the platform's flow, so a flow fitted to the whole field would mislead it
-        prev = self._near(self.prev_det)
-        cur = self._near(det)
+        prev = self._near(self.prev_xy)
+        cur = self._near(det_xy)
         # the target's row in the previous frame: the detection at its position, else its position itself
         if len(prev):
             d = np.hypot(prev[:, 0] - self.xy[0], prev[:, 1] - self.xy[1])
@@ -239,22 +241,22 @@ class _TargetTrack:
         if not len(prev) or d[k] > 3.0:
             prev = np.vstack([prev.reshape(-1, 2), self.xy])
             k = len(prev) - 1
-        table = pd.concat(
-            [
-                pd.DataFrame({"frame": 1, "x": prev[:, 0], "y": prev[:, 1]}),
-                pd.DataFrame({"frame": 2, "x": cur[:, 0], "y": cur[:, 1]}),
-            ],
-            ignore_index=True,
+        table = pd.DataFrame(
+            {
+                "frame": np.repeat(np.array([1, 2], dtype=np.int64), [len(prev), len(cur)]),
+                "x": np.concatenate([prev[:, 0], cur[:, 0]]),
+                "y": np.concatenate([prev[:, 1], cur[:, 1]]),
+            }
         )
         tracks, _ = link(table, spec.tracker, frames=np.stack([self.prev_frame, frame]), n_frames=2)
-        first = tracks[tracks["frame"] == 1]
-        pid = first.iloc[int(np.argmin(np.hypot(first["x"] - prev[k, 0], first["y"] - prev[k, 1])))][
-            "particle"
-        ]
-        nxt = tracks[(tracks["frame"] == 2) & (tracks["particle"] == pid)]
-        self.prev_frame, self.prev_det = frame, det
+        t_frame, t_xy = tracks["frame"].to_numpy(), _xy(tracks)
+        t_particle = tracks["particle"].to_numpy()
+        first = np.flatnonzero(t_frame == 1)
+        pid = t_particle[first[np.argmin(np.hypot(t_xy[first, 0] - prev[k, 0], t_xy[first, 1] - prev[k, 1]))]]
+        nxt = np.flatnonzero((t_frame == 2) & (t_particle == pid))
+        self.prev_frame, self.prev_det, self.prev_xy = frame, det, det_xy
         if len(nxt):
-            new = nxt[["x", "y"]].to_numpy()[0]
+            new = t_xy[nxt[0]].copy()
             self.velocity = new - self.xy
             self.xy = new
             self.lost = 0
@@ -269,6 +271,11 @@ class _TargetTrack:
         if not (0 <= self.xy[0] < cols and 0 <= self.xy[1] < rows):
             raise GraspFailure("lost_track", f"target left the field of view at {self.xy.round(1)} px")
         return float(self.xy[0]), float(self.xy[1])
+
+
+def _xy(table: pd.DataFrame) -> np.ndarray:
+    """The ``x`` and ``y`` columns of a detection or track table as an (n, 2) float array (px)."""
+    return np.column_stack([table["x"].to_numpy(dtype=np.float64), table["y"].to_numpy(dtype=np.float64)])
 
 
 class GraspProcedure:
@@ -429,7 +436,7 @@ class GraspProcedure:
         """Beads detected in the working space, the tips' position, and all the frame's detections."""
         gx, gy = self.tips_px(frame)
         det = detect(frame, self.spec.detector)
-        xy = det[["x", "y"]].to_numpy()
+        xy = _xy(det)
         x0, y0, x1, y1 = self.spec.working_space_px
         inside = (xy[:, 0] >= gx + x0) & (xy[:, 0] <= gx + x1) & (xy[:, 1] >= gy + y0) & (xy[:, 1] <= gy + y1)
         return xy[inside], (gx, gy), det

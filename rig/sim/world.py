@@ -62,6 +62,8 @@ runs as fast as it can be computed: simulated time is virtual.
 from __future__ import annotations
 
 import math
+import os
+from concurrent.futures import Future, ThreadPoolExecutor
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -173,6 +175,9 @@ class World:
         Draws the camera noise.
     """
 
+    #: Draw the next frame's camera noise on a worker thread while the caller works on this one.
+    prefetch_noise: bool = True
+
     def __init__(
         self,
         spec: WorldSpec,
@@ -213,6 +218,7 @@ class World:
         self.arms_down_prev = False
         # the frames' static parts, shared with every world of the same optics and geometry
         self._render = renderer_for(spec)
+        self._noise_pending: Future[np.ndarray] | None = None
 
     # ------------------------------------------------------------------------------------- beads
     def _make_beads(self, max_duration_s: float) -> None:
@@ -618,9 +624,37 @@ class World:
         """A camera frame now: irradiance plus the paper's Gaussian noise, 8-bit."""
         image = self.irradiance().astype(np.float32)
         if self.spec.noise_variance > 0:
-            noise = self.noise_rng.standard_normal(image.shape, dtype=np.float32)
+            noise = self._next_noise()
             noise *= np.float32(math.sqrt(self.spec.noise_variance))
             image += noise
         np.clip(image, 0.0, 1.0, out=image)
         image *= np.float32(255.0)
         return np.rint(image, out=image).astype(np.uint8)
+
+    def _draw_noise(self) -> np.ndarray:
+        return self.noise_rng.standard_normal(self.spec.shape, dtype=np.float32)
+
+    def _next_noise(self) -> np.ndarray:
+        """This frame's standard normal noise; the next frame's is drawn meanwhile on a worker thread.
+
+        The draws come from ``noise_rng`` one frame after the other, as without the worker,
+        so the frames are the same; the worker only overlaps the drawing (about a third of
+        a frame's rendering) with whatever the caller does between frames.
+        """
+        pending, self._noise_pending = self._noise_pending, None
+        noise = pending.result() if pending is not None else self._draw_noise()
+        if self.prefetch_noise:
+            self._noise_pending = _noise_worker().submit(self._draw_noise)
+        return noise
+
+
+_NOISE_WORKER: tuple[int, ThreadPoolExecutor] | None = None
+
+
+def _noise_worker() -> ThreadPoolExecutor:
+    """The process's camera-noise thread (a new one in a forked child, where the parent's is gone)."""
+    global _NOISE_WORKER
+    if _NOISE_WORKER is None or _NOISE_WORKER[0] != os.getpid():
+        worker = ThreadPoolExecutor(max_workers=1, thread_name_prefix="sim-camera-noise")
+        _NOISE_WORKER = (os.getpid(), worker)
+    return _NOISE_WORKER[1]
