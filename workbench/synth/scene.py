@@ -231,10 +231,23 @@ def tips_layer(tips: Tips, scene: Scene, pixel_um: float, supersample: int = 4) 
     """In-focus modulation of the jaws, anti-aliased by supersampled polygon filling."""
     rows, cols = scene.shape
     mask = np.zeros((rows * supersample, cols * supersample), dtype=np.uint8)
-    for poly in jaw_polygons(tips, pixel_um):
-        pts = np.round((poly + 0.5) * supersample - 0.5).astype(np.int32)
+    polys = [
+        np.round((poly + 0.5) * supersample - 0.5).astype(np.int32) for poly in jaw_polygons(tips, pixel_um)
+    ]
+    for pts in polys:
         cv2.fillPoly(mask, [pts], 255)
-    cover = cv2.resize(mask.astype(np.float64) / 255.0, (cols, rows), interpolation=cv2.INTER_AREA)
+    # area-average only the pixels the polygons can cover (whole blocks of supersample^2): the rest is 0
+    pts = np.concatenate(polys)
+    r0, c0 = (max(int(v), 0) // supersample for v in (pts[:, 1].min(), pts[:, 0].min()))
+    r1, c1 = (
+        min(int(v) // supersample + 1, n) for v, n in ((pts[:, 1].max(), rows), (pts[:, 0].max(), cols))
+    )
+    cover = np.zeros(scene.shape)
+    if r1 > r0 and c1 > c0:
+        block = mask[r0 * supersample : r1 * supersample, c0 * supersample : c1 * supersample]
+        cover[r0:r1, c0:c1] = cv2.resize(
+            block.astype(np.float64) / 255.0, (c1 - c0, r1 - r0), interpolation=cv2.INTER_AREA
+        )
     rng = np.random.default_rng(scene.texture_seed)
     texture = cv2.GaussianBlur(rng.standard_normal(scene.shape), (0, 0), 1.2)
     texture /= texture.std() or 1.0
