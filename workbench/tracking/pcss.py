@@ -123,11 +123,11 @@ def similarity(
 ) -> tuple[np.ndarray, ...]:
     """Normalised similarity of candidate pairs (i of frame k, j of frame k + 1), vectorised.
 
-    Only neighbour pairs (m, n) with ``|r_im - r_jn| < eps_r`` can count, so rather
-    than comparing all M x N of them, each neighbour m of i looks up the band of
-    j's neighbours sorted by radius (one ``searchsorted`` for all pairs) and the
-    angle test runs on those few: the same S, M and residual as the full
-    comparison, in time proportional to the candidates in the bands.
+    Only neighbour pairs (m, n) with ``|theta_im - theta_jn| < eps_theta`` can
+    count, so rather than comparing all M x N of them, each neighbour m of i
+    reads the few neighbours of j in its angle band (buckets of angle, built once
+    per frame pair) and the full test runs on those: the same S, M and residual
+    as the full comparison, in time proportional to the (pair, m) count.
 
     Parameters
     ----------
@@ -157,22 +157,11 @@ def similarity(
     # Triples (pair, m): every real neighbour m of every candidate pair's i.
     pair_of, slot = np.nonzero(va[pairs_i])
     r_m, t_m = ra[pairs_i[pair_of], slot], ta[pairs_i[pair_of], slot]
-    row_b = pairs_j[pair_of]
-    # j's neighbours sorted by radius, all rows in one ascending array (row k offset by k * span).
-    span = 2.0 * (max(float(ra.max()), float(rb.max())) + 2.0 * eps_r + 2.0)
-    r_sorted, t_sorted = _sorted_rows(
-        rb, tb, vb, pad=0.5 * span
-    )  # padding between the bands and the next row
-    flat = (np.arange(rb.shape[0])[:, None] * span + r_sorted).ravel()
-    margin = 1e-6 * span  # wider than the band by far more than rounding; the exact test follows
-    base = row_b * span
-    lo = np.searchsorted(flat, base + (r_m - eps_r - margin), side="left")
-    hi = np.searchsorted(flat, base + (r_m + eps_r + margin), side="right")
-    count = hi - lo
-    triple = np.repeat(np.arange(pair_of.size), count)
-    cand = np.arange(triple.size) - np.repeat(np.cumsum(count) - count, count) + np.repeat(lo, count)
-    dr = np.abs(r_m[triple] - r_sorted.ravel()[cand])
-    dtheta = np.abs(np.remainder(t_m[triple] - t_sorted.ravel()[cand] + np.pi, 2.0 * np.pi) - np.pi)
+    # Each triple's candidates n: j's neighbours in the angle band |theta_m - theta_n| < eps_theta.
+    triple, r_n, t_n = _angle_band(tb, rb, vb, pairs_j[pair_of], ta, pairs_i[pair_of], slot, eps_t)
+    dr = np.abs(r_m[triple] - r_n)
+    dtheta = np.abs(t_m[triple] - t_n)
+    dtheta = np.minimum(dtheta, 2.0 * np.pi - dtheta)  # wrapped to (-pi, pi], then |.|
     hit = (eps_r - dr > 0) & (eps_t - dtheta > 0)
     # Closest matching n of each matched m, in units of the thresholds (0 = exactly, 2 = at both).
     dev = np.full(pair_of.size, np.inf)
@@ -190,11 +179,46 @@ def similarity(
     return score, m_count, residual
 
 
-def _sorted_rows(
-    r: np.ndarray, theta: np.ndarray, valid: np.ndarray, *, pad: float
-) -> tuple[np.ndarray, np.ndarray]:
-    """Each row's real (r, theta) sorted by r, padding last with r = ``pad``."""
-    key = np.where(valid, r, np.inf)
-    order = np.argsort(key, axis=1, kind="stable")
-    r_sorted = np.take_along_axis(key, order, axis=1)
-    return np.where(np.isfinite(r_sorted), r_sorted, pad), np.take_along_axis(theta, order, axis=1)
+def _angle_band(
+    theta: np.ndarray,
+    r: np.ndarray,
+    valid: np.ndarray,
+    rows: np.ndarray,
+    theta_query: np.ndarray,
+    query_row: np.ndarray,
+    query_col: np.ndarray,
+    eps: float,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Neighbours in pattern rows ``rows`` whose angle lies within about ``eps`` of the query angles.
+
+    Every row's angles, and their copies + 2 pi (for bands across +-pi), are put
+    in buckets of width eps / 2; query q (angle ``theta_query[query_row[q],
+    query_col[q]]``) reads the buckets its band ``t +- eps`` touches in row
+    ``rows[q]``. Returns a superset of the neighbours n with
+    ``|wrap(t - theta_n)| < eps`` (at most 5 buckets, a band of 2.5 eps; each
+    neighbour at most once while eps < pi): the query each candidate belongs
+    to, its r and theta.
+    """
+    n_rows = theta.shape[0]
+    inv_width = 2.0 / eps
+    base = -np.pi - 2.0 * eps - 1.0  # below every bucketed angle and every band
+    n_buckets = int(np.ceil((3.0 * np.pi + 2.0 * eps + 1.0 - base) * inv_width)) + 2
+    row, col = np.nonzero(valid)
+    t_real, r_real = theta[row, col], r[row, col]
+    t_bucketed = np.concatenate([t_real, t_real + 2.0 * np.pi])
+    key = np.concatenate([row, row]) * n_buckets + np.floor((t_bucketed - base) * inv_width).astype(np.int64)
+    order = np.argsort(key, kind="stable")
+    key = key[order]
+    t_all, r_all = np.concatenate([t_real, t_real])[order], np.concatenate([r_real, r_real])[order]
+    start = np.concatenate([[0], np.cumsum(np.bincount(key, minlength=n_rows * n_buckets))])
+    # Buckets of each query angle, once per pattern entry. Bands reaching below -pi are read
+    # shifted by + 2 pi, among the copies.
+    t_band = np.where(theta_query - eps < -np.pi, theta_query + 2.0 * np.pi, theta_query)
+    b_lo = np.floor((t_band - eps - base) * inv_width).astype(np.int64)
+    b_hi = np.floor((t_band + eps - base) * inv_width).astype(np.int64) + 1
+    offset = rows * n_buckets
+    lo = start[offset + b_lo[query_row, query_col]]
+    count = start[offset + b_hi[query_row, query_col]] - lo
+    query = np.repeat(np.arange(rows.size), count)
+    cand = np.repeat(lo - (np.cumsum(count) - count), count) + np.arange(query.size)
+    return query, r_all[cand], t_all[cand]
