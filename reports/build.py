@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import argparse
 import filecmp
+import json
 import shutil
 import sys
 import tempfile
@@ -82,15 +83,53 @@ def _copy_config(section: Section, staging: Path) -> None:
         section.config_file = f"{section.anchor}/config.yaml"
 
 
+BENCH_COLUMNS = [
+    "name",
+    "median_s",
+    "reference",
+    "reference_median_s",
+    "ratio",
+    "peak_rss_mb",
+    "target",
+    "met",
+]
+
+
+def _bench_entries(path: Path) -> pd.DataFrame:
+    """The entries of a ``bench.json`` (``make bench``) as a table of its fixed columns."""
+    try:
+        entries = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, json.JSONDecodeError) as exc:
+        raise ReportInputError(f"{path}: not a readable bench.json ({exc})") from exc
+    if not isinstance(entries, list) or not all(isinstance(e, dict) and "name" in e for e in entries):
+        raise ReportInputError(f"{path}: expected a list of entries with a name")
+    return pd.DataFrame(entries).reindex(columns=BENCH_COLUMNS)
+
+
 def benchmark_section(results: Path, staging: Path) -> Section | None:
-    """The benchmark tables under ``results/bench`` (from ``make bench``), if any."""
+    """The benchmark tables under ``results/bench`` (from ``make bench``), if any.
+
+    ``bench.json`` becomes the first table (ours against each reference, the ratio and
+    the target) and is copied, with ``bench_machine.json``, to the report's top level,
+    so ``reports/out/bench.json`` is the one of the stored results.
+    """
     bench = results / "bench"
     files = sorted(bench.glob("*.csv")) if bench.is_dir() else []
-    if not files:
+    entries = bench / "bench.json"
+    if not files and not entries.is_file():
         return None
-    section = Section(
-        "bench", "Benchmarks (make bench)", Run(bench, {"overrides": [], "commit": "", "seed": ""})
-    )
+    title = "Benchmarks (make bench)"
+    machine = bench / "bench_machine.json"
+    if machine.is_file():
+        m = json.loads(machine.read_text(encoding="utf-8"))
+        title += f" on {m.get('cpu', '?')}, {m.get('cores', '?')} cores, {m.get('date', '')}"
+    section = Section("bench", title, Run(bench, {"overrides": [], "commit": "", "seed": ""}))
+    if entries.is_file():
+        caption = "bench.json: ours against the reference (ratio = reference time / ours)"
+        add_table(section, staging / "bench", "bench", "bench", caption, _bench_entries(entries))
+        for name in ("bench.json", "bench_machine.json"):
+            if (bench / name).is_file():
+                shutil.copyfile(bench / name, staging / name)
     for f in files:
         add_table(section, staging / "bench", "bench", f.stem, f"Benchmark {f.stem}", pd.read_csv(f))
     return section
@@ -119,7 +158,11 @@ def build_report(results: Path, out: Path) -> tuple[list[Section], list[Skipped]
     with tempfile.TemporaryDirectory(prefix="workbench-report-") as tmp:
         staging = Path(tmp)
         sections, skipped = build_sections(found, results, staging)
-        bench = benchmark_section(results, staging)
+        try:
+            bench = benchmark_section(results, staging)
+        except ReportInputError as exc:
+            bench = None
+            skipped.append(Skipped(results / "bench", str(exc)))
         if bench is not None:
             sections.append(bench)
         (staging / "index.html").write_text(render_page(sections, skipped, str(results)), encoding="utf-8")

@@ -162,3 +162,34 @@ def test_page_in_headless_chromium_loads_every_image_and_fills_every_table(resul
     attrs = dict(re.findall(r'data-([a-z-]+)="(\d+)"', check.group(1)))
     assert int(attrs["images"]) == 4 and attrs["images-loaded"] == attrs["images"]
     assert int(attrs["tables"]) >= 1 and attrs["tables-filled"] == attrs["tables"]
+
+
+def test_bench_json_becomes_a_table_and_stays_in_the_report(results, tmp_path):
+    stored = tmp_path / "results"
+    shutil.copytree(results, stored)
+    entries = [
+        {
+            "name": "e_phf2 frame 640x480",
+            "median_s": 0.0006,
+            "peak_rss_mb": 180.0,
+            "reference": "pywt WaveletPacket2D",
+            "reference_median_s": 0.0066,
+            "ratio": 11.0,
+            "target": "ratio >= 10",
+            "met": True,
+            "note": None,
+        }
+    ]
+    (stored / "bench").mkdir()
+    (stored / "bench" / "bench.json").write_text(json.dumps(entries))
+    (stored / "bench" / "bench_machine.json").write_text(json.dumps({"cpu": "Test CPU", "cores": 2}))
+    out = tmp_path / "out"
+    build_report(stored, out)
+    assert (out / "bench.json").read_bytes() == (stored / "bench" / "bench.json").read_bytes()
+    table = (out / "bench" / "bench.csv").read_text()
+    assert "e_phf2 frame 640x480" in table and "pywt WaveletPacket2D" in table
+    page = (out / "index.html").read_text()
+    assert "Test CPU, 2 cores" in page and "ratio &gt;= 10" in page
+    (stored / "bench" / "bench.json").write_text("{not json")
+    _, skipped = build_report(stored, out)
+    assert any("bench.json" in s.reason for s in skipped)
