@@ -372,20 +372,21 @@ class World:
         elif self.arms_down_prev and not arms:
             self.events.append((self.t_s, "flexible arms left the floor"))
         self.arms_down_prev = arms
+        if not arms:
+            self.arms_down_prev_trap = False
+            self.trapped[:] = False  # nothing is trapped while the arms are up
+            if not held.any() and self._groups_of_two_at_most():
+                # free flow: every group's mean velocity is the platform's (exactly, for one or two members)
+                self.xy += v_plat * dt
+                return
         left, right, end_y = self._notch()
         x, y = self.xy[:, 0], self.xy[:, 1]
         # a bead is trapped when the arms come down around it, and stays so until it leaves by the open end
         if arms and not self.arms_down_prev_trap:
             self.trapped = (x > left) & (x < right) & (y < end_y)
         self.arms_down_prev_trap = arms
-        if not arms:
-            self.trapped[:] = False
         self.trapped &= (y < end_y) & ~held
         trapped = self.trapped.copy()
-        if not arms and not held.any() and self._groups_of_two_at_most():
-            # free flow: every group's mean velocity is the platform's (exactly, for one or two members)
-            self.xy += v_plat * dt
-            return
         v = np.tile(v_plat, (len(x), 1))
         if arms:
             v[trapped] = s.leak * v_plat  # sheltered from the flow; the walls push when they reach a bead

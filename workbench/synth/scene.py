@@ -181,20 +181,32 @@ def bead_patch(
     yy = np.arange(row0 + pad_px, row0 + pad_px + 2 * core + 2)[:, None] - bead.y_px
     xx = np.arange(col0 + pad_px, col0 + pad_px + 2 * core + 2)[None, :] - bead.x_px
     r = np.hypot(xx, yy)
-    inside = np.clip(radius_px - r + 0.5, 0.0, 1.0)  # 1-px anti-aliased disk edge
-    rim_inner = radius_px * (1.0 - appearance.rim_width_fraction)
-    rim = np.clip(r - rim_inner + 0.5, 0.0, 1.0) * inside
-    centre = np.exp(-0.5 * (r / (appearance.centre_radius_fraction * radius_px)) ** 2)
-    profile = (
-        inside * appearance.interior
-        + rim * (appearance.rim - appearance.interior)
-        + inside * centre * (appearance.centre - appearance.interior)
-    )
+    # in place, in the order of the formulas in the comments (np.clip costs more than its two ufuncs)
+    inside = np.subtract(radius_px, r)  # clip(radius - r + 0.5, 0, 1): a 1-px anti-aliased disk edge
+    _clip01(np.add(inside, 0.5, out=inside))
+    rim = np.subtract(r, radius_px * (1.0 - appearance.rim_width_fraction))  # clip(r - inner + 0.5) * inside
+    _clip01(np.add(rim, 0.5, out=rim))
+    rim *= inside
+    centre = np.divide(r, appearance.centre_radius_fraction * radius_px)  # exp(-0.5 (r / (f radius))^2)
+    np.square(centre, out=centre)
+    np.exp(np.multiply(-0.5, centre, out=centre), out=centre)
+    # interior * inside + (rim - interior) * rim + (centre - interior) * inside * centre
+    profile = inside * appearance.interior
+    profile += rim * (appearance.rim - appearance.interior)
+    centre *= inside
+    centre *= appearance.centre - appearance.interior
+    profile += centre
     if pad_px <= 0:
         return profile, row0, col0
     patch = np.zeros((2 * half + 2, 2 * half + 2))
     patch[pad_px:-pad_px, pad_px:-pad_px] = profile
     return patch, row0, col0
+
+
+def _clip01(a: np.ndarray) -> np.ndarray:
+    """``np.clip(a, 0, 1)`` in place."""
+    np.maximum(a, 0.0, out=a)
+    return np.minimum(a, 1.0, out=a)
 
 
 def add_patch(layer: np.ndarray, patch: np.ndarray, row0: int, col0: int) -> None:
