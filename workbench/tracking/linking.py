@@ -42,14 +42,15 @@ from dataclasses import dataclass, field
 
 import numpy as np
 import pandas as pd
+from numpy.typing import ArrayLike
 from scipy.optimize import linear_sum_assignment
 from scipy.spatial import cKDTree
 
 from workbench.errors import ConfigError, InvalidImageError, WorkbenchError
-from workbench.imaging import as_float_stack
+from workbench.imaging import as_float_image, as_float_stack
 from workbench.tracking.detect import refine_centres
 from workbench.tracking.pcss import PatternSpec, neighbour_patterns, similarity
-from workbench.tracking.template import match_template
+from workbench.tracking.template import Match, match_template
 
 __all__ = [
     "TRACKER_KINDS",
@@ -188,12 +189,59 @@ class _Tracks:
     next_id: int = 0
 
 
+def _frames_array(frames: ArrayLike) -> np.ndarray:
+    """The frames as a (n, H, W) array: integer and bool stacks as given, others float64 in [0, 1].
+
+    Integer frames are converted only where the linker reads pixels (templates,
+    search windows), each window by the rule of :func:`~workbench.imaging.as_float_image`,
+    so a long uint8 sequence is never copied to float64 as a whole.
+    """
+    arr = frames if isinstance(frames, np.ndarray) else None
+    if (
+        arr is not None
+        and arr.ndim == 3
+        and arr.size
+        and (arr.dtype == np.bool_ or np.issubdtype(arr.dtype, np.integer))
+    ):
+        return arr
+    return as_float_stack(frames, min_frames=1, name="frames")
+
+
 def _cut_template(frame: np.ndarray, x: float, y: float, half: int) -> tuple[np.ndarray | None, np.ndarray]:
     cx, cy = round(x), round(y)
     rows, cols = frame.shape
     if cx - half < 0 or cy - half < 0 or cx + half >= cols or cy + half >= rows:
         return None, np.zeros(2)
-    return frame[cy - half : cy + half + 1, cx - half : cx + half + 1].copy(), np.array([x - cx, y - cy])
+    window = as_float_image(frame[cy - half : cy + half + 1, cx - half : cx + half + 1], name="frame")
+    return window.copy(), np.array([x - cx, y - cy])
+
+
+def _match_near(frame: np.ndarray, tmpl: np.ndarray, levels: int, x: float, y: float, radius: float) -> Match:
+    """:func:`match_template` with ``search=(x, y, radius)`` on the frame, reading only the search window.
+
+    The window (the placements the search allows, plus 1 px) is cut and converted
+    alone, and the match moved back to frame coordinates: the same search as on
+    the whole frame, without converting or checking the whole frame per track.
+
+    Raises
+    ------
+    InvalidImageError
+        When the search window holds no placement of the template inside the frame.
+    """
+    h, w = tmpl.shape
+    rows, cols = frame.shape
+    cx_off, cy_off = (w - 1) / 2.0, (h - 1) / 2.0
+    u_lo = max(0, int(np.ceil(x - cx_off - radius)) - 1)
+    u_hi = min(cols - w, int(np.floor(x - cx_off + radius)) + 1)
+    v_lo = max(0, int(np.ceil(y - cy_off - radius)) - 1)
+    v_hi = min(rows - h, int(np.floor(y - cy_off + radius)) + 1)
+    if u_lo > u_hi or v_lo > v_hi:
+        raise InvalidImageError(
+            f"search window at ({x:.1f}, {y:.1f}) +/- {radius:.1f} px is outside the frame"
+        )
+    window = as_float_image(frame[v_lo : v_hi + h, u_lo : u_hi + w], name="frame")
+    m = match_template(window, tmpl, levels=levels, search=(x - u_lo, y - v_lo, radius))
+    return Match(x=m.x + u_lo, y=m.y + v_lo, score=m.score)
 
 
 class _Engine:
@@ -202,7 +250,7 @@ class _Engine:
     def __init__(self, spec: TrackerSpec, frames: np.ndarray | None) -> None:
         self.spec = spec
         self.frames = frames
-        self.rows: list[tuple[int, int, float, float]] = []
+        self.rows: list[tuple[int, np.ndarray, np.ndarray]] = []  # (frame, ids, xy) per recorded batch
         self.t = _Tracks()
         self.stats = {"pcss_accepted": 0, "fallback_tried": 0, "fallback_found": 0, "tracks_ended": 0}
 
@@ -226,20 +274,33 @@ class _Engine:
         self._record(frame_no, ids, xy)
 
     def _record(self, frame_no: int, ids: np.ndarray, xy: np.ndarray) -> None:
-        self.rows.extend((frame_no, int(i), float(p[0]), float(p[1])) for i, p in zip(ids, xy, strict=True))
+        if ids.size:
+            self.rows.append(
+                (frame_no, ids.astype(np.int64), np.asarray(xy, dtype=np.float64).reshape(-1, 2))
+            )
 
     def run(self, det: pd.DataFrame, n_frames: int) -> pd.DataFrame:
-        groups = {int(k): g for k, g in det.groupby("frame", sort=True)}
-        empty = det.iloc[0:0]
+        # det is sorted by frame: each frame's detections are one slice of the arrays.
+        frame_col = det["frame"].to_numpy()
+        xy_all = det[["x", "y"]].to_numpy(dtype=np.float64)
+        bounds = np.searchsorted(frame_col, np.arange(1, n_frames + 2))
         for frame_no in range(1, n_frames + 1):
-            g = groups.get(frame_no, empty)
-            q = g[["x", "y"]].to_numpy(dtype=np.float64)
+            q = xy_all[bounds[frame_no - 1] : bounds[frame_no]]
             if frame_no == 1 or self.t.ids.size == 0:
                 self._end_all()
                 self._start(frame_no, q)
                 continue
             self._step(frame_no, q)
-        out = pd.DataFrame(self.rows, columns=TRACK_COLUMNS)
+        if not self.rows:
+            return pd.DataFrame([], columns=TRACK_COLUMNS)
+        out = pd.DataFrame(
+            {
+                "frame": np.concatenate([np.full(ids.size, f, dtype=np.int64) for f, ids, _ in self.rows]),
+                "particle": np.concatenate([ids for _, ids, _ in self.rows]),
+                "x": np.concatenate([xy[:, 0] for _, _, xy in self.rows]),
+                "y": np.concatenate([xy[:, 1] for _, _, xy in self.rows]),
+            }
+        )
         return out.sort_values(["particle", "frame"], kind="stable").reset_index(drop=True)
 
     def _end_all(self) -> None:
@@ -384,15 +445,13 @@ class _Engine:
             if not (0.0 <= pred[i, 0] <= cols_px - 1 and 0.0 <= pred[i, 1] <= rows_px - 1):
                 continue  # predicted outside the frame: the particle has left, the track ends
             try:
-                mt = match_template(
+                mt = _match_near(
                     frame,
                     tmpl,
-                    levels=spec.pyramid_levels,
-                    search=(
-                        pred[i, 0] - self.t.offsets[i][0],
-                        pred[i, 1] - self.t.offsets[i][1],
-                        spec.fallback_radius_px,
-                    ),
+                    spec.pyramid_levels,
+                    pred[i, 0] - self.t.offsets[i][0],
+                    pred[i, 1] - self.t.offsets[i][1],
+                    spec.fallback_radius_px,
                 )
             except InvalidImageError:  # the template no longer fits around the prediction: left the frame
                 continue
@@ -535,7 +594,7 @@ def link(
     """
     det = _check_detections(detections)
     if frames is not None:
-        frames = as_float_stack(frames, min_frames=1, name="frames")
+        frames = _frames_array(frames)
     if n_frames is None:
         n_frames = frames.shape[0] if frames is not None else (int(det["frame"].max()) if len(det) else 0)
     if spec.kind == "trackpy":

@@ -97,7 +97,7 @@ def neighbour_patterns(points: np.ndarray, spec: PatternSpec) -> tuple[np.ndarra
         pairs = tree.query_pairs(spec.radius_px, output_type="ndarray")
         pole = np.concatenate([pairs[:, 0], pairs[:, 1]])
         other = np.concatenate([pairs[:, 1], pairs[:, 0]])
-        order = np.lexsort((other, pole))
+        order = np.argsort(pole * n + other)  # by pole, then neighbour index
         pole, other = pole[order], other[order]
         count = np.bincount(pole, minlength=n)
         width = int(count.max()) if count.size else 0
@@ -154,20 +154,24 @@ def similarity(
         zeros = np.zeros(c)
         return (zeros, m_count, zeros.copy()) if return_residual else (zeros, m_count)
     eps_r, eps_t = spec.eps_r_px, np.deg2rad(spec.eps_theta_deg)
-    # Triples (pair, m): every real neighbour m of every candidate pair's i.
-    pair_of, slot = np.nonzero(va[pairs_i])
-    r_m, t_m = ra[pairs_i[pair_of], slot], ta[pairs_i[pair_of], slot]
-    # Each triple's candidates n: j's neighbours in the angle band |theta_m - theta_n| < eps_theta.
-    triple, r_n, t_n = _angle_band(tb, rb, vb, pairs_j[pair_of], ta, pairs_i[pair_of], slot, eps_t)
-    dr = np.abs(r_m[triple] - r_n)
-    dtheta = np.abs(t_m[triple] - t_n)
+    # For every pair and every neighbour slot m of its i (C, K): the neighbours n of j in the angle
+    # band |theta_m - theta_n| < eps_theta, as a run of `count` entries from `lo` in the buckets.
+    buckets = _AngleBuckets(tb, rb, vb, eps_t)
+    lo, count = buckets.band(ta, pairs_i, pairs_j)
+    count = np.where(va[pairs_i], count, 0).ravel()
+    triple = np.repeat(np.arange(count.size), count)  # (pair, m) of each candidate, flat
+    cand = np.repeat(lo.ravel() - (np.cumsum(count) - count), count) + np.arange(triple.size)
+    m_index = (pairs_i[:, None] * ra.shape[1] + np.arange(ra.shape[1])).ravel()[triple]
+    dr = np.abs(ra.ravel()[m_index] - buckets.r[cand])
+    dtheta = np.abs(ta.ravel()[m_index] - buckets.theta[cand])
     dtheta = np.minimum(dtheta, 2.0 * np.pi - dtheta)  # wrapped to (-pi, pi], then |.|
     hit = (eps_r - dr > 0) & (eps_t - dtheta > 0)
-    # Closest matching n of each matched m, in units of the thresholds (0 = exactly, 2 = at both).
-    dev = np.full(pair_of.size, np.inf)
+    # Closest matching n of each m, in units of the thresholds (0 = exactly, 2 = at both); inf: none.
+    dev = np.full(count.size, np.inf)
     np.minimum.at(dev, triple[hit], (dr / eps_r + dtheta / eps_t)[hit])
+    dev = dev.reshape(c, ra.shape[1])
     matched = np.isfinite(dev)
-    s_once = np.bincount(pair_of[matched], minlength=c).astype(np.float64)  # each m counted at most once
+    s_once = matched.sum(axis=1).astype(np.float64)  # each neighbour m counted at most once
     if spec.normalisation == "s_over_m":
         score = s_once / np.maximum(m_count, 1)
     else:
@@ -175,50 +179,44 @@ def similarity(
     if not return_residual:
         return score, m_count
     # S/M takes few values, so the residual breaks ties between candidates of equal S.
-    residual = np.bincount(pair_of[matched], weights=dev[matched], minlength=c) / np.maximum(s_once, 1.0)
+    residual = np.where(matched, dev, 0.0).sum(axis=1) / np.maximum(s_once, 1.0)
     return score, m_count, residual
 
 
-def _angle_band(
-    theta: np.ndarray,
-    r: np.ndarray,
-    valid: np.ndarray,
-    rows: np.ndarray,
-    theta_query: np.ndarray,
-    query_row: np.ndarray,
-    query_col: np.ndarray,
-    eps: float,
-) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Neighbours in pattern rows ``rows`` whose angle lies within about ``eps`` of the query angles.
+class _AngleBuckets:
+    """The neighbours of every pattern row in buckets of angle, for band look-ups.
 
-    Every row's angles, and their copies + 2 pi (for bands across +-pi), are put
-    in buckets of width eps / 2; query q (angle ``theta_query[query_row[q],
-    query_col[q]]``) reads the buckets its band ``t +- eps`` touches in row
-    ``rows[q]``. Returns a superset of the neighbours n with
-    ``|wrap(t - theta_n)| < eps`` (at most 5 buckets, a band of 2.5 eps; each
-    neighbour at most once while eps < pi): the query each candidate belongs
-    to, its r and theta.
+    Every row's angles, and their copies + 2 pi (for bands across +-pi), go in
+    buckets of width eps / 2 (row-major, one flat array). A band ``t +- eps``
+    then touches at most 5 buckets (2.5 eps), a run of consecutive entries: a
+    superset of the neighbours n with ``|wrap(t - theta_n)| < eps``, each at
+    most once while eps < pi.
     """
-    n_rows = theta.shape[0]
-    inv_width = 2.0 / eps
-    base = -np.pi - 2.0 * eps - 1.0  # below every bucketed angle and every band
-    n_buckets = int(np.ceil((3.0 * np.pi + 2.0 * eps + 1.0 - base) * inv_width)) + 2
-    row, col = np.nonzero(valid)
-    t_real, r_real = theta[row, col], r[row, col]
-    t_bucketed = np.concatenate([t_real, t_real + 2.0 * np.pi])
-    key = np.concatenate([row, row]) * n_buckets + np.floor((t_bucketed - base) * inv_width).astype(np.int64)
-    order = np.argsort(key, kind="stable")
-    key = key[order]
-    t_all, r_all = np.concatenate([t_real, t_real])[order], np.concatenate([r_real, r_real])[order]
-    start = np.concatenate([[0], np.cumsum(np.bincount(key, minlength=n_rows * n_buckets))])
-    # Buckets of each query angle, once per pattern entry. Bands reaching below -pi are read
-    # shifted by + 2 pi, among the copies.
-    t_band = np.where(theta_query - eps < -np.pi, theta_query + 2.0 * np.pi, theta_query)
-    b_lo = np.floor((t_band - eps - base) * inv_width).astype(np.int64)
-    b_hi = np.floor((t_band + eps - base) * inv_width).astype(np.int64) + 1
-    offset = rows * n_buckets
-    lo = start[offset + b_lo[query_row, query_col]]
-    count = start[offset + b_hi[query_row, query_col]] - lo
-    query = np.repeat(np.arange(rows.size), count)
-    cand = np.repeat(lo - (np.cumsum(count) - count), count) + np.arange(query.size)
-    return query, r_all[cand], t_all[cand]
+
+    def __init__(self, theta: np.ndarray, r: np.ndarray, valid: np.ndarray, eps: float) -> None:
+        self.eps = eps
+        self.inv_width = 2.0 / eps
+        self.base = -np.pi - 2.0 * eps - 1.0  # below every bucketed angle and every band
+        self.n_buckets = int(np.ceil((3.0 * np.pi + 2.0 * eps + 1.0 - self.base) * self.inv_width)) + 2
+        row, col = np.nonzero(valid)
+        t_real, r_real = theta[row, col], r[row, col]
+        bucket = np.floor((np.concatenate([t_real, t_real + 2.0 * np.pi]) - self.base) * self.inv_width)
+        key = np.concatenate([row, row]) * self.n_buckets + bucket.astype(np.int64)
+        order = np.argsort(key, kind="stable")
+        self.theta = np.concatenate([t_real, t_real])[order]  # the real angle, also for the copies
+        self.r = np.concatenate([r_real, r_real])[order]
+        counts = np.bincount(key, minlength=theta.shape[0] * self.n_buckets)
+        self.start = np.concatenate([[0], np.cumsum(counts)])
+
+    def band(
+        self, theta_a: np.ndarray, rows_a: np.ndarray, rows_b: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """First entry and count, each (C, K), of row ``rows_b[c]``'s bands about ``theta_a[rows_a[c]]``."""
+        eps = self.eps
+        # Bands reaching below -pi are read shifted by + 2 pi, among the copies.
+        t_band = np.where(theta_a - eps < -np.pi, theta_a + 2.0 * np.pi, theta_a)
+        b_lo = np.floor((t_band - eps - self.base) * self.inv_width).astype(np.int64)
+        b_hi = np.floor((t_band + eps - self.base) * self.inv_width).astype(np.int64) + 1
+        offset = (rows_b * self.n_buckets)[:, None]
+        lo = self.start[offset + b_lo[rows_a]]
+        return lo, self.start[offset + b_hi[rows_a]] - lo
