@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from workbench.errors import ConfigError
-from workbench.tracking.pcss import PatternSpec, neighbour_patterns, similarity
+from workbench.tracking.pcss import PatternSpec, neighbour_patterns, similarity, similarity_above
 
 # Pole at the origin, neighbours at 10 px east, 10 px south (y down), 10 px west.
 FRAME_K = np.array([[0.0, 0.0], [10.0, 0.0], [0.0, 10.0], [-10.0, 0.0]])
@@ -78,3 +78,20 @@ def test_knn_patterns_and_bad_options():
         PatternSpec(normalisation="raw")
     with pytest.raises(ConfigError, match="neighbour pattern"):
         PatternSpec(neighbours="grid")
+
+
+def test_similarity_above_rho_is_exact_for_the_pairs_it_keeps():
+    rng = np.random.default_rng(7)
+    p = rng.uniform(0, [400, 300], (80, 2))
+    q = p + np.array([24.0, 0.0]) + rng.normal(0.0, 1.0, p.shape)  # drift, jitter: true pairs score high
+    for spec in (PatternSpec(radius_px=100.0), PatternSpec(neighbours="knn", normalisation="2s_mn")):
+        pa, pb = neighbour_patterns(p, spec), neighbour_patterns(q, spec)
+        pi = np.repeat(np.arange(80), 80)
+        pj = np.tile(np.arange(80), 80)
+        s, m, r = similarity(pa, pb, pi, pj, spec, return_residual=True)
+        s_above, m_above, r_above = similarity_above(pa, pb, pi, pj, spec, 0.7)
+        above = s > 0.7
+        assert above.sum() >= 70 and np.array_equal(m, m_above)
+        np.testing.assert_array_equal(s_above[above], s[above])
+        np.testing.assert_array_equal(r_above[above], r[above])
+        assert np.all(s_above[~above] <= 0.7)

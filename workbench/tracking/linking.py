@@ -49,7 +49,7 @@ from scipy.spatial import cKDTree
 from workbench.errors import ConfigError, InvalidImageError, WorkbenchError
 from workbench.imaging import as_float_image, as_float_stack
 from workbench.tracking.detect import refine_centres
-from workbench.tracking.pcss import PatternSpec, neighbour_patterns, similarity
+from workbench.tracking.pcss import PatternSpec, neighbour_patterns, similarity_above
 from workbench.tracking.template import Match, match_template
 
 __all__ = [
@@ -379,7 +379,8 @@ class _Engine:
             return accepted
         pat_p = neighbour_patterns(p, spec.pattern)
         pat_q = neighbour_patterns(q, spec.pattern)
-        score, m_count, residual = similarity(pat_p, pat_q, pi, pj, spec.pattern, return_residual=True)
+        # Only pairs scoring above rho are kept, so only those get their score (exact; most are wrong).
+        score, m_count, residual = similarity_above(pat_p, pat_q, pi, pj, spec.pattern, spec.rho)
         ok = (m_count >= spec.min_neighbours) & (score > spec.rho)
         cost = np.full((n, m), _BIG)
         # Ties in S are common (S/M takes few values): break them by how closely the matched neighbours

@@ -26,7 +26,7 @@ from scipy.spatial import cKDTree
 
 from workbench.errors import ConfigError
 
-__all__ = ["NORMALISATIONS", "PatternSpec", "neighbour_patterns", "similarity"]
+__all__ = ["NORMALISATIONS", "PatternSpec", "neighbour_patterns", "similarity", "similarity_above"]
 
 NORMALISATIONS = ("s_over_m", "2s_mn")
 NEIGHBOURS = ("radius", "knn")
@@ -143,7 +143,7 @@ def similarity(
         with ``return_residual`` also the mean deviation of the matched neighbours,
         ``|dr| / eps_r + |dtheta| / eps_theta`` of the closest n (for breaking ties).
     """
-    ra, ta, va = pattern_a
+    ra, _, va = pattern_a
     rb, tb, vb = pattern_b
     pairs_i = np.asarray(pairs_i, dtype=np.int64)
     pairs_j = np.asarray(pairs_j, dtype=np.int64)
@@ -153,34 +153,124 @@ def similarity(
     if c == 0 or ra.shape[1] == 0 or rb.shape[1] == 0:
         zeros = np.zeros(c)
         return (zeros, m_count, zeros.copy()) if return_residual else (zeros, m_count)
+    buckets = _AngleBuckets(tb, rb, vb, np.deg2rad(spec.eps_theta_deg))
+    dev = _closest(pattern_a, buckets, pairs_i, pairs_j, spec, (0, ra.shape[1]))
+    score, s_once = _score(dev, m_count, n_count, spec)
+    if not return_residual:
+        return score, m_count
+    return score, m_count, _residual(dev, s_once)
+
+
+def similarity_above(
+    pattern_a: tuple[np.ndarray, np.ndarray, np.ndarray],
+    pattern_b: tuple[np.ndarray, np.ndarray, np.ndarray],
+    pairs_i: np.ndarray,
+    pairs_j: np.ndarray,
+    spec: PatternSpec,
+    rho: float,
+    *,
+    chunk: int = 12,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """:func:`similarity` (with the residual) of the pairs whose score can exceed ``rho``; 0 for the rest.
+
+    A linker only keeps pairs scoring above rho. The neighbours of each i are
+    compared ``chunk`` at a time: a pair with u of them unmatched so far has
+    S <= M - u, and once that bound cannot score above rho the pair is dropped.
+    Most candidates are wrong and soon drop out, so the whole comparison runs on
+    few pairs. Exact: a pair scoring above rho gets the score and residual
+    :func:`similarity` gives it; every other pair gets 0 (whatever its score).
+
+    Returns
+    -------
+    (score, m_count, residual) : ndarrays of shape (C,)
+    """
+    ra, _, va = pattern_a
+    rb, tb, vb = pattern_b
+    pairs_i = np.asarray(pairs_i, dtype=np.int64)
+    pairs_j = np.asarray(pairs_j, dtype=np.int64)
+    c = pairs_i.size
+    m_count = va[pairs_i].sum(axis=1) if va.shape[1] else np.zeros(c, dtype=np.int64)
+    n_count = vb[pairs_j].sum(axis=1) if vb.shape[1] else np.zeros(c, dtype=np.int64)
+    score, residual = np.zeros(c), np.zeros(c)
+    if c == 0 or ra.shape[1] == 0 or rb.shape[1] == 0:
+        return score, m_count, residual
+    buckets = _AngleBuckets(tb, rb, vb, np.deg2rad(spec.eps_theta_deg))
+    alive = np.arange(c)  # pairs that may still score above rho
+    unmatched = np.zeros(c, dtype=np.int64)
+    parts = []  # deviations of the alive pairs, chunk by chunk
+    width = ra.shape[1]
+    for lo in range(0, width, max(int(chunk), 1)):
+        hi = min(lo + max(int(chunk), 1), width)
+        dev = _closest(pattern_a, buckets, pairs_i[alive], pairs_j[alive], spec, (lo, hi))
+        unmatched[alive] += (va[pairs_i[alive], lo:hi] & ~np.isfinite(dev)).sum(axis=1)
+        bound, _ = _score(
+            None, m_count[alive], n_count[alive], spec, s_once=m_count[alive] - unmatched[alive]
+        )
+        still = bound > rho
+        alive = alive[still]
+        parts = [part[still] for part in parts] + [dev[still]]
+        if alive.size == 0:
+            return score, m_count, residual
+    dev = np.concatenate(parts, axis=1)
+    score[alive], s_once = _score(dev, m_count[alive], n_count[alive], spec)
+    residual[alive] = _residual(dev, s_once)
+    return score, m_count, residual
+
+
+def _closest(
+    pattern_a: tuple[np.ndarray, np.ndarray, np.ndarray],
+    buckets: _AngleBuckets,
+    pairs_i: np.ndarray,
+    pairs_j: np.ndarray,
+    spec: PatternSpec,
+    slots: tuple[int, int],
+) -> np.ndarray:
+    """Deviation of the closest matching n for each pair and each neighbour slot ``lo <= m < hi`` of i.
+
+    Returns an array (C, hi - lo): ``|dr| / eps_r + |dtheta| / eps_theta`` (0 = exactly,
+    2 = at both thresholds) of the n of j nearest to m among those within both
+    thresholds; inf where none is (or slot m is padding).
+    """
+    lo_slot, hi_slot = slots
+    ra, ta, va = (a[:, lo_slot:hi_slot] for a in pattern_a)
+    slots = hi_slot - lo_slot
     eps_r, eps_t = spec.eps_r_px, np.deg2rad(spec.eps_theta_deg)
+    c = pairs_i.size
     # For every pair and every neighbour slot m of its i (C, K): the neighbours n of j in the angle
     # band |theta_m - theta_n| < eps_theta, as a run of `count` entries from `lo` in the buckets.
-    buckets = _AngleBuckets(tb, rb, vb, eps_t)
     lo, count = buckets.band(ta, pairs_i, pairs_j)
     count = np.where(va[pairs_i], count, 0).ravel()
     triple = np.repeat(np.arange(count.size), count)  # (pair, m) of each candidate, flat
     cand = np.repeat(lo.ravel() - (np.cumsum(count) - count), count) + np.arange(triple.size)
-    m_index = (pairs_i[:, None] * ra.shape[1] + np.arange(ra.shape[1])).ravel()[triple]
-    dr = np.abs(ra.ravel()[m_index] - buckets.r[cand])
-    dtheta = np.abs(ta.ravel()[m_index] - buckets.theta[cand])
+    m_index = (pairs_i[:, None] * slots + np.arange(slots)).ravel()[triple]
+    dr = np.abs(np.ascontiguousarray(ra).ravel()[m_index] - buckets.r[cand])
+    dtheta = np.abs(np.ascontiguousarray(ta).ravel()[m_index] - buckets.theta[cand])
     dtheta = np.minimum(dtheta, 2.0 * np.pi - dtheta)  # wrapped to (-pi, pi], then |.|
     hit = (eps_r - dr > 0) & (eps_t - dtheta > 0)
-    # Closest matching n of each m, in units of the thresholds (0 = exactly, 2 = at both); inf: none.
     dev = np.full(count.size, np.inf)
     np.minimum.at(dev, triple[hit], (dr / eps_r + dtheta / eps_t)[hit])
-    dev = dev.reshape(c, ra.shape[1])
-    matched = np.isfinite(dev)
-    s_once = matched.sum(axis=1).astype(np.float64)  # each neighbour m counted at most once
+    return dev.reshape(c, slots)
+
+
+def _score(
+    dev: np.ndarray | None,
+    m_count: np.ndarray,
+    n_count: np.ndarray,
+    spec: PatternSpec,
+    *,
+    s_once: np.ndarray | None = None,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Normalised S and S itself (each neighbour m counted at most once) from :func:`_closest`."""
+    s_once = np.isfinite(dev).sum(axis=1) if s_once is None else s_once
+    s_once = s_once.astype(np.float64)
     if spec.normalisation == "s_over_m":
-        score = s_once / np.maximum(m_count, 1)
-    else:
-        score = np.minimum(2.0 * s_once / np.maximum(m_count + n_count, 1), 1.0)
-    if not return_residual:
-        return score, m_count
-    # S/M takes few values, so the residual breaks ties between candidates of equal S.
-    residual = np.where(matched, dev, 0.0).sum(axis=1) / np.maximum(s_once, 1.0)
-    return score, m_count, residual
+        return s_once / np.maximum(m_count, 1), s_once
+    return np.minimum(2.0 * s_once / np.maximum(m_count + n_count, 1), 1.0), s_once
+
+
+def _residual(dev: np.ndarray, s_once: np.ndarray) -> np.ndarray:
+    """Mean deviation of the matched neighbours: S/M takes few values, this breaks ties."""
+    return np.where(np.isfinite(dev), dev, 0.0).sum(axis=1) / np.maximum(s_once, 1.0)
 
 
 class _AngleBuckets:
