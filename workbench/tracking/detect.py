@@ -144,8 +144,9 @@ def _to_uint8(frame: np.ndarray, sigma: float) -> np.ndarray:
         g, scale = _scaled(frame).astype(np.float32), 255.0
     if sigma > 0:
         g = cv2.GaussianBlur(g, (0, 0), sigma)
-    # saturate_cast rounds half to even, as np.rint; blurred values are >= 0, so the abs is a no-op.
-    return cv2.convertScaleAbs(np.maximum(g, 0.0), alpha=scale)
+    # saturate_cast rounds half to even, as np.rint, and saturates at 0 and 255, as np.clip; a
+    # Gaussian (positive weights) of values >= 0 is >= 0, so the abs is a no-op.
+    return cv2.convertScaleAbs(g, alpha=scale)
 
 
 def _empty() -> pd.DataFrame:
@@ -465,8 +466,8 @@ def _fit_ellipse_axes(pts: np.ndarray, starts: np.ndarray) -> tuple[np.ndarray, 
     x2, y2, xy = x * x, y * y, x * y
     mono = [x2 * x2, x2 * xy, x2 * y2, xy * y2, y2 * y2, x2 * x, x2 * y, xy * y, y2 * y, x2, xy, y2, x, y]
     x4, x3y, x2y2, xy3, y4, x3, x2y, xy2, y3, sx2, sxy, sy2, sx, sy = np.add.reduceat(
-        np.column_stack(mono), starts, axis=0
-    ).T
+        np.stack(mono), starts, axis=1
+    )
     # Normal equations of the rows [-x^2, -y^2, -xy, x, y] = 10000 (OpenCV's first fit).
     m5 = np.stack(
         [
@@ -490,10 +491,8 @@ def _fit_ellipse_axes(pts: np.ndarray, starts: np.ndarray) -> tuple[np.ndarray, 
     qx, qy = x - r0[seg], y - r1[seg]
     qx2, qy2, qxy = qx * qx, qy * qy, qx * qy
     q4, q31, q22, q13, q04, b1, b2, b3 = np.add.reduceat(
-        np.column_stack([qx2 * qx2, qx2 * qxy, qx2 * qy2, qxy * qy2, qy2 * qy2, qx2, qy2, qxy]),
-        starts,
-        axis=0,
-    ).T
+        np.stack([qx2 * qx2, qx2 * qxy, qx2 * qy2, qxy * qy2, qy2 * qy2, qx2, qy2, qxy]), starts, axis=1
+    )
     # Re-fit [x^2, y^2, xy] = 1 about the centre.
     m3 = np.stack(
         [np.stack([q4, q22, q31], -1), np.stack([q22, q04, q13], -1), np.stack([q31, q13, q22], -1)], -2
