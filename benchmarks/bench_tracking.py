@@ -1,30 +1,62 @@
-"""Milliseconds per frame of each detector and tracker on 640 x 480 synthetic sequences.
+"""Benchmark: the tracking pipeline per 640 x 480 frame, against trackpy's locate + link.
 
-Plain script (not part of the test run; ``make bench`` runs it): ``.venv/bin/python
-benchmarks/bench_tracking.py``. Prints a table and writes ``results/bench/bench_tracking.csv``.
-Detection and linking are timed separately; a tracker's total per frame is the
-detection (refined Hough, the default) plus its linking, as in
-``tracking_metrics.csv``. Each figure is the median of ``--repeats`` runs.
+``run(quick)`` (``make bench``, through ``benchmarks/run.py``) returns one entry of
+``bench.json`` per sequence, ``tracking pipeline, N beads (per frame)`` for N = 40 and
+150 beads per field (:func:`workbench.synth.sequence.synth_sequence`, the paper's
+noise, 26 dB; drift 0.6 mm/s; seeds fixed):
+
+* ``median_s``: seconds per frame of the whole pipeline, detection (refined Hough, the
+  default :class:`~workbench.tracking.detect.DetectorSpec`) of every frame plus enhanced
+  PCSS linking (the default :class:`~workbench.tracking.linking.TrackerSpec`), the
+  median over repeats of the time for the sequence divided by its frames;
+* ``reference_median_s``: the same for trackpy on the same frames, ``trackpy.batch``
+  (locate) then ``trackpy.link`` with its drift predictor (:data:`TRACKPY`; the settings
+  with the best alpha found on these frames, see ``note``); ``ratio`` = trackpy / ours;
+* ``extra``: ``fps`` (ours), ``alpha_ours`` and ``alpha_reference`` (Chenouard alpha
+  against the sequence's truth, :func:`workbench.tracking.scores.score_tracks`), the
+  frames, the measured SNR; ``met`` is ``fps >= 100`` and faster than trackpy at an
+  alpha at least trackpy's.
+
+It also writes the detail table ``results/bench/bench_tracking.csv``: per sequence, the
+ms per frame of every detector, of the stages of the default detector, of every
+tracker's linking (on the same refined Hough detections; trackpy's on its own) and of
+trackpy's locate. ``python benchmarks/bench_tracking.py [--quick]`` prints that table.
+Timings are of this machine; nothing is asserted.
 """
 
 from __future__ import annotations
 
 import argparse
-import platform
-import statistics
-import time
+import sys
+import warnings
+from collections.abc import Callable
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pandas as pd
 
 from workbench.synth import NoiseSpec
 from workbench.synth.sequence import SequenceSpec, synth_sequence
+from workbench.tracking import detect as det_mod
 from workbench.tracking.detect import DetectorSpec, bead_template, detect
 from workbench.tracking.linking import TrackerSpec, link
 from workbench.tracking.pcss import PatternSpec
-from workbench.tracking.template import match_template
+from workbench.tracking.scores import score_tracks
 
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from harness import Entry, Timing, entry, time_call
+
+ROOT = Path(__file__).resolve().parents[1]
+DENSITIES = (40, 150)
+TARGET_FPS = 100.0
+TARGET = "fps >= 100 and faster than trackpy at >= alpha"
+#: trackpy's settings: features of 15 px (beads are 12-20 px), minmass 700 (on these frames noise
+#: maxima reach a mass of about 520, beads start near 880), linked within 30 px with its drift
+#: predictor (24 px per frame of drift: without it alpha drops from 0.94 to 0.83 at 40 beads).
+TRACKPY = {"diameter": 15, "minmass": 700.0, "search_range_px": 30.0, "predictor": "drift"}
+PIPELINE_DETECTOR = DetectorSpec()
+PIPELINE_TRACKER = TrackerSpec()
 TRACKERS = {
     "nearest": TrackerSpec(kind="nearest", search_radius_px=30.0),
     "pcss": TrackerSpec(kind="pcss"),
@@ -44,82 +76,220 @@ DETECTORS = {
 }
 
 
-def _median_s(fn, repeats: int) -> float:
-    times = []
-    for _ in range(repeats):
-        start = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - start)
-    return statistics.median(times)
+def _sequence(n_beads: int, n_frames: int):
+    """The benchmark's sequence: 640 x 480, ``n_beads`` per field, the paper's noise (26 dB)."""
+    return synth_sequence(
+        SequenceSpec(n_frames=n_frames, n_beads=n_beads),
+        rng=np.random.default_rng([0, n_beads]),
+        noise=NoiseSpec(),
+        noise_rng=np.random.default_rng([1, n_beads]),
+    )
 
 
-def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--frames", type=int, default=30)
-    parser.add_argument("--repeats", type=int, default=3)
-    args = parser.parse_args()
+def detect_all(frames: np.ndarray, spec: DetectorSpec = PIPELINE_DETECTOR, template=None) -> pd.DataFrame:
+    """Detections of every frame, ``frame`` numbered from 1."""
+    parts = [detect(f, spec, template=template).assign(frame=k + 1) for k, f in enumerate(frames)]
+    return pd.concat(parts, ignore_index=True)
+
+
+def pipeline(frames: np.ndarray) -> pd.DataFrame:
+    """The benchmarked pipeline: refined Hough detection of every frame, then enhanced PCSS."""
+    tracks, _ = link(detect_all(frames), PIPELINE_TRACKER, frames=frames)
+    return tracks
+
+
+def trackpy_pipeline(frames: np.ndarray) -> pd.DataFrame:
+    """trackpy on the same frames: ``trackpy.batch`` (locate) with :data:`TRACKPY`, then its linking."""
+    found = trackpy_locate(frames)
+    spec = TrackerSpec(
+        kind="trackpy", search_radius_px=TRACKPY["search_range_px"], trackpy_predictor=TRACKPY["predictor"]
+    )
+    tracks, _ = link(found, spec)
+    return tracks
+
+
+def trackpy_locate(frames: np.ndarray) -> pd.DataFrame:
+    """``trackpy.batch`` of every frame with :data:`TRACKPY`, ``frame`` numbered from 1."""
+    import trackpy
+
+    trackpy.quiet()
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # trackpy 0.7 on pandas 3 (deprecations in trackpy's code)
+        found = trackpy.batch(frames, TRACKPY["diameter"], minmass=TRACKPY["minmass"], processes=1)
+    found = found.copy()
+    found["frame"] = found["frame"].astype(np.int64) + 1
+    return found[["frame", "x", "y"]].reset_index(drop=True)
+
+
+def _have_trackpy() -> bool:
+    try:
+        import trackpy  # noqa: F401
+    except ImportError:
+        return False
+    return True
+
+
+def _per_frame(timing: Timing, n_frames: int) -> Timing:
+    return Timing(timing.median_s / n_frames, timing.peak_rss_mb, [s / n_frames for s in timing.samples_s])
+
+
+def _time(fn: Callable[[], object], n_frames: int, repeats: int, warmup: int = 1) -> Timing:
+    return _per_frame(time_call(fn, warmup=warmup, repeats=repeats), n_frames)
+
+
+def _time_kept(fn: Callable[[], Any], n_frames: int, repeats: int, warmup: int) -> tuple[Timing, Any]:
+    """:func:`_time`, and the result of the last call (the tracks to score)."""
+    out: list[Any] = []
+    timing = _time(lambda: out.append(fn()), n_frames, repeats, warmup)
+    return timing, out[-1]
+
+
+def _row(n_beads: int, stage: str, name: str, timing: Timing, **extra: Any) -> dict[str, Any]:
+    return {
+        "beads_per_field": n_beads,
+        "stage": stage,
+        "name": name,
+        "ms_per_frame": 1e3 * timing.median_s,
+        **extra,
+    }
+
+
+def _detection_stages(frames: np.ndarray, n_beads: int, repeats: int, warmup: int) -> list[dict[str, Any]]:
+    """The default detector's stages, each over every frame (private functions of the detector)."""
+    spec = PIPELINE_DETECTOR
+    raw = [det_mod._frame(f) for f in frames]
+    g8 = [det_mod._to_uint8(f, spec.blur_sigma_px) for f in raw]
+    circles = [det_mod._hough(g, spec) for g in g8]
+    edges = [det_mod._edge_beads(g, spec)[0] for g in g8]
+    rest = []  # the Hough beads with no closed edge contour: refined by the contrast centroid
+    for c, e in zip(circles, edges, strict=True):
+        d = np.hypot(c[:, None, 0] - e[None, :, 0], c[:, None, 1] - e[None, :, 1]) if len(e) else None
+        near = d.min(axis=1) <= spec.snap_edges_px + 0.75 if d is not None else np.zeros(len(c), bool)
+        rest.append((c[~near, :2], c[~near, 2], e))
+    n = len(frames)
+    stages = {
+        "blur_to_uint8": lambda: [det_mod._to_uint8(f, spec.blur_sigma_px) for f in raw],
+        "hough_circles": lambda: [det_mod._hough(g, spec) for g in g8],
+        "canny_contours": lambda: [det_mod._edge_beads(g, spec) for g in g8],
+        "refine_centroid": lambda: [
+            det_mod._refine(f, xy, r, iterations=spec.refine_iterations, others=e)
+            for f, (xy, r, e) in zip(raw, rest, strict=True)
+        ],
+    }
+    n_rest = float(np.mean([len(xy) for xy, _, _ in rest]))
+    rows = [_row(n_beads, "detect_stage", k, _time(fn, n, repeats, warmup)) for k, fn in stages.items()]
+    rows[-1]["beads_refined"] = n_rest
+    return rows
+
+
+def _details(seq, n_beads: int, repeats: int, warmup: int, quick: bool) -> list[dict[str, Any]]:
+    """ms per frame of every detector (quick: not zncc), the default detector's stages, every linker."""
+    frames, n = seq.frames, seq.n_frames
+    template = None if quick else bead_template(frames)  # learnt once per sequence, not timed
     rows = []
-    for density in (25, 60):
-        seq = synth_sequence(
-            SequenceSpec(n_frames=args.frames, n_beads=density),
-            rng=np.random.default_rng([0, density]),
-            noise=NoiseSpec(),
-            noise_rng=np.random.default_rng([1, density]),
+    for name, spec in DETECTORS.items():
+        if spec.kind == "zncc" and template is None:
+            continue
+        timing = _time(lambda spec=spec: detect_all(frames, spec, template), n, repeats, warmup)
+        rows.append(_row(n_beads, "detect", name, timing))
+    rows += _detection_stages(frames, n_beads, repeats, warmup)
+    det = detect_all(frames)
+    det_s = rows[[r["name"] for r in rows].index("hough_edges")]["ms_per_frame"]
+    for name, spec in TRACKERS.items():
+        if spec.kind == "trackpy" and not _have_trackpy():
+            continue
+        timing, (tracks, _) = _time_kept(lambda spec=spec: link(det, spec, frames=frames), n, repeats, warmup)
+        alpha = score_tracks(seq.truth, tracks).alpha
+        rows.append(_row(n_beads, "link", name, timing, alpha=alpha))
+        rows.append(
+            {
+                "beads_per_field": n_beads,
+                "stage": "total",
+                "name": name,
+                "ms_per_frame": det_s + 1e3 * timing.median_s,
+                "alpha": alpha,
+            }
         )
-        n = seq.n_frames
-        template = bead_template(seq.frames)  # learnt once per sequence, not timed
-        for name, spec in DETECTORS.items():
-            s = _median_s(
-                lambda spec=spec, seq=seq, t=template: [detect(f, spec, template=t) for f in seq.frames],
-                args.repeats,
-            )
-            rows.append(
-                {"beads_per_field": density, "stage": "detect", "name": name, "ms_per_frame": 1e3 * s / n}
-            )
-        det_s = _median_s(lambda seq=seq: [detect(f) for f in seq.frames], args.repeats)
-        det = pd.concat([detect(f).assign(frame=k + 1) for k, f in enumerate(seq.frames)])
-        for name, spec in TRACKERS.items():
-            try:
-                s = _median_s(
-                    lambda spec=spec, det=det, seq=seq: link(det, spec, frames=seq.frames), args.repeats
-                )
-            except ImportError:
-                continue
-            rows.append(
-                {"beads_per_field": density, "stage": "link", "name": name, "ms_per_frame": 1e3 * s / n}
-            )
-            rows.append(
-                {
-                    "beads_per_field": density,
-                    "stage": "total",
-                    "name": name,
-                    "ms_per_frame": 1e3 * (s + det_s) / n,
-                }
-            )
-        frame = seq.frames[0]
-        tmpl = frame[200:227, 300:327]
-        for levels in (1, 2, 3):
-            s = _median_s(
-                lambda levels=levels, frame=frame, tmpl=tmpl: match_template(frame, tmpl, levels=levels),
-                5 * args.repeats,
-            )
-            rows.append(
-                {
-                    "beads_per_field": density,
-                    "stage": "zncc_full_frame",
-                    "name": f"levels={levels}",
-                    "ms_per_frame": 1e3 * s,
-                }
-            )
-    table = pd.DataFrame(rows)
-    out = Path("results/bench")
+    if _have_trackpy() and not quick:
+        rows.append(_row(n_beads, "detect", "trackpy_locate", _time(lambda: trackpy_locate(frames), n, 1, 0)))
+    return rows
+
+
+def _entry(seq, n_beads: int, repeats: int, ref_repeats: int, warmup: int) -> Entry:
+    frames, n = seq.frames, seq.n_frames
+    ours, tracks = _time_kept(lambda: pipeline(frames), n, repeats, 1)
+    alpha_ours = score_tracks(seq.truth, tracks).alpha
+    fps = 1.0 / ours.median_s
+    extra: dict[str, Any] = {
+        "fps": round(fps, 1),
+        "alpha_ours": round(alpha_ours, 4),
+        "frames": n,
+        "snr_db": round(float(np.mean(seq.snr_db_frames)), 2),
+    }
+    name = f"tracking pipeline, {n_beads} beads (per frame)"
+    detector = "refined Hough detection + enhanced PCSS linking, defaults"
+    if not _have_trackpy():
+        note = f"{detector}; trackpy not installed: no reference"
+        return entry(name, ours, target=TARGET, note=note, **extra)
+    ref, ref_tracks = _time_kept(lambda: trackpy_pipeline(frames), n, ref_repeats, warmup)
+    alpha_ref = score_tracks(seq.truth, ref_tracks).alpha
+    extra["alpha_reference"] = round(alpha_ref, 4)
+    note = (
+        f"{detector}; trackpy.batch(diameter={TRACKPY['diameter']}, minmass={TRACKPY['minmass']:g}) then "
+        f"trackpy.link (search_range {TRACKPY['search_range_px']:g} px, DriftPredict), its best alpha "
+        "on these frames; trackpy without numba"
+    )
+    e = entry(name, ours, "trackpy locate+link", ref, target=TARGET, note=note, **extra)
+    e.met = bool(fps >= TARGET_FPS and e.ratio is not None and e.ratio > 1.0 and alpha_ours >= alpha_ref)
+    return e
+
+
+def measure(quick: bool) -> tuple[list[Entry], pd.DataFrame]:
+    """The entries and the detail table (quick: 5 frames, 1 repeat; else 40 frames, 7 repeats).
+
+    Ours is timed after one warm-up call; trackpy (about 10 times slower) with 3 repeats after
+    one warm-up, and in quick mode without a warm-up.
+    """
+    n_frames, repeats, ref_repeats, warmup = (5, 1, 1, 0) if quick else (40, 7, 3, 1)
+    entries, rows = [], []
+    for n_beads in DENSITIES:
+        seq = _sequence(n_beads, n_frames)
+        entries.append(_entry(seq, n_beads, repeats, ref_repeats, warmup))
+        rows += _details(seq, n_beads, 1 if quick else 3, warmup, quick)
+    return entries, pd.DataFrame(rows)
+
+
+def _write(table: pd.DataFrame, out: Path) -> Path:
     out.mkdir(parents=True, exist_ok=True)
-    table.to_csv(out / "bench_tracking.csv", index=False)
-    cpu = platform.processor() or platform.machine()
-    print(f"640 x 480 px, {args.frames} frames, median of {args.repeats}; {cpu}")
-    print(table.to_string(index=False, float_format=lambda v: f"{v:.2f}"))
-    print(f"written {out / 'bench_tracking.csv'}")
+    path = out / "bench_tracking.csv"
+    table.to_csv(path, index=False, float_format="%.4f")
+    return path
+
+
+def run(quick: bool) -> list[Entry]:
+    """Entries for ``bench.json``; also writes ``results/bench/bench_tracking.csv``."""
+    entries, table = measure(quick)
+    _write(table, ROOT / "results" / "bench")
+    return entries
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--quick", action="store_true", help="5 frames, 1 repeat, no zncc: to check it runs")
+    parser.add_argument("--out", type=Path, default=ROOT / "results" / "bench", help="folder for the CSV")
+    args = parser.parse_args(argv)
+    entries, table = measure(args.quick)
+    path = _write(table, args.out)
+    for e in entries:
+        ref = f"{1e3 * e.reference_median_s:.2f} ms" if e.reference_median_s is not None else "-"
+        ratio = f"{e.ratio:.1f}x" if e.ratio is not None else "-"
+        print(f"{e.name}: {1e3 * e.median_s:.2f} ms, trackpy {ref}, ratio {ratio}, {e.extra}")
+        print(f"  target {e.target}: {'met' if e.met else 'NOT met'}")
+    with pd.option_context("display.width", 160):
+        print(table.to_string(index=False, float_format=lambda v: f"{v:.3f}"))
+    print(f"written {path}")
+    return 0
 
 
 if __name__ == "__main__":
-    main()
+    sys.exit(main())
