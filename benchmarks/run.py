@@ -61,9 +61,17 @@ def _fmt(value: object, digits: int = 4) -> str:
     return str(value)
 
 
+#: Extra fields worth a glance in the printed table (all of them are in bench.json).
+DETAIL_KEYS = ("fps", "alpha_ours", "alpha_reference", "sim_to_wall", "ms_per_frame", "jobs")
+
+
+def _detail(row: dict) -> str:
+    return " ".join(f"{k}={_fmt(row[k], 3)}" for k in DETAIL_KEYS if row.get(k) is not None)
+
+
 def print_table(rows: list[dict]) -> None:
-    """Name, our median, the reference's, the ratio, peak memory and the target, one line each."""
-    header = ("name", "median_ms", "reference", "ref_ms", "ratio", "peak_MB", "target", "met")
+    """Name, our median, the reference's, the ratio, peak memory, the target and details, one line each."""
+    header = ("name", "median_ms", "reference", "ref_ms", "ratio", "peak_MB", "target", "met", "detail")
     lines = [header]
     for r in rows:
         lines.append(
@@ -76,6 +84,7 @@ def print_table(rows: list[dict]) -> None:
                 _fmt(r["peak_rss_mb"], 4),
                 r["target"] or "-",
                 {True: "yes", False: "NO", None: "-"}[r["met"]],
+                _detail(r),
             )
         )
     widths = [max(len(line[i]) for line in lines) for i in range(len(header))]
