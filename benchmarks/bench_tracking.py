@@ -51,10 +51,11 @@ ROOT = Path(__file__).resolve().parents[1]
 DENSITIES = (40, 150)
 TARGET_FPS = 100.0
 TARGET = "fps >= 100 and faster than trackpy at >= alpha"
-#: trackpy's settings: features of 15 px (beads are 12-20 px), minmass 700 (on these frames noise
-#: maxima reach a mass of about 520, beads start near 880), linked within 30 px with its drift
-#: predictor (24 px per frame of drift: without it alpha drops from 0.94 to 0.83 at 40 beads).
-TRACKPY = {"diameter": 15, "minmass": 700.0, "search_range_px": 30.0, "predictor": "drift"}
+#: trackpy's settings, the best alpha found on these frames: features of 15 px (beads are 12-20 px;
+#: 11-17 tried), minmass 700 (noise maxima reach a mass of about 520, beads start near 880),
+#: linked within 35 px (25-50 tried; memory 1-2 does not help) with its drift predictor (24 px of
+#: drift per frame: without it alpha falls to about 0.83 at 40 beads and 0.30 at 150).
+TRACKPY = {"diameter": 15, "minmass": 700.0, "search_range_px": 35.0, "predictor": "drift"}
 PIPELINE_DETECTOR = DetectorSpec()
 PIPELINE_TRACKER = TrackerSpec()
 TRACKERS = {
@@ -237,7 +238,7 @@ def _entry(seq, n_beads: int, repeats: int, ref_repeats: int, warmup: int) -> En
     note = (
         f"{detector}; trackpy.batch(diameter={TRACKPY['diameter']}, minmass={TRACKPY['minmass']:g}) then "
         f"trackpy.link (search_range {TRACKPY['search_range_px']:g} px, DriftPredict), its best alpha "
-        "on these frames; trackpy without numba"
+        "on these frames; trackpy.batch with processes=1 and without numba (not installed)"
     )
     e = entry(name, ours, "trackpy locate+link", ref, target=TARGET, note=note, **extra)
     e.met = bool(fps >= TARGET_FPS and e.ratio is not None and e.ratio > 1.0 and alpha_ours >= alpha_ref)
