@@ -127,6 +127,8 @@ def _scaled(values: np.ndarray) -> np.ndarray:
         return values.astype(np.float64)
     if np.issubdtype(values.dtype, np.integer):
         info = np.iinfo(values.dtype)
+        if info.min == 0:  # unsigned: subtracting 0.0 changes nothing
+            return values.astype(np.float64) / float(info.max)
         return (values.astype(np.float64) - info.min) / (float(info.max) - info.min)
     return values.astype(np.float64, copy=False)
 
@@ -242,26 +244,33 @@ def _refine(
         cy = np.clip(np.rint(out[:, 1]).astype(np.intp), 0, rows - 1)
         px = cx[:, None] + offs[None, :]  # (n, P) image columns
         py = cy[:, None] + offs[None, :]  # (n, P) image rows
-        inside = ((py >= 0) & (py < rows))[:, :, None] & ((px >= 0) & (px < cols))[:, None, :]
+        in_y, in_x = (py >= 0) & (py < rows), (px >= 0) & (px < cols)
+        # Pixels of the patches inside the image; None when all are (the usual case).
+        inside = None if in_y.all() and in_x.all() else in_y[:, :, None] & in_x[:, None, :]
         patch = windows.at(cx, cy)  # (n, P, P), float64 in [0, 1]; arbitrary outside the image
         ddx, ddy = (px - out[:, 0, None]) ** 2, (py - out[:, 1, None]) ** 2
         rho2 = ddy[:, :, None] + ddx[:, None, :]
         rho = np.sqrt(rho2)
         mine = _voronoi_mine(neighbours, out, 2.0 * reach + 2.0, px, py, rho2.shape)
         if it == 0:  # background of the annulus, once (median by sorting: non-ring pixels sort last)
-            ring = (rho > 1.3 * rr) & (rho < 1.3 * rr + 3.0) & inside
-            if mine is not None:
-                ring &= mine
+            ring = (rho > 1.3 * rr) & (rho < 1.3 * rr + 3.0)
+            for mask in (inside, mine):
+                if mask is not None:
+                    ring &= mask
             vals = np.sort(np.where(ring, patch, np.inf).reshape(n, -1), axis=1)
             count = ring.reshape(n, -1).sum(axis=1)
             has_ring = count > 0
             bg = np.where(has_ring, vals[np.arange(n), np.maximum(count - 1, 0) // 2], 0.0)
-        disk = np.clip(rr + 2.0 - rho + 0.5, 0.0, 1.0)
-        at_edge = np.any(~inside & (disk > 0), axis=(1, 2))
-        w = np.abs(patch - bg[:, None, None]) * disk
-        if mine is not None:
-            w *= mine
-        w *= inside
+        disk = rr + 2.0 - rho  # a soft disk: clip(r + 2 - rho + 0.5, 0, 1), in place
+        disk += 0.5
+        np.clip(disk, 0.0, 1.0, out=disk)
+        at_edge = np.zeros(n, bool) if inside is None else np.any(~inside & (disk > 0), axis=(1, 2))
+        w = patch - bg[:, None, None]
+        np.abs(w, out=w)
+        w *= disk
+        for mask in (mine, inside):
+            if mask is not None:
+                w *= mask
         total = w.sum(axis=(1, 2))
         ok = (total > 0) & ~at_edge & has_ring
         safe = np.where(ok, total, 1.0)
