@@ -50,7 +50,7 @@ from rig.errors import Aborted, DeviceError, FrameDropped, GraspFailure, LimitRe
 from rig.protocols import Rig
 from workbench.errors import WorkbenchError
 from workbench.focus import score
-from workbench.focus.depth import estimate_depth, template_scores
+from workbench.focus.depth import estimate_depth, frames_the_rule_reads, template_scores
 from workbench.tracking.detect import DetectorSpec, detect
 from workbench.tracking.linking import TrackerSpec, link
 from workbench.tracking.template import match_template
@@ -404,7 +404,11 @@ class GraspProcedure:
             f = self.snap()
             frames.append(f)
             curve.append(score(spec.measure, f))
-        scores = template_scores(np.stack(frames), self.template)
+        try:  # only the frames the rule compares are template-matched (the two maxima, by default)
+            needed = frames_the_rule_reads(curve, spec.rule)
+        except WorkbenchError as exc:
+            raise GraspFailure("focus_failed", f"two planes not identified: {exc}") from exc
+        scores = template_scores(np.stack(frames), self.template, only=needed)
         try:
             est = estimate_depth(curve, scores, step_um=step, rule=spec.rule, subpeak=spec.subpeak)
         except WorkbenchError as exc:

@@ -13,6 +13,7 @@ from workbench.focus.depth import (
     curve_maxima,
     depth_um,
     estimate_depth,
+    frames_the_rule_reads,
     local_subpeak,
     template_scores,
 )
@@ -126,3 +127,13 @@ def test_synthetic_two_plane_depth_within_one_step(small_two_plane):
     assert abs(est.depth_um - tp.true_depth_um) <= 22.2
     assert abs(est.depth_subpeak_um - tp.true_depth_um) <= 22.2
     assert abs(est.gripper_frame - 3) <= 1 and abs(est.particle_frame - 16) <= 1
+    # scoring only the two maxima (the rig's shortcut) labels them the same
+    needed = frames_the_rule_reads(curve, "peaks_by_zncc")
+    assert needed == sorted(f - 1 for f in est.maxima_frames) and len(needed) == 2
+    some = template_scores(noisy, template, only=needed)
+    np.testing.assert_array_equal(some[needed], scores[needed])
+    assert np.isnan(np.delete(some, needed)).all()
+    assert estimate_depth(curve, some) == est
+    assert frames_the_rule_reads(curve, "zncc_extrema") == list(range(20))
+    with pytest.raises(ConfigError, match="unknown identification rule"):
+        frames_the_rule_reads(curve, "nearest")

@@ -103,6 +103,18 @@ def test_search_window_restricts_to_the_nearer_of_two_beads():
     assert abs(near_first.x - 40.0) < 0.3 and abs(near_first.y - 40.0) < 0.3
 
 
+def test_a_search_reads_only_its_window():
+    rng = np.random.default_rng(15)
+    img = _blob_image(150, 200, 150.0, 100.0, 4.0, rng)
+    tmpl = _gauss_template(21, 4.0)
+    whole = match_template(img, tmpl, search=(140.0, 95.0, 15.0))
+    spoiled = img.copy()
+    spoiled[:, :60] = np.nan  # outside the window: never read
+    assert match_template(spoiled, tmpl, search=(140.0, 95.0, 15.0)) == whole
+    with pytest.raises(InvalidImageError, match="NaN"):
+        match_template(spoiled, tmpl, search=(45.0, 35.0, 12.0))
+
+
 def test_search_window_at_the_image_border_is_clipped():
     rng = np.random.default_rng(14)
     img = _blob_image(100, 120, 10.0, 12.0, 3.0, rng)

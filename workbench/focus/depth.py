@@ -131,7 +131,9 @@ def check_template(template: np.ndarray, frame: np.ndarray) -> None:
         raise TemplateError(f"template {t.shape} is too small to match; expected at least 3 x 3 px")
 
 
-def template_scores(frames: ArrayLike, template: np.ndarray, *, levels: int = 2) -> np.ndarray:
+def template_scores(
+    frames: ArrayLike, template: np.ndarray, *, levels: int = 2, only: Sequence[int] | None = None
+) -> np.ndarray:
     """Best ZNCC (Eq. 12-13) of ``template`` over each frame, coarse to fine (Figure 8).
 
     Parameters
@@ -141,6 +143,9 @@ def template_scores(frames: ArrayLike, template: np.ndarray, *, levels: int = 2)
         Same dtype as the frames, no larger than them.
     levels : int
         Pyramid levels of :func:`workbench.tracking.template.match_template`.
+    only : sequence of int, optional
+        Score only these frames (0-based indices; see :func:`frames_the_rule_reads`);
+        the others are NaN.
     """
     from workbench.tracking.template import match_template
 
@@ -148,7 +153,33 @@ def template_scores(frames: ArrayLike, template: np.ndarray, *, levels: int = 2)
     if stack.ndim != 3 or stack.shape[0] < 1:
         raise InvalidStackError(f"frames have shape {stack.shape}; expected (frame, y, x)")
     check_template(template, stack[0])
-    return np.array([match_template(f, template, levels=levels, subpixel=False).score for f in stack])
+    wanted = range(stack.shape[0]) if only is None else sorted(set(only))
+    scores = np.full(stack.shape[0], np.nan)
+    for k in wanted:
+        scores[k] = match_template(stack[k], template, levels=levels, subpixel=False).score
+    return scores
+
+
+def frames_the_rule_reads(curve: ArrayLike, rule: str, *, min_prominence: float = 0.05) -> list[int]:
+    """0-based frames whose template scores :func:`estimate_depth` reads under ``rule``.
+
+    ``peaks_by_zncc`` compares the scores of the curve's two maxima only, so a caller
+    that must be quick (the rig's coarse search) scores just those; ``zncc_extrema``
+    reads every frame.
+
+    Raises
+    ------
+    FocusPeakError
+        Fewer than two maxima under ``peaks_by_zncc`` (as :func:`estimate_depth` would).
+    ConfigError
+        Unknown rule.
+    """
+    if rule not in RULES:
+        raise ConfigError(f"unknown identification rule {rule!r}; expected one of {RULES}")
+    v = np.asarray(curve, dtype=np.float64)
+    if rule == "peaks_by_zncc":
+        return sorted(curve_maxima(v, n=2, min_prominence=min_prominence))
+    return list(range(v.size))
 
 
 @dataclass(frozen=True)

@@ -173,6 +173,38 @@ def _pyramid(img: np.ndarray, n: int) -> list[np.ndarray]:
     return levels
 
 
+def _search_window(
+    image_shape: tuple[int, ...], template_shape: tuple[int, ...], search: tuple[float, float, float]
+) -> tuple[tuple[int, int], tuple[int, int]]:
+    """Rows and columns ``((v0, v1), (u0, u1))`` of the image that a search window needs.
+
+    The allowed top-left placements are those whose template centre lies within the
+    radius of (x, y) in each axis, clipped to keep the template inside the image.
+
+    Raises
+    ------
+    ConfigError
+        A negative radius.
+    InvalidImageError
+        No placement of the template inside the image.
+    """
+    sx, sy, radius = (float(v) for v in search)
+    if not radius >= 0.0:
+        raise ConfigError(f"search radius is {radius!r} px; expected >= 0")
+    h, w = int(template_shape[0]), int(template_shape[1])
+    cx_off, cy_off = (w - 1) / 2.0, (h - 1) / 2.0
+    u_lo = max(0, int(np.ceil(sx - cx_off - radius)))
+    u_hi = min(int(image_shape[1]) - w, int(np.floor(sx - cx_off + radius)))
+    v_lo = max(0, int(np.ceil(sy - cy_off - radius)))
+    v_hi = min(int(image_shape[0]) - h, int(np.floor(sy - cy_off + radius)))
+    if u_lo > u_hi or v_lo > v_hi:
+        raise InvalidImageError(
+            f"search window at ({sx:.1f}, {sy:.1f}) +/- {radius:.1f} px holds no placement of the "
+            f"{h}x{w} template inside the {image_shape[0]}x{image_shape[1]} image"
+        )
+    return (v_lo, v_hi + h), (u_lo, u_hi + w)
+
+
 def match_template(
     image: ArrayLike,
     template: ArrayLike,
@@ -206,7 +238,8 @@ def match_template(
         Only placements whose template centre lies within ``radius_px`` of
         (x, y) in each axis (a square window) are considered; the window is
         clipped to the image, so near the border only placements with the
-        template wholly inside the image count.
+        template wholly inside the image count. Only the window's pixels are
+        read and checked.
     subpixel : bool
         Refine the peak by parabola fits; else return the integer centre.
 
@@ -224,28 +257,27 @@ def match_template(
     ConfigError
         ``levels`` < 1 or a negative search radius.
     """
-    img, tmpl = _check_pair(image, template)
     if int(levels) != levels or levels < 1:
         raise ConfigError(f"levels is {levels!r}; expected an integer >= 1")
-    h, w = tmpl.shape
-    cx_off, cy_off = (w - 1) / 2.0, (h - 1) / 2.0
     ox = oy = 0
     if search is not None:
-        sx, sy, radius = (float(v) for v in search)
-        if not radius >= 0.0:
-            raise ConfigError(f"search radius is {radius!r} px; expected >= 0")
-        # Allowed top-left placements, clipped to those that keep the template inside.
-        u_lo = max(0, int(np.ceil(sx - cx_off - radius)))
-        u_hi = min(img.shape[1] - w, int(np.floor(sx - cx_off + radius)))
-        v_lo = max(0, int(np.ceil(sy - cy_off - radius)))
-        v_hi = min(img.shape[0] - h, int(np.floor(sy - cy_off + radius)))
-        if u_lo > u_hi or v_lo > v_hi:
-            raise InvalidImageError(
-                f"search window at ({sx:.1f}, {sy:.1f}) +/- {radius:.1f} px holds no placement of the "
-                f"{h}x{w} template inside the {img.shape[0]}x{img.shape[1]} image"
-            )
-        img = img[v_lo : v_hi + h, u_lo : u_hi + w]
-        ox, oy = u_lo, v_lo
+        # Only the window is read, converted and checked: a search costs the window, not the frame.
+        raw = np.asarray(image)
+        tmpl_shape = np.shape(template)
+        fits = (
+            len(tmpl_shape) == 2
+            and raw.ndim == 2
+            and tmpl_shape[0] <= raw.shape[0]
+            and tmpl_shape[1] <= raw.shape[1]
+        )
+        if fits:  # else _check_pair says what is wrong with the pair
+            window = _search_window(raw.shape, tmpl_shape, search)
+            (v_lo, v_hi), (u_lo, u_hi) = window
+            image = raw[v_lo:v_hi, u_lo:u_hi]
+            ox, oy = u_lo, v_lo
+    img, tmpl = _check_pair(image, template)
+    h, w = tmpl.shape
+    cx_off, cy_off = (w - 1) / 2.0, (h - 1) / 2.0
 
     # Drop pyramid levels that would make the template or the window too small.
     n = 1
