@@ -2,8 +2,10 @@
 
 Usage: ``python benchmarks/run.py [--quick] [--only NAME ...] [--out DIR]``.
 Each module ``bench_<name>.py`` here exposes ``run(quick) -> list[Entry]``
-(:mod:`harness`). The entries go to ``DIR/bench.json`` (default ``results/bench``,
-where the report reads them) and are copied to ``reports/out/bench.json``; the
+(:mod:`harness`). The entries, each tagged with its module as ``group``, go to
+``DIR/bench.json`` (default ``results/bench``, where the report reads them) and are
+copied to ``reports/out/bench.json``; with ``--only``, the other groups' entries
+already in ``DIR/bench.json`` are kept, so one group can be re-measured alone; the
 machine they were measured on goes to ``DIR/bench_machine.json``. ``--quick``
 shortens every benchmark (fewer repeats, smaller sweeps) to check that they run;
 its figures are not the ones to quote.
@@ -110,9 +112,14 @@ def main(argv: list[str] | None = None) -> int:
         start = time.perf_counter()
         entries = module.run(quick=args.quick)
         print(f"bench_{name}: {len(entries)} entries in {time.perf_counter() - start:.0f} s", flush=True)
-        rows.extend(e.as_dict() for e in entries)
+        rows.extend({"group": name, **e.as_dict()} for e in entries)
     args.out.mkdir(parents=True, exist_ok=True)
     target = args.out / "bench.json"
+    if args.only and target.is_file():
+        kept = [r for r in json.loads(target.read_text()) if r.get("group") not in args.only]
+        rows = sorted(
+            kept + rows, key=lambda r: MODULES.index(r["group"]) if r.get("group") in MODULES else 99
+        )
     tmp = target.with_suffix(".json.tmp")
     tmp.write_text(json.dumps(rows, indent=1) + "\n")
     tmp.replace(target)
