@@ -228,13 +228,16 @@ def blockwise_band_entropy(g: FloatImage, pattern: tuple[np.ndarray, float]) -> 
     """``E(h) + E(v) + E(d)`` of a Haar block transform, computed over blocks of image rows.
 
     The fast path of E_THF1 and E_PHF2: the same sum as :func:`additive_shannon_entropy`
-    of each band of :func:`block_bands`, but the transform and the entropy run on 32
-    image rows at a time, so every temporary stays under 128 KB (cache-resident, and
-    below glibc's threshold for handing out fresh pages). ``g``'s sides must be
-    multiples of the block size.
+    of each band of :func:`block_bands`, but the transform and the entropy run on a
+    block of rows at a time, so no full-size temporary is made. Block heights were
+    measured on 640-px rows: 48 rows at level 1 keeps each temporary under glibc's
+    128 KB mmap threshold (at 64 rows every call faulted in fresh pages and ran 2.5x
+    slower); 96 rows at level 2, where the temporaries are a quarter the size. ``g``'s
+    sides must be multiples of the block size.
     """
     b = pattern[0].shape[0]
-    rows = 32 if g.shape[1] <= 1024 else b * max(1, 8192 // g.shape[1])
+    rows_per_640 = 48 if b == 2 else 96
+    rows = b * max(1, (rows_per_640 * 640 // max(g.shape[1], 1)) // b)
     bands_of = _level1_bands_strided if b == 2 else lambda block: block_bands(block, pattern)
     square = log = None
     total = 0.0
