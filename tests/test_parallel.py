@@ -149,3 +149,25 @@ def test_the_trial_log_takes_concurrent_writers(tmp_path):
         assert all(v == list(range(1, n_trials + 1)) for v in per_run)
         assert all(len(log.events(int(t))) == 5 for t in trials["id"])
     assert Path(path).stat().st_size > 0
+
+
+@pytest.mark.slow
+def test_the_submitit_path_of_the_slurm_launcher_runs_jobs_locally(tmp_path):
+    # submitit_local goes through the same submitit plugin as hydra/launcher=slurm, minus sbatch
+    sweep = tmp_path / "sweep"
+    cmd = [
+        sys.executable,
+        "-m",
+        "workbench",
+        "-m",
+        "hydra/launcher=submitit_local",
+        "hydra.launcher.timeout_min=10",
+        *SMALL,
+        "seed=0,1",
+        f"hydra.sweep.dir={sweep}",
+    ]
+    result = subprocess.run(cmd, cwd=PROJECT_ROOT, capture_output=True, text=True, timeout=900)
+    assert result.returncode == 0, result.stderr[-2000:]
+    table = collect_table(sweep, "focus_summary.csv")
+    assert sorted(table["seed"]) == ["0", "1"] and table["peak_frame"].notna().all()
+    assert (sweep / ".submitit").is_dir()
