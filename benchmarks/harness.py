@@ -70,10 +70,6 @@ class Entry:
         return {**d, **extra}
 
 
-def _hwm_path() -> Path:
-    return Path("/proc/self/status")
-
-
 def reset_peak_rss() -> bool:
     """Reset the process's resident high-water mark to its current size; False where unsupported."""
     try:
@@ -86,7 +82,7 @@ def reset_peak_rss() -> bool:
 def peak_rss_mb() -> float:
     """The process's resident high-water mark in MB (``VmHWM``, else ``ru_maxrss``)."""
     try:
-        for line in _hwm_path().read_text().splitlines():
+        for line in Path("/proc/self/status").read_text().splitlines():
             if line.startswith("VmHWM:"):
                 return int(line.split()[1]) / 1024.0
     except OSError:

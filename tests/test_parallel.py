@@ -43,24 +43,21 @@ def test_launcher_configs_compose_against_the_plugins_schemas():
     assert slurm.submitit_folder.endswith("/.submitit/%j")  # the plugin's own fields, validated by its schema
 
 
+def _multirun(sweep: Path, *overrides: str) -> subprocess.CompletedProcess:
+    """``workbench -m`` of the small focus_compare with ``overrides`` into ``sweep``; it must succeed."""
+    cmd = [sys.executable, "-m", "workbench", "-m", *SMALL, *overrides, f"hydra.sweep.dir={sweep}"]
+    result = subprocess.run(cmd, cwd=PROJECT_ROOT, capture_output=True, text=True, timeout=900)
+    assert result.returncode == 0, result.stderr[-2000:]
+    return result
+
+
 @pytest.fixture(scope="module")
 def joblib_sweep(tmp_path_factory):
     """Four focus_compare jobs (2 noise variances x 2 seeds) on two joblib worker processes."""
     sweep = tmp_path_factory.mktemp("sweep")
-    cmd = [
-        sys.executable,
-        "-m",
-        "workbench",
-        "-m",
-        "hydra/launcher=joblib",
-        "hydra.launcher.n_jobs=2",
-        *SMALL,
-        "noise.variance=0.0004,0.0008",
-        "seed=0,1",
-        f"hydra.sweep.dir={sweep}",
-    ]
-    result = subprocess.run(cmd, cwd=PROJECT_ROOT, capture_output=True, text=True, timeout=600)
-    assert result.returncode == 0, result.stderr[-2000:]
+    result = _multirun(
+        sweep, "hydra/launcher=joblib", "hydra.launcher.n_jobs=2", "noise.variance=0.0004,0.0008", "seed=0,1"
+    )
     assert "Joblib.Parallel(n_jobs=2" in result.stdout + result.stderr
     return sweep
 
@@ -155,19 +152,7 @@ def test_the_trial_log_takes_concurrent_writers(tmp_path):
 def test_the_submitit_path_of_the_slurm_launcher_runs_jobs_locally(tmp_path):
     # submitit_local goes through the same submitit plugin as hydra/launcher=slurm, minus sbatch
     sweep = tmp_path / "sweep"
-    cmd = [
-        sys.executable,
-        "-m",
-        "workbench",
-        "-m",
-        "hydra/launcher=submitit_local",
-        "hydra.launcher.timeout_min=10",
-        *SMALL,
-        "seed=0,1",
-        f"hydra.sweep.dir={sweep}",
-    ]
-    result = subprocess.run(cmd, cwd=PROJECT_ROOT, capture_output=True, text=True, timeout=900)
-    assert result.returncode == 0, result.stderr[-2000:]
+    _multirun(sweep, "hydra/launcher=submitit_local", "hydra.launcher.timeout_min=10", "seed=0,1")
     table = collect_table(sweep, "focus_summary.csv")
     assert sorted(table["seed"]) == ["0", "1"] and table["peak_frame"].notna().all()
     assert (sweep / ".submitit").is_dir()

@@ -26,7 +26,7 @@ from workbench.datatypes import FocusStack
 from workbench.experiments.datasets import noise_spec, open_focus_stack, rng_for
 from workbench.figures import focus_curves_figure
 from workbench.focus import StackScorer, get_measure, summarise_curves
-from workbench.io import StackReader, write_stack_frames
+from workbench.io import StackReader, stack_metadata, write_stack_frames
 from workbench.io.results import RunOutput
 from workbench.synth import NoiseSpec, apply_noise
 
@@ -67,7 +67,7 @@ def run(cfg: Any, out: RunOutput) -> dict[str, Any]:
             n_frames=stack.n_frames,
             frame_shape=stack.frame_shape,
             dtype=stack.dtype,
-            metadata=_stack_metadata(stack),
+            metadata=stack_metadata(stack),
         )
     else:
         for _ in frames:
@@ -108,18 +108,6 @@ def _noised_and_scored(
         scorer.add(noisy[0])
         snr.append(float(frame_snr[0]))
         yield noisy[0]
-
-
-def _stack_metadata(stack: FocusStack | StackReader) -> dict[str, object]:
-    """What :func:`workbench.io.write_stack` stores with a stack, so reading it back finds z and truth."""
-    meta: dict[str, object] = {
-        "name": stack.name,
-        "source": stack.source,
-        "z_um": [float(z) for z in stack.z_um],
-    }
-    if stack.true_frame is not None:
-        meta["true_frame"] = stack.true_frame
-    return meta
 
 
 def _figures(out: RunOutput, curves: Any, measures: list[str], stack: FocusStack | StackReader) -> None:

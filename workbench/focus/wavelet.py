@@ -7,10 +7,11 @@ Conventions
 * Transforms are orthonormal with ``mode="periodization"`` in the PyWavelets
   reference path, so every level exactly halves each side and energy is preserved.
 * The fast path is Haar only. A Haar level is a sum and a difference of pixel
-  pairs, so every subband the paper's measures need is a fixed +-1 pattern over
-  2 x 2 (level 1) or 4 x 4 (level 2) pixel blocks: the fast path applies those
-  patterns as two small matrix products over the blocks (:func:`block_bands`),
-  one pass over the frame per axis instead of one per subband. It equals
+  pairs: level 1 is strided sums and differences of even/odd columns, then rows
+  (:func:`haar_dwt2`); every level-2 subband the paper's measures need is a fixed
+  +-1 pattern over 4 x 4 pixel blocks, applied as two small matrix products over
+  the blocks (:func:`block_bands`), one pass per axis instead of one per subband.
+  It equals
   ``pywt.dwt2(g, "haar", mode="periodization")`` to rounding. Images are cropped
   at the bottom and right to a multiple of ``2**levels`` pixels (one row or column
   at most per level); both paths crop the same way so they agree.
@@ -24,6 +25,9 @@ differenced), ``v`` and ``d``; the paper's HL1, LH1, HH1 are the same set.
 """
 
 from __future__ import annotations
+
+from collections.abc import Callable
+from functools import partial
 
 import numpy as np
 import pywt
@@ -66,21 +70,35 @@ def haar_dwt2(g: FloatImage) -> tuple[FloatImage, tuple[FloatImage, FloatImage, 
     -------
     (cA, (cH, cV, cD)) : as ``pywt.dwt2(g, "haar")``.
     """
-    a, b = g[0::2, 0::2], g[0::2, 1::2]
-    c, d = g[1::2, 0::2], g[1::2, 1::2]
-    s_top, d_top = a + b, a - b
-    s_bot, d_bot = c + d, c - d
-    return (
-        (s_top + s_bot) * 0.5,
-        ((s_top - s_bot) * 0.5, (d_top + d_bot) * 0.5, (d_top - d_bot) * 0.5),
-    )
+    low, high = _column_pairs(g)
+    return (low[0::2] + low[1::2]) * 0.5, _details(low, high)
 
 
-# Row/column patterns of the Haar subbands over pixel blocks: column 0 is the low-pass
-# (sum) pattern, column 1 the high-pass one. They are kept +-1 and the orthonormal scale
-# (1/2 per 2-D level) is applied after: with exact +-1 weights a flat block gives exact
-# zeros even where the matrix product uses fused multiply-adds.
-_LEVEL1 = (np.array([[1.0, 1.0], [1.0, -1.0]]), 0.5)
+def haar_details(g: FloatImage) -> tuple[FloatImage, FloatImage, FloatImage]:
+    """The level-1 detail bands (cH, cV, cD) of :func:`haar_dwt2`, without the approximation."""
+    return _details(*_column_pairs(g))
+
+
+def _column_pairs(g: FloatImage) -> tuple[FloatImage, FloatImage]:
+    """Sums and differences of even and odd columns."""
+    even, odd = g[:, 0::2], g[:, 1::2]
+    return even + odd, even - odd
+
+
+def _details(low: FloatImage, high: FloatImage) -> tuple[FloatImage, FloatImage, FloatImage]:
+    """h, v, d from the column sums and differences: differences of row pairs, scaled by 1/2."""
+    h = low[0::2] - low[1::2]
+    v = high[0::2] + high[1::2]
+    d = high[0::2] - high[1::2]
+    for band in (h, v, d):
+        band *= 0.5
+    return h, v, d
+
+
+# Row/column patterns of the level-2 Haar subbands over 4 x 4 pixel blocks: column 0 is
+# the low-pass (sum) pattern, column 1 the high-pass one. They are kept +-1 and the
+# orthonormal scale (1/2 per 2-D level) is applied after: with exact +-1 weights a flat
+# block gives exact zeros even where the matrix product uses fused multiply-adds.
 # Level 2 of the wavelet packet, same orientation twice: high-pass of the high-pass.
 _PACKET2 = (np.array([[1.0, 1.0], [1.0, -1.0], [1.0, -1.0], [1.0, 1.0]]), 0.25)
 # Level 2 of the pyramid: high-pass of the level-1 low-pass.
@@ -136,7 +154,7 @@ def level1_details(g: FloatImage, *, wavelet: str = "haar", method: str = "auto"
     """Level-1 detail subbands (h, v, d) of ``g`` (cropped to even size)."""
     g = crop_to_levels(g, 1)
     if _method(method, wavelet) == "fast":
-        return block_bands(g, _LEVEL1)
+        return haar_details(g)
     return pywt.dwt2(g, wavelet, mode=PYWT_MODE)[1]
 
 
@@ -208,37 +226,26 @@ def additive_shannon_entropy(coefficients: FloatImage) -> float:
     return -total
 
 
-def _level1_bands_strided(g: FloatImage) -> tuple[FloatImage, FloatImage, FloatImage]:
-    """Level-1 Haar h, v, d by sums and differences of even/odd columns, then rows.
-
-    Same values as ``block_bands(g, _LEVEL1)``; faster for 2 x 2 blocks, where the
-    matrix product's inner dimension of 2 is too small to pay.
-    """
-    even, odd = g[:, 0::2], g[:, 1::2]
-    low, high = even + odd, even - odd
-    h = low[0::2] - low[1::2]
-    v = high[0::2] + high[1::2]
-    d = high[0::2] - high[1::2]
-    for band in (h, v, d):
-        band *= 0.5
-    return h, v, d
-
-
-def blockwise_band_entropy(g: FloatImage, pattern: tuple[np.ndarray, float]) -> float:
-    """``E(h) + E(v) + E(d)`` of a Haar block transform, computed over blocks of image rows.
+def blockwise_band_entropy(
+    g: FloatImage,
+    bands_of: Callable[[FloatImage], tuple[FloatImage, ...]],
+    *,
+    block: int,
+    rows_at_640: int,
+) -> float:
+    """``E(h) + E(v) + E(d)`` of Haar detail bands, computed over blocks of image rows.
 
     The fast path of E_THF1 and E_PHF2: the same sum as :func:`additive_shannon_entropy`
-    of each band of :func:`block_bands`, but the transform and the entropy run on a
-    block of rows at a time, so no full-size temporary is made. Block heights were
-    measured on 640-px rows: 48 rows at level 1 keeps each temporary under glibc's
-    128 KB mmap threshold (at 64 rows every call faulted in fresh pages and ran 2.5x
-    slower); 96 rows at level 2, where the temporaries are a quarter the size. ``g``'s
-    sides must be multiples of the block size.
+    of each band ``bands_of(g)`` returns, but the transform and the entropy run on a
+    block of rows at a time, so no full-size temporary is made. ``block`` is the pixel
+    block of the transform (2 at level 1, 4 at level 2); ``rows_at_640`` the rows per
+    block on a 640-px row (scaled for other widths). Block heights were measured: 48
+    rows at level 1 keeps each temporary under glibc's 128 KB mmap threshold (at 64
+    rows every call faulted in fresh pages and ran 2.5x slower); 96 rows at level 2,
+    where the temporaries are a quarter the size. ``g``'s sides must be multiples of
+    ``block``.
     """
-    b = pattern[0].shape[0]
-    rows_per_640 = 48 if b == 2 else 96
-    rows = b * max(1, (rows_per_640 * 640 // max(g.shape[1], 1)) // b)
-    bands_of = _level1_bands_strided if b == 2 else lambda block: block_bands(block, pattern)
+    rows = block * max(1, (rows_at_640 * 640 // max(g.shape[1], 1)) // block)
     square = log = None
     total = 0.0
     for start in range(0, g.shape[0], rows):
@@ -269,7 +276,7 @@ def e_thf1(g: FloatImage, *, wavelet: str = "haar", method: str = "auto") -> flo
     Flat image: 0.
     """
     if _method(method, wavelet) == "fast":
-        return blockwise_band_entropy(crop_to_levels(g, 1), _LEVEL1)
+        return blockwise_band_entropy(crop_to_levels(g, 1), haar_details, block=2, rows_at_640=48)
     return sum(additive_shannon_entropy(b) for b in level1_details(g, wavelet=wavelet, method=method))
 
 
@@ -288,7 +295,9 @@ def e_phf2(g: FloatImage, *, wavelet: str = "haar", method: str = "auto") -> flo
     ``vv``, ``dd``). Flat image: 0.
     """
     if _method(method, wavelet) == "fast":
-        return blockwise_band_entropy(crop_to_levels(g, 2), _PACKET2)
+        return blockwise_band_entropy(
+            crop_to_levels(g, 2), partial(block_bands, pattern=_PACKET2), block=4, rows_at_640=96
+        )
     bands = packet_level2_same_orientation(g, wavelet=wavelet, method=method)
     return sum(additive_shannon_entropy(b) for b in bands)
 
@@ -315,7 +324,7 @@ def m_w(g: FloatImage, *, wavelet: str = "haar", method: str = "auto") -> float:
     """
     g = crop_to_levels(g, 3)
     if _method(method, wavelet) == "fast":
-        high = sum(float(np.sum(np.square(b))) for b in block_bands(g, _LEVEL1)) / g.size
+        high = sum(float(np.sum(np.square(b))) for b in haar_details(g)) / g.size
         low = 3.0 * float(np.mean(g))
     else:
         coeffs = pywt.wavedec2(g, wavelet, mode=PYWT_MODE, level=3)

@@ -6,6 +6,7 @@ from workbench.io.stacks import (
     StackReader,
     open_stack,
     read_stack,
+    stack_metadata,
     write_stack,
     write_stack_frames,
 )
@@ -18,6 +19,7 @@ __all__ = [
     "read_sequence",
     "read_stack",
     "read_truth_csv",
+    "stack_metadata",
     "write_sequence",
     "write_stack",
     "write_stack_frames",

@@ -112,9 +112,7 @@ def read_image_folder(folder: Path, notes: list[str]) -> np.ndarray:
     InvalidStackError
         Files of different shapes or dtypes.
     """
-    files = sorted((f for f in folder.iterdir() if f.suffix.lower() in IMAGE_SUFFIXES), key=_natural_key)
-    if not files:
-        raise DataReadError(f"folder {folder} holds no image files ({', '.join(IMAGE_SUFFIXES)})")
+    files = _image_files(folder)
     images = [_read_image_file(f) for f in files]
     shapes = {im.shape for im in images}
     if len(shapes) > 1:
@@ -122,8 +120,36 @@ def read_image_folder(folder: Path, notes: list[str]) -> np.ndarray:
     dtypes = {im.dtype for im in images}
     if len(dtypes) > 1:
         raise InvalidStackError(f"images in {folder} differ in dtype {sorted(map(str, dtypes))}")
-    notes.append(f"{len(files)} files in natural order: {files[0].name} .. {files[-1].name}")
+    notes.append(_folder_note(files))
     return np.stack(images)
+
+
+def _image_files(folder: Path) -> tuple[Path, ...]:
+    """The image files of ``folder`` in natural name order; DataReadError when there is none."""
+    files = sorted((f for f in folder.iterdir() if f.suffix.lower() in IMAGE_SUFFIXES), key=_natural_key)
+    if not files:
+        raise DataReadError(f"folder {folder} holds no image files ({', '.join(IMAGE_SUFFIXES)})")
+    return tuple(files)
+
+
+def _folder_note(files: tuple[Path, ...]) -> str:
+    return f"{len(files)} files in natural order: {files[0].name} .. {files[-1].name}"
+
+
+def _z_and_truth(
+    n: int,
+    z_step_um: float | None,
+    true_frame: float | None,
+    saved: tuple[list[float] | None, float | None],
+    notes: list[str],
+) -> tuple[np.ndarray, float | None]:
+    """z of each frame (um) and the true frame: from the step, or from :func:`write_stack`'s metadata."""
+    z_saved, true_saved = saved
+    if z_saved is not None and len(z_saved) == n:
+        notes.append("z_um and true_frame from the workbench's TIFF metadata")
+        return np.asarray(z_saved, dtype=np.float64), true_saved
+    z = np.arange(n) * z_step_um if z_step_um is not None else np.full(n, np.nan)
+    return z, true_frame
 
 
 def _workbench_metadata(path: Path) -> tuple[list[float] | None, float | None]:
@@ -172,14 +198,13 @@ def read_stack(
     if not p.exists():
         raise DataReadError(f"stack path {p} does not exist")
     notes: list[str] = []
-    z_saved: list[float] | None = None
-    true_saved: float | None = None
+    saved: tuple[list[float] | None, float | None] = (None, None)
     if p.is_dir():
         data = read_image_folder(p, notes)
     elif p.suffix.lower() in (".tif", ".tiff"):
         data = _read_image_file(p)
         if z_step_um is None and true_frame is None:
-            z_saved, true_saved = _workbench_metadata(p)
+            saved = _workbench_metadata(p)
     else:
         raise DataReadError(f"{p} is neither a folder nor a TIFF file (.tif, .tiff)")
     frames = _as_frames(np.asarray(data), str(p), notes)
@@ -187,11 +212,7 @@ def read_stack(
         raise InvalidStackError(
             f"{p} has {frames.shape[0]} frame(s); a focus stack needs at least {min_frames}"
         )
-    n = frames.shape[0]
-    z = np.arange(n) * z_step_um if z_step_um is not None else np.full(n, np.nan)
-    if z_saved is not None and len(z_saved) == n:
-        z, true_frame = np.asarray(z_saved, dtype=np.float64), true_saved
-        notes.append("z_um and true_frame from the workbench's TIFF metadata")
+    z, true_frame = _z_and_truth(frames.shape[0], z_step_um, true_frame, saved, notes)
     return FocusStack(
         frames=frames,
         z_um=z,
@@ -200,6 +221,18 @@ def read_stack(
         true_frame=true_frame,
         notes=tuple(notes),
     )
+
+
+def stack_metadata(stack: FocusStack | StackReader) -> dict[str, object]:
+    """What a written TIFF stores of a stack (name, source, z_um, true_frame), for reading it back."""
+    meta: dict[str, object] = {
+        "name": stack.name,
+        "source": stack.source,
+        "z_um": [float(z) for z in stack.z_um],
+    }
+    if stack.true_frame is not None:
+        meta["true_frame"] = stack.true_frame
+    return meta
 
 
 def write_stack(path: str | Path, stack: FocusStack | np.ndarray) -> Path:
@@ -211,11 +244,7 @@ def write_stack(path: str | Path, stack: FocusStack | np.ndarray) -> Path:
     frames = stack.frames if isinstance(stack, FocusStack) else np.asarray(stack)
     if frames.ndim != 3:
         raise InvalidStackError(f"cannot write frames of shape {frames.shape}; expected (frame, y, x)")
-    meta: dict[str, object] = {}
-    if isinstance(stack, FocusStack):
-        meta = {"name": stack.name, "source": stack.source, "z_um": [float(z) for z in stack.z_um]}
-        if stack.true_frame is not None:
-            meta["true_frame"] = stack.true_frame
+    meta = stack_metadata(stack) if isinstance(stack, FocusStack) else {}
     p.parent.mkdir(parents=True, exist_ok=True)
     tmp = p.with_name(p.name + ".partial")
     tifffile.imwrite(tmp, frames, metadata=meta or None, photometric="minisblack")
@@ -373,20 +402,15 @@ def open_stack(
         raise DataReadError(f"stack path {p} does not exist")
     notes: list[str] = []
     files: tuple[Path, ...] = ()
-    z_saved: list[float] | None = None
-    true_saved: float | None = None
+    saved: tuple[list[float] | None, float | None] = (None, None)
     if p.is_dir():
-        files = tuple(
-            sorted((f for f in p.iterdir() if f.suffix.lower() in IMAGE_SUFFIXES), key=_natural_key)
-        )
-        if not files:
-            raise DataReadError(f"folder {p} holds no image files ({', '.join(IMAGE_SUFFIXES)})")
+        files = _image_files(p)
         n, rgb = len(files), _read_image_file(files[0]).ndim == 3
-        notes.append(f"{n} files in natural order: {files[0].name} .. {files[-1].name}")
+        notes.append(_folder_note(files))
     elif p.suffix.lower() in (".tif", ".tiff"):
         n, rgb = _tiff_layout(p)
         if z_step_um is None and true_frame is None:
-            z_saved, true_saved = _workbench_metadata(p)
+            saved = _workbench_metadata(p)
     else:
         raise DataReadError(f"{p} is neither a folder nor a TIFF file (.tif, .tiff)")
     if n < min_frames:
@@ -396,10 +420,7 @@ def open_stack(
             f"{p}: RGB frames converted to grey (Rec. 709 luma)", ColourConversionWarning, stacklevel=2
         )
         notes.append("RGB converted to grey (skimage.color.rgb2gray)")
-    z = np.arange(n) * z_step_um if z_step_um is not None else np.full(n, np.nan)
-    if z_saved is not None and len(z_saved) == n:
-        z, true_frame = np.asarray(z_saved, dtype=np.float64), true_saved
-        notes.append("z_um and true_frame from the workbench's TIFF metadata")
+    z, true_frame = _z_and_truth(n, z_step_um, true_frame, saved, notes)
     probe = StackReader(p, name or p.stem, str(p.resolve()), n, (0, 0), np.dtype(np.float64), z, files=files)
     first = _grey_frame(next(probe._iter_raw()), f"{probe.source} frame 1")
     reader = StackReader(

@@ -145,11 +145,8 @@ def similarity(
     """
     ra, _, va = pattern_a
     rb, tb, vb = pattern_b
-    pairs_i = np.asarray(pairs_i, dtype=np.int64)
-    pairs_j = np.asarray(pairs_j, dtype=np.int64)
+    pairs_i, pairs_j, m_count, n_count = _pair_counts(va, vb, pairs_i, pairs_j)
     c = pairs_i.size
-    m_count = va[pairs_i].sum(axis=1) if va.shape[1] else np.zeros(c, dtype=np.int64)
-    n_count = vb[pairs_j].sum(axis=1) if vb.shape[1] else np.zeros(c, dtype=np.int64)
     if c == 0 or ra.shape[1] == 0 or rb.shape[1] == 0:
         zeros = np.zeros(c)
         return (zeros, m_count, zeros.copy()) if return_residual else (zeros, m_count)
@@ -159,6 +156,18 @@ def similarity(
     if not return_residual:
         return score, m_count
     return score, m_count, _residual(dev, s_once)
+
+
+def _pair_counts(
+    va: np.ndarray, vb: np.ndarray, pairs_i: np.ndarray, pairs_j: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """The pairs as int64 indices, and M and N: how many neighbours each i and each j has."""
+    pairs_i = np.asarray(pairs_i, dtype=np.int64)
+    pairs_j = np.asarray(pairs_j, dtype=np.int64)
+    c = pairs_i.size
+    m_count = va[pairs_i].sum(axis=1) if va.shape[1] else np.zeros(c, dtype=np.int64)
+    n_count = vb[pairs_j].sum(axis=1) if vb.shape[1] else np.zeros(c, dtype=np.int64)
+    return pairs_i, pairs_j, m_count, n_count
 
 
 def similarity_above(
@@ -186,11 +195,8 @@ def similarity_above(
     """
     ra, _, va = pattern_a
     rb, tb, vb = pattern_b
-    pairs_i = np.asarray(pairs_i, dtype=np.int64)
-    pairs_j = np.asarray(pairs_j, dtype=np.int64)
+    pairs_i, pairs_j, m_count, n_count = _pair_counts(va, vb, pairs_i, pairs_j)
     c = pairs_i.size
-    m_count = va[pairs_i].sum(axis=1) if va.shape[1] else np.zeros(c, dtype=np.int64)
-    n_count = vb[pairs_j].sum(axis=1) if vb.shape[1] else np.zeros(c, dtype=np.int64)
     score, residual = np.zeros(c), np.zeros(c)
     if c == 0 or ra.shape[1] == 0 or rb.shape[1] == 0:
         return score, m_count, residual
