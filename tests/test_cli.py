@@ -100,7 +100,7 @@ def test_same_config_and_seed_give_the_same_bytes(two_default_runs):
     pd.testing.assert_frame_equal(sa, sb, check_exact=True)
 
 
-def test_recorded_stack_runs_with_noise_none(tmp_path, default_stack):
+def test_recorded_stack_runs_with_noise_none(tmp_path, default_stack, capsys):
     frames = default_stack.frames[8:16, ::4, ::4]
     path = write_stack(tmp_path / "rec.tif", FocusStack(frames, default_stack.z_um[8:16], "rec", "test", 4.0))
     cfg = _compose(
@@ -109,11 +109,12 @@ def test_recorded_stack_runs_with_noise_none(tmp_path, default_stack):
             f"dataset.path={path}",
             "noise=none",
             "focus=e_phf2",
-            "experiment.print_table=false",
         ]
     )
     run_dir = tmp_path / "out"
     run_experiment(cfg, run_dir)
+    printed = capsys.readouterr().out
+    assert "SNR (Eq. 8): no noise added" in printed and "inf" not in printed
     summary = pd.read_csv(run_dir / "focus_summary.csv")
     assert summary["measure"].tolist() == ["e_phf2"]
     assert summary.loc[0, "peak_frame"] == 4 and summary.loc[0, "true_frame"] == 4
@@ -170,6 +171,20 @@ def test_bad_input_is_one_line_exit_2_and_no_output(tmp_path, overrides, message
     error_lines = [line for line in result.stderr.splitlines() if line.startswith("workbench: error:")]
     assert len(error_lines) == 1 and message in error_lines[0]
     assert not run_dir.exists()
+
+
+def test_cli_true_frame_outside_a_recorded_stack_is_refused(tmp_path):
+    path = write_stack(tmp_path / "rec.tif", np.zeros((3, 8, 8), np.uint8))
+    result = _cli(
+        "dataset=tiff_stack",
+        f"dataset.path={path}",
+        "dataset.true_frame=40",
+        "noise=none",
+        f"hydra.run.dir={tmp_path / 'run'}",
+    )
+    assert result.returncode == 2
+    assert "workbench: error: true frame 40.0 lies outside the stack's frames 1..3" in result.stderr
+    assert not (tmp_path / "run").exists()
 
 
 def test_cli_one_frame_tiff_is_refused(tmp_path):

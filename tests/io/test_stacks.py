@@ -8,8 +8,8 @@ import pytest
 import tifffile
 
 from workbench.datatypes import FocusStack
-from workbench.errors import DataReadError, InvalidStackError
-from workbench.io import ColourConversionWarning, read_stack, write_stack
+from workbench.errors import ConfigError, DataReadError, InvalidStackError
+from workbench.io import ColourConversionWarning, open_stack, read_stack, write_stack
 
 
 def _frames(n=4, dtype=np.uint8):
@@ -113,3 +113,27 @@ def test_one_frame_and_nan_and_mixed_sizes_are_refused(tmp_path):
     cv2.imwrite(str(folder / "a2.png"), np.zeros((8, 9), np.uint8))
     with pytest.raises(InvalidStackError, match="differ in shape"):
         read_stack(folder)
+
+
+@pytest.mark.parametrize("reader", [read_stack, open_stack])
+@pytest.mark.parametrize(
+    ("options", "message"),
+    [
+        ({"true_frame": 5.0}, r"true frame 5.0 lies outside the stack's frames 1..4"),
+        ({"true_frame": 0.5}, r"true frame 0.5 lies outside"),
+        ({"true_frame": float("nan")}, r"true frame nan lies outside"),
+        ({"z_step_um": 0.0}, r"z step 0.0 um must be a finite, non-zero number"),
+        ({"z_step_um": float("inf")}, r"z step inf um"),
+    ],
+)
+def test_true_frame_outside_the_stack_and_a_zero_step_are_refused(tmp_path, reader, options, message):
+    tifffile.imwrite(tmp_path / "plain.tif", _frames(), photometric="minisblack")
+    with pytest.raises(ConfigError, match=message):
+        reader(tmp_path / "plain.tif", **options)
+
+
+def test_a_downward_step_and_the_last_frame_as_truth_are_accepted(tmp_path):
+    tifffile.imwrite(tmp_path / "plain.tif", _frames(), photometric="minisblack")
+    stack = read_stack(tmp_path / "plain.tif", z_step_um=-5.0, true_frame=4.0)
+    np.testing.assert_allclose(stack.z_um, [0, -5, -10, -15])
+    assert stack.true_frame == 4.0

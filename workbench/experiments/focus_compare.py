@@ -139,5 +139,8 @@ def _print_table(summary: Any, snr_mean: float, snr_sd: float) -> None:
     cols = ["measure", "peak_frame", "true_frame", "width50_steps", "ms_per_frame"]
     table = summary[cols].copy()
     table["measure"] = [get_measure(m).label for m in table["measure"]]
-    print(f"SNR (Eq. 8) over the frames: {snr_mean:.2f} +/- {snr_sd:.2f} dB")
+    if math.isfinite(snr_mean):
+        print(f"SNR (Eq. 8) over the frames: {snr_mean:.2f} +/- {snr_sd:.2f} dB")
+    else:  # noise=none: the frames are the clean ones, Eq. 8 is infinite
+        print("SNR (Eq. 8): no noise added")
     print(table.to_string(index=False, float_format=lambda v: f"{v:.2f}"))

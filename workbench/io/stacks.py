@@ -15,6 +15,7 @@ the rescaling is recorded in ``notes``. RGB frames are converted to grey
 
 from __future__ import annotations
 
+import math
 import re
 import warnings
 from collections.abc import Iterable, Iterator
@@ -27,7 +28,7 @@ import tifffile
 from skimage.color import rgb2gray
 
 from workbench.datatypes import FocusStack
-from workbench.errors import DataReadError, InvalidStackError
+from workbench.errors import ConfigError, DataReadError, InvalidStackError
 
 IMAGE_SUFFIXES = (".tif", ".tiff", ".png", ".bmp", ".jpg", ".jpeg", ".pgm")
 
@@ -143,7 +144,16 @@ def _z_and_truth(
     saved: tuple[list[float] | None, float | None],
     notes: list[str],
 ) -> tuple[np.ndarray, float | None]:
-    """z of each frame (um) and the true frame: from the step, or from :func:`write_stack`'s metadata."""
+    """z of each frame (um) and the true frame: from the step, or from :func:`write_stack`'s metadata.
+
+    A negative step is a stack recorded downwards; a zero or non-finite step, and a true
+    frame outside 1..n, are refused (:class:`ConfigError`): every accuracy figure would
+    be wrong without a word.
+    """
+    if z_step_um is not None and not (math.isfinite(z_step_um) and z_step_um != 0.0):
+        raise ConfigError(f"z step {z_step_um} um must be a finite, non-zero number")
+    if true_frame is not None and not (math.isfinite(true_frame) and 1.0 <= true_frame <= n):
+        raise ConfigError(f"true frame {true_frame} lies outside the stack's frames 1..{n}")
     z_saved, true_saved = saved
     if z_saved is not None and len(z_saved) == n:
         notes.append("z_um and true_frame from the workbench's TIFF metadata")
