@@ -24,7 +24,7 @@ from rig.trials import Condition, conditions_grid, run_trials, summarise, with_c
 from workbench.errors import ConfigError
 from workbench.tracking.linking import TrackerSpec
 
-__all__ = ["grasp_spec", "mmcore_spec", "rig_factory", "run"]
+__all__ = ["grasp_spec", "mmcore_spec", "rig_factory", "run", "sim_world_spec"]
 
 
 def grasp_spec(e: DictConfig) -> GraspSpec:
@@ -74,24 +74,31 @@ def mmcore_spec(rig_cfg: DictConfig) -> Any:
     )
 
 
+def sim_world_spec(rig_cfg: DictConfig) -> Any:
+    """The :class:`rig.sim.world.WorldSpec` of a ``rig=sim`` config, before any trial condition."""
+    from rig.sim import FaultSpec, WorldSpec
+
+    return WorldSpec(
+        pair_fraction=float(rig_cfg.pair_fraction),
+        jitter_px_per_mm_s=float(rig_cfg.jitter_px_per_mm_s),
+        leak=float(rig_cfg.leak),
+        bead_z_sd_um=float(rig_cfg.bead_z_sd_um),
+        diameter_um=(float(rig_cfg.diameter_um[0]), float(rig_cfg.diameter_um[1])),
+        grip_z_tolerance_um=float(rig_cfg.grip_z_tolerance_um),
+        jaw_adhesion=float(rig_cfg.jaw_adhesion),
+        noise_variance=float(rig_cfg.noise_variance),
+        focus_speed_um_s=float(rig_cfg.focus_speed_um_s),
+        faults=FaultSpec(**OmegaConf.to_container(rig_cfg.faults)),
+    )
+
+
 def rig_factory(rig_cfg: DictConfig) -> tuple[Any, str]:
     """``make_rig(condition, seed_sequence) -> (rig, truth)`` for the configured backend, and its name."""
     kind = str(rig_cfg.kind)
     if kind == "sim":
-        from rig.sim import FaultSpec, WorldSpec, make_sim_rig
+        from rig.sim import make_sim_rig
 
-        base = WorldSpec(
-            pair_fraction=float(rig_cfg.pair_fraction),
-            jitter_px_per_mm_s=float(rig_cfg.jitter_px_per_mm_s),
-            leak=float(rig_cfg.leak),
-            bead_z_sd_um=float(rig_cfg.bead_z_sd_um),
-            diameter_um=(float(rig_cfg.diameter_um[0]), float(rig_cfg.diameter_um[1])),
-            grip_z_tolerance_um=float(rig_cfg.grip_z_tolerance_um),
-            jaw_adhesion=float(rig_cfg.jaw_adhesion),
-            noise_variance=float(rig_cfg.noise_variance),
-            focus_speed_um_s=float(rig_cfg.focus_speed_um_s),
-            faults=FaultSpec(**OmegaConf.to_container(rig_cfg.faults)),
-        )
+        base = sim_world_spec(rig_cfg)
 
         def make_sim(cond: Condition, ss: np.random.SeedSequence) -> tuple[Any, Any]:
             return make_sim_rig(with_condition(base, cond), seed=ss)
@@ -152,6 +159,12 @@ def run(cfg: DictConfig, out: Any) -> dict[str, Any]:
     rig_cfg = cfg.get("rig")
     if rig_cfg is None or "kind" not in rig_cfg:
         raise ConfigError("grasp_trials needs a rig: rig=sim, rig=mmcore or rig=mmcore_demo")
+    if int(e.n_trials) < 1:
+        raise ConfigError(f"n_trials {e.n_trials} must be >= 1")
+    if str(rig_cfg.kind) == "sim":  # the simulated world's limits (3 mm/s), before any trial is logged
+        base = sim_world_spec(rig_cfg)
+        for cond in conds:
+            with_condition(base, cond)
     make_rig, backend = rig_factory(rig_cfg)
     stop = OperatorStop(e.stop_file)
     if stop.stop_file is not None and stop.stop_file.exists():

@@ -43,6 +43,7 @@ import pandas as pd
 from rig.grasp import GraspOutcome, GraspProcedure, GraspSpec, OperatorStop
 from rig.protocols import Rig
 from rig.trial_log import TrialLog
+from workbench.errors import ConfigError
 
 __all__ = [
     "REASONS",
@@ -109,6 +110,14 @@ class Condition:
     adhesion: float = 0.2
     jitter_px: float = 0.3
     seed: int = 0
+
+    def __post_init__(self) -> None:
+        for name in ("speed_mm_s", "concentration_per_mm2", "jitter_px"):
+            value = getattr(self, name)
+            if not (math.isfinite(value) and value >= 0.0):
+                raise ConfigError(f"trial condition {name} = {value} must be a finite number >= 0")
+        if not 0.0 <= self.adhesion <= 1.0:
+            raise ConfigError(f"trial condition adhesion = {self.adhesion} must lie in [0, 1]")
 
     def label(self) -> str:
         """Short text for progress lines."""
@@ -240,7 +249,7 @@ def run_trials(
     """
     conds = list(conditions)
     if n_trials < 1:
-        raise ValueError(f"n_trials {n_trials} must be >= 1")
+        raise ConfigError(f"n_trials {n_trials} must be >= 1")
     grasp = grasp or GraspSpec()
     run_id = run_id or uuid.uuid4().hex[:12]
     stop = stop or OperatorStop()

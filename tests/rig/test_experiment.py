@@ -104,3 +104,26 @@ def test_the_machine_s_micro_manager_file_can_come_from_the_environment(monkeypa
     assert cfg.rig.config_file == "/lab/MMConfig.cfg"
     monkeypatch.delenv("WORKBENCH_MM_CONFIG")
     assert _compose(["rig=mmcore"]).rig.config_file is None  # the demo devices
+
+
+@pytest.mark.parametrize(
+    ("overrides", "message"),
+    [
+        (["experiment.n_trials=0"], "n_trials 0 must be >= 1"),
+        (["experiment.speeds_mm_s=[0.6,-0.6]"], "speed_mm_s = -0.6 must be a finite number >= 0"),
+        (["experiment.speeds_mm_s=[0.6,5.0]"], r"platform speed 5.0 mm/s must lie in \[0, 3\]"),
+        (["experiment.adhesions=[1.5]"], r"adhesion = 1.5 must lie in \[0, 1\]"),
+        (["experiment.concentrations_per_mm2=[-1]"], "concentration_per_mm2 = -1.0 must be"),
+    ],
+)
+def test_bad_trial_conditions_fail_before_any_trial_is_logged(tmp_path, overrides, message):
+    from rig.trial_log import TrialLog
+    from workbench.errors import ConfigError
+
+    with pytest.raises(ConfigError, match=message):
+        _run(tmp_path, overrides)
+    assert not (tmp_path / "run").exists()
+    log_path = tmp_path / "trials.sqlite"
+    if log_path.exists():  # opened by an earlier step at most: it holds no trial
+        with TrialLog(log_path) as log:
+            assert len(log.trials()) == 0
