@@ -187,6 +187,34 @@ def test_cli_true_frame_outside_a_recorded_stack_is_refused(tmp_path):
     assert not (tmp_path / "run").exists()
 
 
+def test_cli_selects_a_channel_of_an_ome_tiff(tmp_path, default_stack):
+    import tifffile
+
+    frames = default_stack.frames[8:16, ::4, ::4]
+    data = np.stack([np.zeros_like(frames), frames], axis=1)  # (Z, C, Y, X): channel 0 is blank
+    path = tmp_path / "zc.ome.tif"
+    tifffile.imwrite(path, data, metadata={"axes": "ZCYX", "PhysicalSizeZ": 22.2})
+    run_dir = tmp_path / "run"
+    result = _cli(
+        "dataset=tiff_stack",
+        f"dataset.path={path}",
+        "dataset.select={C:1}",
+        "noise=none",
+        "focus=e_phf2",
+        f"hydra.run.dir={run_dir}",
+    )
+    assert result.returncode == 0, result.stderr
+    info = json.loads((run_dir / "run.json").read_text())
+    assert info["stack"]["notes"] == [
+        "axes ZCYX (Z=8 x C=2): frames along Z, C=1",
+        "z step 22.2 um from the file's calibration",
+    ]
+    curves = pd.read_csv(run_dir / "focus_curves.csv")
+    np.testing.assert_allclose(curves["z_um"], np.arange(8) * 22.2)
+    summary = pd.read_csv(run_dir / "focus_summary.csv")
+    assert summary.loc[0, "peak_frame"] == 4  # frame 12 of the default stack
+
+
 def test_cli_one_frame_tiff_is_refused(tmp_path):
     path = write_stack(tmp_path / "one.tif", np.zeros((1, 8, 8), np.uint8))
     result = _cli(

@@ -77,6 +77,9 @@ class TiffStackConfig:
     name: str | None = None
     z_step_um: float | None = None
     true_frame: float | None = None
+    #: plane of each axis other than the frames' (OME-TIFF, ImageJ hyperstack), e.g. {C: 1}; Any,
+    #: so that ``dataset.select={C:1}`` replaces it (Hydra merges an override into a typed dict)
+    select: Any = None
 
 
 @dataclass

@@ -88,7 +88,7 @@ def _empty_folder(p):
     ("make", "message"),
     [
         (_missing, "does not exist"),
-        (_corrupt, "cannot read image"),
+        (_corrupt, r"cannot read \S*bad\.tif: "),
         (_csv, "neither a folder nor a TIFF"),
         (_empty_folder, "holds no image files"),
     ],

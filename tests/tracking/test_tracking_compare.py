@@ -105,6 +105,31 @@ def test_recorded_sequence_with_truth(tmp_path):
     assert (metrics["alpha"] > 0.85).all()
 
 
+def test_recorded_sequence_takes_one_channel_of_an_ome_tiff(tmp_path):
+    import tifffile
+
+    seq = synth_sequence(SequenceSpec(n_frames=4), rng=np.random.default_rng(9))
+    write_sequence(tmp_path / "rec.tif", seq, truth_path=tmp_path / "truth.csv")
+    data = np.stack([np.zeros_like(seq.frames), seq.frames], axis=1)  # (T, C, Y, X): channel 0 is blank
+    tifffile.imwrite(tmp_path / "tc.ome.tif", data, metadata={"axes": "TCYX"})
+    cfg = _compose(
+        [
+            "experiment=tracking_compare",
+            "dataset=tiff_sequence",
+            f"dataset.path={tmp_path / 'tc.ome.tif'}",
+            f"dataset.truth={tmp_path / 'truth.csv'}",
+            "dataset.select={C:1}",
+            "experiment.only=[pcss]",
+            "experiment.print_table=false",
+            "noise=none",
+        ]
+    )
+    run_dir = tmp_path / "run"
+    run_experiment(cfg, run_dir)
+    metrics = pd.read_csv(run_dir / "tracking_metrics.csv")
+    assert metrics["sequence"].tolist() == ["tc.ome"] and metrics.loc[0, "alpha"] > 0.85
+
+
 def test_truth_with_missing_columns_fails_without_output(tmp_path):
     seq = synth_sequence(SequenceSpec(n_frames=2), rng=np.random.default_rng(9))
     write_sequence(tmp_path / "rec.tif", seq)

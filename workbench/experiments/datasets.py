@@ -5,6 +5,7 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
+from omegaconf import DictConfig, OmegaConf
 
 from workbench.datatypes import FocusStack
 from workbench.errors import ConfigError
@@ -62,6 +63,11 @@ def stack_from_config(
     )
 
 
+def select_option(value: Any) -> Any:
+    """A ``dataset.select`` config value as plain Python (checked by the reader)."""
+    return OmegaConf.to_container(value) if isinstance(value, DictConfig) else value
+
+
 def load_focus_stack(dataset: Any, seed: int) -> FocusStack:
     """Generate (``kind: synth_stack``) or read (``kind: tiff_stack``) the stack a config names."""
     kind = dataset.kind
@@ -73,6 +79,7 @@ def load_focus_stack(dataset: Any, seed: int) -> FocusStack:
             z_step_um=dataset.z_step_um,
             true_frame=dataset.true_frame,
             name=dataset.name,
+            select=select_option(dataset.select),
         )
     raise ConfigError(f"dataset kind {kind!r} is not a focus stack; expected synth_stack or tiff_stack")
 
@@ -89,6 +96,7 @@ def open_focus_stack(dataset: Any, seed: int) -> FocusStack | StackReader:
             z_step_um=dataset.z_step_um,
             true_frame=dataset.true_frame,
             name=dataset.name,
+            select=select_option(dataset.select),
         )
     return load_focus_stack(dataset, seed)
 

@@ -34,7 +34,7 @@ from omegaconf import OmegaConf
 from scipy.optimize import linear_sum_assignment
 
 from workbench.errors import ConfigError, InvalidImageError
-from workbench.experiments.datasets import noise_spec
+from workbench.experiments.datasets import noise_spec, select_option
 from workbench.io import write_stack
 from workbench.io.results import RunOutput
 from workbench.io.sequences import ImageSequence, read_sequence, write_sequence
@@ -193,7 +193,12 @@ def run(cfg: Any, out: RunOutput) -> dict[str, Any]:
     elif kind == "tiff_sequence":
         ds = cfg.dataset
         seq = read_sequence(
-            ds.path, truth=ds.truth, name=ds.name, dt_s=ds.dt_s, pixel_um=(ds.pixel_um_x, ds.pixel_um_y)
+            ds.path,
+            truth=ds.truth,
+            name=ds.name,
+            dt_s=ds.dt_s,
+            pixel_um=(ds.pixel_um_x, ds.pixel_um_y),
+            select=select_option(ds.select),
         )
         seqs.append((seq, [], {"n_frames": seq.n_frames}, _default_target(seq, ds.target)))
     else:

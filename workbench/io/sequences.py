@@ -11,6 +11,7 @@ outside [0, 1] rescaled); video is read with OpenCV and converted to grey
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -19,8 +20,9 @@ import numpy as np
 import pandas as pd
 import tifffile
 
-from workbench.errors import DataReadError, InvalidStackError
-from workbench.io.stacks import _as_frames, _read_image_file, read_image_folder
+from workbench.errors import ConfigError, DataReadError, InvalidStackError
+from workbench.io.stacks import _as_frames, read_image_folder
+from workbench.io.tiff_axes import read_planes, tiff_layout
 
 __all__ = [
     "TRUTH_COLUMNS",
@@ -169,6 +171,7 @@ def read_sequence(
     dt_s: float = 0.1,
     pixel_um: tuple[float, float] = (2.494, 2.491),
     min_frames: int = 1,
+    select: Mapping[str, int] | None = None,
 ) -> ImageSequence:
     """Read a recorded sequence (multi-page TIFF, folder of images or video) and its truth.
 
@@ -187,6 +190,9 @@ def read_sequence(
         Calibration (x, y) in um per px.
     min_frames : int
         Fewest frames accepted (one frame is a valid, if trivial, sequence).
+    select : mapping of str to int, optional
+        For a TIFF with more axes than the frames' (OME-TIFF, ImageJ hyperstack): the
+        plane of each other axis, e.g. ``{"C": 0}`` (see :mod:`workbench.io.tiff_axes`).
 
     Raises
     ------
@@ -199,10 +205,14 @@ def read_sequence(
     if not p.exists():
         raise DataReadError(f"sequence path {p} does not exist")
     notes: list[str] = []
+    if select and not (p.is_file() and p.suffix.lower() in (".tif", ".tiff")):
+        raise ConfigError(f"select {dict(select)} applies to a multi-dimensional TIFF; {p} is not one")
     if p.is_dir():
         data = read_image_folder(p, notes)
     elif p.suffix.lower() in (".tif", ".tiff"):
-        data = _read_image_file(p)
+        layout = tiff_layout(p, select)
+        notes.extend(layout.notes)
+        data = read_planes(p, layout)
     elif p.suffix.lower() in VIDEO_SUFFIXES:
         data = _read_video(p)
         notes.append("video decoded by OpenCV, converted to grey")

@@ -18,7 +18,7 @@ from __future__ import annotations
 import math
 import re
 import warnings
-from collections.abc import Iterable, Iterator
+from collections.abc import Iterable, Iterator, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -29,6 +29,7 @@ from skimage.color import rgb2gray
 
 from workbench.datatypes import FocusStack
 from workbench.errors import ConfigError, DataReadError, InvalidStackError
+from workbench.io.tiff_axes import TiffLayout, iter_planes, read_planes, tiff_layout
 
 IMAGE_SUFFIXES = (".tif", ".tiff", ".png", ".bmp", ".jpg", ".jpeg", ".pgm")
 
@@ -143,11 +144,13 @@ def _z_and_truth(
     true_frame: float | None,
     saved: tuple[list[float] | None, float | None],
     notes: list[str],
+    calibrated_step_um: float | None = None,
 ) -> tuple[np.ndarray, float | None]:
     """z of each frame (um) and the true frame: from the step, or from :func:`write_stack`'s metadata.
 
-    A negative step is a stack recorded downwards; a zero or non-finite step, and a true
-    frame outside 1..n, are refused (:class:`ConfigError`): every accuracy figure would
+    The step given wins over the file's calibration (OME ``PhysicalSizeZ``, ImageJ
+    ``spacing``). A negative step is a stack recorded downwards; a zero or non-finite
+    step, and a true frame outside 1..n, are refused (:class:`ConfigError`): every accuracy figure would
     be wrong without a word.
     """
     if z_step_um is not None and not (math.isfinite(z_step_um) and z_step_um != 0.0):
@@ -158,8 +161,16 @@ def _z_and_truth(
     if z_saved is not None and len(z_saved) == n:
         notes.append("z_um and true_frame from the workbench's TIFF metadata")
         return np.asarray(z_saved, dtype=np.float64), true_saved
+    if z_step_um is None and calibrated_step_um is not None:
+        notes.append(f"z step {calibrated_step_um:g} um from the file's calibration")
+        z_step_um = calibrated_step_um
     z = np.arange(n) * z_step_um if z_step_um is not None else np.full(n, np.nan)
     return z, true_frame
+
+
+def _no_select(select: Mapping[str, int] | None, folder: Path) -> None:
+    if select:
+        raise ConfigError(f"select {dict(select)} applies to a multi-dimensional TIFF; {folder} is a folder")
 
 
 def _workbench_metadata(path: Path) -> tuple[list[float] | None, float | None]:
@@ -181,6 +192,7 @@ def read_stack(
     true_frame: float | None = None,
     name: str | None = None,
     min_frames: int = 2,
+    select: Mapping[str, int] | None = None,
 ) -> FocusStack:
     """Read a focus stack from a multi-page TIFF or a folder of images.
 
@@ -189,30 +201,43 @@ def read_stack(
     path : str or Path
         A ``.tif``/``.tiff`` file (pages are frames) or a folder of image files.
     z_step_um : float, optional
-        Focus-drive step between frames (um); ``z_um`` is NaN when not given.
+        Focus-drive step between frames (um). When not given: the z positions the
+        workbench wrote into the file, else the file's Z calibration (OME
+        ``PhysicalSizeZ``, ImageJ ``spacing``), else NaN.
     true_frame : float, optional
         Known best-focus frame (from 1), for scoring accuracy.
     name : str, optional
         Stack name; default the file or folder name without suffix.
     min_frames : int
         Fewest frames accepted.
+    select : mapping of str to int, optional
+        For a TIFF with more axes than the frames' (OME-TIFF, ImageJ hyperstack): the
+        plane to take of each other axis, by tifffile's axis letter, e.g. ``{"C": 1}``
+        (see :mod:`workbench.io.tiff_axes`).
 
     Raises
     ------
     DataReadError
         Missing path, unreadable or unknown file, empty folder.
     InvalidStackError
-        Too few frames, frames of different sizes, NaN/inf pixels.
+        Too few frames, frames of different sizes, NaN/inf pixels, two varying axes
+        without ``select``.
+    ConfigError
+        A ``select`` outside the file's axes, a zero step, a true frame outside the stack.
     """
     p = Path(path)
     if not p.exists():
         raise DataReadError(f"stack path {p} does not exist")
     notes: list[str] = []
     saved: tuple[list[float] | None, float | None] = (None, None)
+    calibrated = None
     if p.is_dir():
+        _no_select(select, p)
         data = read_image_folder(p, notes)
     elif p.suffix.lower() in (".tif", ".tiff"):
-        data = _read_image_file(p)
+        layout = tiff_layout(p, select)
+        notes.extend(layout.notes)
+        data, calibrated = read_planes(p, layout), layout.z_step_um
         if z_step_um is None and true_frame is None:
             saved = _workbench_metadata(p)
     else:
@@ -222,7 +247,7 @@ def read_stack(
         raise InvalidStackError(
             f"{p} has {frames.shape[0]} frame(s); a focus stack needs at least {min_frames}"
         )
-    z, true_frame = _z_and_truth(frames.shape[0], z_step_um, true_frame, saved, notes)
+    z, true_frame = _z_and_truth(frames.shape[0], z_step_um, true_frame, saved, notes, calibrated)
     return FocusStack(
         frames=frames,
         z_um=z,
@@ -295,6 +320,7 @@ class StackReader:
     notes: tuple[str, ...] = ()
     files: tuple[Path, ...] = field(default=(), repr=False)
     float_range: tuple[float, float] | None = field(default=None, repr=False)
+    layout: TiffLayout | None = field(default=None, repr=False)
 
     def iter_frames(self) -> Iterator[np.ndarray]:
         """Yield the frames in order as 2-D grey arrays; only one frame is held at a time.
@@ -314,14 +340,8 @@ class StackReader:
             for f in self.files:
                 yield _read_image_file(f)
             return
-        try:
-            with tifffile.TiffFile(self.path) as tif:
-                for page in tif.series[0].pages:
-                    yield page.asarray()
-        except (DataReadError, InvalidStackError):
-            raise
-        except Exception as exc:  # tifffile raises several types for corrupt files
-            raise DataReadError(f"cannot read {self.path}: {exc}") from exc
+        layout = self.layout or tiff_layout(self.path)
+        yield from iter_planes(self.path, layout)
 
     def _convert(self, raw: np.ndarray, k: int) -> np.ndarray:
         frame = _grey_frame(raw, f"{self.source} frame {k}")
@@ -364,28 +384,6 @@ def _grey_frame(data: np.ndarray, source: str) -> np.ndarray:
     return data
 
 
-def _tiff_layout(p: Path) -> tuple[int, bool]:
-    """Number of frames of a TIFF's first series, and whether its pages are RGB(A)."""
-    try:
-        with tifffile.TiffFile(p) as tif:
-            if len(tif.series) == 0:
-                raise DataReadError(f"cannot read {p}: no image data")
-            if len(tif.series) > 1:
-                raise InvalidStackError(
-                    f"{p}: pages differ in size or type ({len(tif.series)} series); expected one stack"
-                )
-            series = tif.series[0]
-            n_pages = len(series.pages)
-            rgb = (
-                len(series.shape) >= 3 and series.shape[-1] in (3, 4) and series.keyframe.samplesperpixel > 1
-            )
-    except (DataReadError, InvalidStackError):
-        raise
-    except Exception as exc:
-        raise DataReadError(f"cannot read {p}: {exc}") from exc
-    return n_pages, rgb
-
-
 def open_stack(
     path: str | Path,
     *,
@@ -393,6 +391,7 @@ def open_stack(
     true_frame: float | None = None,
     name: str | None = None,
     min_frames: int = 2,
+    select: Mapping[str, int] | None = None,
 ) -> StackReader:
     """Open a focus stack (multi-page TIFF or folder of images) to read a frame at a time.
 
@@ -413,12 +412,16 @@ def open_stack(
     notes: list[str] = []
     files: tuple[Path, ...] = ()
     saved: tuple[list[float] | None, float | None] = (None, None)
+    layout = None
     if p.is_dir():
+        _no_select(select, p)
         files = _image_files(p)
         n, rgb = len(files), _read_image_file(files[0]).ndim == 3
         notes.append(_folder_note(files))
     elif p.suffix.lower() in (".tif", ".tiff"):
-        n, rgb = _tiff_layout(p)
+        layout = tiff_layout(p, select)
+        n, rgb = layout.n_frames, layout.rgb
+        notes.extend(layout.notes)
         if z_step_um is None and true_frame is None:
             saved = _workbench_metadata(p)
     else:
@@ -430,8 +433,11 @@ def open_stack(
             f"{p}: RGB frames converted to grey (Rec. 709 luma)", ColourConversionWarning, stacklevel=2
         )
         notes.append("RGB converted to grey (skimage.color.rgb2gray)")
-    z, true_frame = _z_and_truth(n, z_step_um, true_frame, saved, notes)
-    probe = StackReader(p, name or p.stem, str(p.resolve()), n, (0, 0), np.dtype(np.float64), z, files=files)
+    calibrated = layout.z_step_um if layout is not None else None
+    z, true_frame = _z_and_truth(n, z_step_um, true_frame, saved, notes, calibrated)
+    probe = StackReader(
+        p, name or p.stem, str(p.resolve()), n, (0, 0), np.dtype(np.float64), z, files=files, layout=layout
+    )
     first = _grey_frame(next(probe._iter_raw()), f"{probe.source} frame 1")
     reader = StackReader(
         path=p,
@@ -444,6 +450,7 @@ def open_stack(
         true_frame=true_frame,
         notes=tuple(notes),
         files=files,
+        layout=layout,
     )
     if np.issubdtype(first.dtype, np.floating):
         lo, hi = _float_range(reader)

@@ -65,6 +65,9 @@ class TiffSequenceConfig:
     pixel_um_x: float = 2.494
     pixel_um_y: float = 2.491
     target: int | None = None
+    #: plane of each axis other than the frames' (OME-TIFF, ImageJ hyperstack), e.g. {C: 0}; Any,
+    #: so that ``dataset.select={C:1}`` replaces it (Hydra merges an override into a typed dict)
+    select: Any = None
 
 
 @dataclass

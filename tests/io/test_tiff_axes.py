@@ -1,0 +1,130 @@
+"""Multi-dimensional TIFFs (OME-TIFF, ImageJ hyperstacks): which planes are the frames."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import tifffile
+
+from workbench.errors import ConfigError, InvalidStackError
+from workbench.io import open_stack, read_stack
+from workbench.io.sequences import read_sequence
+
+
+def _planes(shape, seed=0):
+    return (np.random.default_rng(seed).random(shape) * 255).astype(np.uint8)
+
+
+def _both(path, **kw):
+    """read_stack and the streamed frames of open_stack, which must agree."""
+    loaded = read_stack(path, **kw)
+    reader = open_stack(path, **kw)
+    np.testing.assert_array_equal(np.stack(list(reader.iter_frames())), loaded.frames)
+    np.testing.assert_array_equal(reader.z_um, loaded.z_um)
+    assert reader.notes == loaded.notes and reader.n_frames == loaded.frames.shape[0]
+    return loaded
+
+
+def test_a_channel_of_an_ome_z_stack_is_selected_not_interleaved(tmp_path):
+    data = _planes((5, 2, 16, 20))
+    path = tmp_path / "zc.ome.tif"
+    tifffile.imwrite(path, data, metadata={"axes": "ZCYX"})
+    for c in (0, 1):
+        stack = _both(path, select={"C": c})
+        np.testing.assert_array_equal(stack.frames, data[:, c])
+        assert stack.notes[0] == f"axes ZCYX (Z=5 x C=2): frames along Z, C={c}"
+
+
+def test_two_varying_axes_without_select_are_refused_by_both_readers(tmp_path):
+    path = tmp_path / "zc.ome.tif"
+    tifffile.imwrite(path, _planes((5, 2, 16, 20)), metadata={"axes": "ZCYX"})
+    message = r"has 2 varying axes \(Z=5 x C=2\); .* dataset.select=\{C:0\}"
+    with pytest.raises(InvalidStackError, match=message):
+        read_stack(path)
+    with pytest.raises(InvalidStackError, match=message):
+        open_stack(path)
+
+
+def test_a_time_point_of_an_imagej_hyperstack_takes_its_z_spacing(tmp_path):
+    data = _planes((3, 4, 16, 20))
+    path = tmp_path / "tz.tif"
+    tifffile.imwrite(path, data, imagej=True, metadata={"axes": "TZYX", "spacing": 22.2, "unit": "micron"})
+    stack = _both(path, select={"T": 2})
+    np.testing.assert_array_equal(stack.frames, data[2])
+    np.testing.assert_allclose(stack.z_um, [0.0, 22.2, 44.4, 66.6])
+    assert "z step 22.2 um from the file's calibration" in stack.notes
+
+
+def test_ome_physical_size_z_gives_the_step_in_um_and_a_given_step_wins(tmp_path):
+    path = tmp_path / "z.ome.tif"
+    tifffile.imwrite(
+        path, _planes((4, 16, 20)), metadata={"axes": "ZYX", "PhysicalSizeZ": 0.5, "PhysicalSizeZUnit": "mm"}
+    )
+    np.testing.assert_allclose(_both(path).z_um, [0.0, 500.0, 1000.0, 1500.0])
+    np.testing.assert_allclose(_both(path, z_step_um=10.0).z_um, [0.0, 10.0, 20.0, 30.0])
+
+
+def test_frames_along_time_have_no_z_calibration(tmp_path):
+    path = tmp_path / "tz.tif"
+    tifffile.imwrite(
+        path, _planes((3, 4, 16, 20)), imagej=True, metadata={"axes": "TZYX", "spacing": 22.2, "unit": "um"}
+    )
+    stack = _both(path, select={"Z": 1})
+    assert stack.frames.shape[0] == 3 and np.all(np.isnan(stack.z_um))
+
+
+def test_rgb_planes_of_a_z_stack_are_converted_to_grey(tmp_path):
+    data = _planes((4, 16, 20, 3))
+    path = tmp_path / "rgb.ome.tif"
+    tifffile.imwrite(path, data, photometric="rgb", metadata={"axes": "ZYXS"})
+    with pytest.warns(UserWarning, match="RGB frames converted to grey"):
+        stack = read_stack(path)
+    assert stack.frames.shape == (4, 16, 20) and stack.frames.dtype == np.uint8
+
+
+@pytest.mark.parametrize(
+    ("select", "message"),
+    [
+        ({"T": 0}, r"select names axis 'T'; .* has axes ZC besides YX"),
+        ({"C": 2}, r"select C=2 lies outside axis C of .* \(0..1\)"),
+    ],
+)
+def test_a_select_outside_the_file_is_a_config_error(tmp_path, select, message):
+    path = tmp_path / "zc.ome.tif"
+    tifffile.imwrite(path, _planes((5, 2, 16, 20)), metadata={"axes": "ZCYX"})
+    with pytest.raises(ConfigError, match=message):
+        read_stack(path, select=select)
+    with pytest.raises(ConfigError, match=message):
+        open_stack(path, select=select)
+
+
+def test_select_on_a_folder_is_a_config_error(tmp_path):
+    (tmp_path / "f").mkdir()
+    with pytest.raises(ConfigError, match="applies to a multi-dimensional TIFF"):
+        read_stack(tmp_path / "f", select={"C": 0})
+
+
+def test_a_sequence_takes_one_channel_of_a_time_series(tmp_path):
+    data = _planes((6, 2, 16, 20))
+    path = tmp_path / "tc.ome.tif"
+    tifffile.imwrite(path, data, metadata={"axes": "TCYX"})
+    seq = read_sequence(path, select={"C": 1})
+    np.testing.assert_array_equal(seq.frames, data[:, 1])
+    with pytest.raises(InvalidStackError, match="2 varying axes"):
+        read_sequence(path)
+
+
+@pytest.mark.parametrize(
+    ("select", "message"),
+    [
+        (3, r"select 3 must map axis letters to plane indices"),
+        ({"CC": 0}, r"select key 'CC' must be one axis letter"),
+        ({"C": "x"}, r"select C='x' must be a whole plane index"),
+        ({"C": 1.5}, r"select C=1.5 must be a whole plane index"),
+    ],
+)
+def test_a_malformed_select_is_a_config_error(tmp_path, select, message):
+    path = tmp_path / "zc.ome.tif"
+    tifffile.imwrite(path, _planes((5, 2, 16, 20)), metadata={"axes": "ZCYX"})
+    with pytest.raises(ConfigError, match=message):
+        read_stack(path, select=select)

@@ -1,0 +1,222 @@
+"""Which planes of a multi-dimensional TIFF make the frames of a stack or a sequence.
+
+A Micro-Manager OME-TIFF or an ImageJ hyperstack holds more than one axis besides
+the image plane (tifffile names them: ``Z`` focus, ``C`` channel, ``T`` time, ``Q``
+or ``I`` for a plain multi-page file). The frames run along one axis; every other
+axis must have one plane, or be fixed by ``select`` (``{"C": 1}``: the second
+channel). A file with two varying axes and no ``select`` is refused rather than read
+as interleaved planes.
+
+The focus-drive step is taken from the file's own calibration when the frames run
+along ``Z``: OME ``PhysicalSizeZ`` (with its unit) or ImageJ ``spacing`` in microns.
+"""
+
+from __future__ import annotations
+
+import xml.etree.ElementTree as ET
+from collections.abc import Iterator, Mapping
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import tifffile
+
+from workbench.errors import ConfigError, DataReadError, InvalidStackError
+
+#: Length units of OME ``PhysicalSizeZUnit`` and ImageJ ``unit``, in um.
+UM_PER_UNIT = {"µm": 1.0, "um": 1.0, "micron": 1.0, "microns": 1.0, "nm": 1e-3, "mm": 1e3, "m": 1e6}
+
+
+@dataclass(frozen=True)
+class TiffLayout:
+    """The frames of a TIFF's first series.
+
+    Attributes
+    ----------
+    axes : str
+        tifffile's axes of the series (``"ZCYX"``, ``"TZYX"``, ``"IYX"``...).
+    shape : tuple of int
+        Its shape.
+    frame_axis : str or None
+        The axis the frames run along (None for a single plane).
+    planes : ndarray of int
+        Flat index (over the axes before the image plane) of each frame, in order.
+    rgb : bool
+        Frames carry 3 or 4 samples per pixel (``...YXS``).
+    pages_are_planes : bool
+        One TIFF page per plane, so a frame is read as one page; otherwise (a single
+        page holding planar samples) the series is read whole.
+    z_step_um : float or None
+        Focus step from the file's calibration when the frames run along ``Z``.
+    notes : tuple of str
+        What was chosen, for the stack's record.
+    """
+
+    axes: str
+    shape: tuple[int, ...]
+    frame_axis: str | None
+    planes: np.ndarray
+    rgb: bool
+    pages_are_planes: bool
+    z_step_um: float | None
+    notes: tuple[str, ...]
+
+    @property
+    def n_frames(self) -> int:
+        """Number of frames."""
+        return int(self.planes.size)
+
+
+def tiff_layout(path: Path, select: Mapping[str, int] | None = None) -> TiffLayout:
+    """The :class:`TiffLayout` of ``path``, with ``select`` fixing axes other than the frames'.
+
+    Raises
+    ------
+    DataReadError
+        Not a readable TIFF, or no image data.
+    InvalidStackError
+        Pages of different sizes, or two varying axes without ``select``.
+    ConfigError
+        ``select`` names an axis the file does not have, or an index outside it.
+    """
+    try:
+        with tifffile.TiffFile(path) as tif:
+            if len(tif.series) == 0:
+                raise DataReadError(f"cannot read {path}: no image data")
+            if len(tif.series) > 1:
+                raise InvalidStackError(
+                    f"{path}: pages differ in size or type ({len(tif.series)} series); expected one stack"
+                )
+            series = tif.series[0]
+            axes, shape, n_pages = series.axes, tuple(int(s) for s in series.shape), len(series.pages)
+            samples = int(series.keyframe.samplesperpixel)
+            calibration = _z_calibration(tif)
+    except (DataReadError, InvalidStackError):
+        raise
+    except Exception as exc:  # tifffile raises several types for corrupt files
+        raise DataReadError(f"cannot read {path}: {exc}") from exc
+    rgb = axes.endswith("YXS") and shape[-1] in (3, 4) and samples > 1
+    n_plane_axes = 3 if rgb else 2
+    outer_axes, outer_shape = axes[:-n_plane_axes], shape[:-n_plane_axes]
+    frame_axis, index, notes = _choose(path, outer_axes, outer_shape, checked_select(select))
+    planes = (
+        np.ravel_multi_index(np.meshgrid(*index, indexing="ij"), outer_shape).ravel()
+        if outer_axes
+        else np.zeros(1, np.intp)
+    )
+    return TiffLayout(
+        axes=axes,
+        shape=shape,
+        frame_axis=frame_axis,
+        planes=planes,
+        rgb=rgb,
+        pages_are_planes=n_pages == int(np.prod(outer_shape, dtype=np.int64)),
+        z_step_um=calibration if frame_axis == "Z" else None,
+        notes=tuple(notes),
+    )
+
+
+def checked_select(select: Mapping[str, int] | None) -> dict[str, int]:
+    """``select`` as a dict of axis letter to plane index; ConfigError for anything else."""
+    if select is None:
+        return {}
+    if not isinstance(select, Mapping):
+        raise ConfigError(f"select {select!r} must map axis letters to plane indices, e.g. {{C: 1}}")
+    out = {}
+    for key, value in select.items():
+        if not (isinstance(key, str) and len(key) == 1 and key.isalpha()):
+            raise ConfigError(f"select key {key!r} must be one axis letter (Z, C, T...)")
+        if isinstance(value, bool) or not isinstance(value, int | np.integer):
+            raise ConfigError(f"select {key}={value!r} must be a whole plane index")
+        out[key.upper()] = int(value)
+    return out
+
+
+def _choose(
+    path: Path, axes: str, shape: tuple[int, ...], select: dict[str, int]
+) -> tuple[str | None, list[np.ndarray], list[str]]:
+    """The frame axis, the index taken along each outer axis, and the notes to record."""
+    sizes = " x ".join(f"{a}={s}" for a, s in zip(axes, shape, strict=True))
+    for key, value in select.items():
+        if key not in axes:
+            raise ConfigError(f"select names axis {key!r}; {path} has axes {axes or 'none'} besides YX")
+        size = shape[axes.index(key)]
+        if not 0 <= int(value) < size:
+            raise ConfigError(f"select {key}={value} lies outside axis {key} of {path} (0..{size - 1})")
+    varying = [a for a, s in zip(axes, shape, strict=True) if s > 1 and a not in select]
+    if len(varying) > 1:
+        fix = ",".join(f"{a}:0" for a in varying[1:])
+        raise InvalidStackError(
+            f"{path} has {len(varying)} varying axes ({sizes}); choose one plane of all but the "
+            f"frames' axis with select, e.g. dataset.select={{{fix}}}"
+        )
+    free = [a for a in axes if a not in select]
+    frame_axis = varying[0] if varying else (free[0] if free else None)
+    index = [_along(a, s, select, frame_axis) for a, s in zip(axes, shape, strict=True)]
+    notes = []
+    if select or sum(s > 1 for s in shape) > 1:
+        chosen = "".join(f", {a}={v}" for a, v in select.items())
+        notes.append(f"axes {axes}YX ({sizes}): frames along {frame_axis}{chosen}")
+    return frame_axis, index, notes
+
+
+def _along(axis: str, size: int, select: dict[str, int], frame_axis: str | None) -> np.ndarray:
+    """Indices taken along one outer axis: the selected plane, every plane of the frames' axis, or 0."""
+    if axis in select:
+        return np.array([int(select[axis])])
+    return np.arange(size) if axis == frame_axis else np.zeros(1, np.intp)
+
+
+def _z_calibration(tif: tifffile.TiffFile) -> float | None:
+    """Z spacing in um from OME ``PhysicalSizeZ`` or ImageJ ``spacing``; None when absent or unknown."""
+    if tif.is_ome and tif.ome_metadata:
+        try:
+            root = ET.fromstring(tif.ome_metadata)
+        except ET.ParseError:
+            return None
+        for element in root.iter():
+            if element.tag.endswith("Pixels") and "PhysicalSizeZ" in element.attrib:
+                unit = element.attrib.get("PhysicalSizeZUnit", "µm")
+                return _in_um(element.attrib["PhysicalSizeZ"], unit)
+        return None
+    meta = tif.imagej_metadata if tif.is_imagej else None
+    if meta and "spacing" in meta:
+        return _in_um(meta["spacing"], str(meta.get("unit", "")).replace("\\u00B5", "µ"))
+    return None
+
+
+def _in_um(value: object, unit: str) -> float | None:
+    scale = UM_PER_UNIT.get(unit.strip())
+    try:
+        step = float(value) * scale if scale is not None else None  # type: ignore[arg-type]
+    except (TypeError, ValueError):
+        return None
+    return step if step is not None and np.isfinite(step) and step > 0 else None
+
+
+def read_planes(path: Path, layout: TiffLayout) -> np.ndarray:
+    """Every frame of ``layout`` at once, shape (n, Y, X[, S])."""
+    try:
+        with tifffile.TiffFile(path) as tif:
+            series = tif.series[0]
+            if layout.pages_are_planes:
+                return np.stack([series.pages[int(k)].asarray() for k in layout.planes])
+            data = series.asarray()
+    except Exception as exc:  # tifffile raises several types for corrupt files
+        raise DataReadError(f"cannot read {path}: {exc}") from exc
+    n_plane_axes = 3 if layout.rgb else 2
+    return data.reshape(-1, *data.shape[data.ndim - n_plane_axes :])[layout.planes]
+
+
+def iter_planes(path: Path, layout: TiffLayout) -> Iterator[np.ndarray]:
+    """The frames of ``layout`` one at a time (one page read per frame when pages are planes)."""
+    if not layout.pages_are_planes:
+        yield from read_planes(path, layout)
+        return
+    try:
+        with tifffile.TiffFile(path) as tif:
+            pages = tif.series[0].pages
+            for k in layout.planes:
+                yield pages[int(k)].asarray()
+    except Exception as exc:  # tifffile raises several types for corrupt files
+        raise DataReadError(f"cannot read {path}: {exc}") from exc
