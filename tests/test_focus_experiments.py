@@ -9,7 +9,7 @@ import pytest
 from hydra import compose, initialize_config_dir
 
 import workbench.cli as cli
-from workbench.errors import TravelLimitError
+from workbench.errors import ConfigError, TravelLimitError
 from workbench.focus import EXTRA_COLUMNS, SUMMARY_COLUMNS
 from workbench.focus.registry import ALL_MEASURES
 from workbench.runinfo import PROJECT_ROOT
@@ -89,6 +89,30 @@ def test_focus_search_end_to_end_and_a_bad_range(tmp_path):
     with pytest.raises(TravelLimitError, match=r"search range end 800\.0 um is outside"):
         cli.run_experiment(_compose([*overrides, "experiment.range_max_um=800"]), tmp_path / "bad")
     assert not (tmp_path / "bad").exists()
+
+
+@pytest.mark.parametrize(
+    ("overrides", "message"),
+    [
+        (
+            ["experiment=focus_search", "dataset=tiff_stack", "dataset.path=/nonexistent.tif"],
+            "focus_search renders its own frames: dataset must be synth_stack, not 'tiff_stack'",
+        ),
+        (
+            ["experiment=depth_estimation", "dataset=tiff_stack", "dataset.path=/nonexistent.tif"],
+            "dataset=tiff_stack has no capture of the tips: give a tips template",
+        ),
+        (
+            ["experiment=depth_estimation", "dataset=synth_stack"],
+            "dataset=synth_stack has no capture of the tips",
+        ),
+    ],
+)
+def test_a_dataset_the_experiment_cannot_use_is_refused_before_any_frame(tmp_path, overrides, message):
+    """The nonexistent path shows no frame was read: reading it would fail with another error."""
+    with pytest.raises(ConfigError, match=message):
+        cli.run_experiment(_compose(overrides), tmp_path / "run")
+    assert not (tmp_path / "run").exists()
 
 
 def test_summary_columns_contract():

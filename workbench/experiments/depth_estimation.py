@@ -89,11 +89,7 @@ def _template(cfg: Any, noisy: np.ndarray, two_plane: TwoPlaneStack | None) -> t
                 f"template box {list(exp.template_box_px)} runs outside the frame {noisy.shape[1:]}"
             )
         return crop.copy(), f"frame {k} box {[x0, y0, w, h]}"
-    if two_plane is None:
-        raise ConfigError(
-            "a recorded stack needs a tips template: experiment.template=PATH, or "
-            "experiment.template_frame=K with experiment.template_box_px=[x0,y0,w,h]"
-        )
+    assert two_plane is not None, "run() refuses a stack without a tips capture or template"
     # a separate noisy capture at the tips' plane (the paper captures it before the search)
     full, _ = apply_noise(two_plane.template_full[None], noise_spec(cfg.noise), rng_for(cfg.seed, 2))
     x0, y0, w, h = two_plane.template_box_px
@@ -108,6 +104,12 @@ def run(cfg: Any, out: RunOutput) -> dict[str, Any]:
     measure = str(exp.measure)
     kwargs = measure_kwargs(measure, cfg.focus)
     two_plane: TwoPlaneStack | None = None
+    if cfg.dataset.kind != "synth_two_plane" and exp.template is None and exp.template_frame is None:
+        raise ConfigError(  # before any frame is read
+            f"dataset={cfg.dataset.kind} has no capture of the tips: give a tips template, "
+            "experiment.template=PATH or experiment.template_frame=K with "
+            "experiment.template_box_px=[x0,y0,w,h] (dataset=synth_two_plane, the default, has one)"
+        )
     if cfg.dataset.kind == "synth_two_plane":
         two_plane = load_two_plane(cfg.dataset, cfg.seed)
         stack = two_plane.stack

@@ -67,10 +67,6 @@ def _noisy_camera(cache: RenderCache, spec: NoiseSpec, rng: np.random.Generator,
 
 def _scenes(cfg: Any) -> list[tuple[str, Scene, list[tuple[str, float]]]]:
     ds = cfg.dataset
-    if ds.kind != "synth_stack":
-        raise ConfigError(
-            f"focus_search renders its own frames: dataset must be synth_stack, not {ds.kind!r}"
-        )
     scene = scene_from_config(ds, cfg.seed)
     focus = float(ds.focus_um)
     out = [("single_peak", scene, [("focus", focus)])]
@@ -85,6 +81,10 @@ def _scenes(cfg: Any) -> list[tuple[str, Scene, list[tuple[str, float]]]]:
 
 def run(cfg: Any, out: RunOutput) -> dict[str, Any]:
     """Run every strategy for every measure, SNR and scene; see the module docstring."""
+    if cfg.dataset.kind != "synth_stack":  # before reading the scene's optics and camera
+        raise ConfigError(
+            f"focus_search renders its own frames: dataset must be synth_stack, not {cfg.dataset.kind!r}"
+        )
     exp = cfg.experiment
     d = exp.drive
     spec = DriveSpec(
