@@ -58,7 +58,8 @@ def test_writes_the_contracted_tables_and_figures(two_runs):
     metrics = pd.read_csv(run_dir / "tracking_metrics.csv")
     assert list(metrics.columns) == [
         "sequence", "tracker", "alpha", "beta", "jsc", "jsc_theta",
-        "rmse_px", "id_switches", "target_followed", "ms_per_frame",
+        "rmse_px", "id_switches", "target_followed", "ms_per_frame",  # DESIGN.md's columns, in order
+        "n_tracks", "mean_track_frames",  # then the truth-free ones
     ]  # fmt: skip
     assert len(metrics) == 5 * 4
     tracks = pd.read_csv(run_dir / "tracks_enhanced_pcss.csv")
@@ -66,6 +67,9 @@ def test_writes_the_contracted_tables_and_figures(two_runs):
     assert tracks["frame"].min() == 1 and tracks["frame"].max() == 6
     enh = metrics[metrics["tracker"] == "enhanced_pcss"].set_index("sequence")
     assert enh.loc["paper_drift", "alpha"] > 0.9
+    counted = tracks[tracks["sequence"] == "paper_drift"].groupby("particle").size()
+    assert enh.loc["paper_drift", "n_tracks"] == counted.size
+    assert enh.loc["paper_drift", "mean_track_frames"] == pytest.approx(counted.mean())
     assert bool(enh.loc["paper_drift", "target_followed"]) is True
     # A detector missing 10% of the beads: the template fallback (Figure 10) keeps the tracks.
     missed = metrics[metrics["sequence"] == "missed_10pct"].set_index("tracker")["alpha"]
@@ -103,6 +107,28 @@ def test_recorded_sequence_with_truth(tmp_path):
     metrics = pd.read_csv(run_dir / "tracking_metrics.csv")
     assert metrics["sequence"].tolist() == ["rec", "rec"]
     assert (metrics["alpha"] > 0.85).all()
+
+
+def test_recorded_sequence_without_truth_reports_its_tracks(tmp_path, capsys):
+    seq = synth_sequence(SequenceSpec(n_frames=4), rng=np.random.default_rng(9))
+    write_sequence(tmp_path / "rec.tif", seq)
+    cfg = _compose(
+        [
+            "experiment=tracking_compare",
+            "dataset=tiff_sequence",
+            f"dataset.path={tmp_path / 'rec.tif'}",
+            "experiment.only=[pcss]",
+            "noise=none",
+        ]
+    )
+    run_experiment(cfg, tmp_path / "run")
+    metrics = pd.read_csv(tmp_path / "run" / "tracking_metrics.csv")
+    tracks = pd.read_csv(tmp_path / "run" / "tracks_pcss.csv")
+    assert metrics["alpha"].isna().all()
+    assert metrics.loc[0, "n_tracks"] == tracks["particle"].nunique() > 0
+    assert metrics.loc[0, "mean_track_frames"] == pytest.approx(len(tracks) / tracks["particle"].nunique())
+    printed = capsys.readouterr().out
+    assert "n_tracks" in printed and "None" not in printed and "alpha" not in printed
 
 
 def test_recorded_sequence_takes_one_channel_of_an_ome_tiff(tmp_path):

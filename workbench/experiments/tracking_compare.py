@@ -8,7 +8,8 @@ detections and frames, and score each result by Chenouard et al. 2014
 
 * ``tracks_<tracker>.csv``: sequence, frame, particle, x, y (px, frames from 1);
 * ``tracking_metrics.csv``: sequence, tracker, alpha, beta, jsc, jsc_theta,
-  rmse_px, id_switches, target_followed, ms_per_frame (detection + linking);
+  rmse_px, id_switches, target_followed (empty without truth), ms_per_frame
+  (detection + linking), n_tracks and mean_track_frames (truth-free);
 * ``truth.csv`` (synthetic or given truth), ``sequences.csv`` (the parameters
   of each sequence and its measured SNR, Eq. 8);
 * ``detection_metrics.csv``: sequence, detector, rmse_px, recall, precision,
@@ -58,6 +59,8 @@ METRIC_COLUMNS = [
     "id_switches",
     "target_followed",
     "ms_per_frame",
+    "n_tracks",
+    "mean_track_frames",
 ]
 
 
@@ -281,9 +284,8 @@ def run(cfg: Any, out: RunOutput) -> dict[str, Any]:
                     id_switches=sc.id_switches,
                     target_followed=sc.target_followed,
                 )
-            else:
-                row.update(dict.fromkeys(METRIC_COLUMNS[2:-1]))
             row["ms_per_frame"] = 1000.0 * (det_s + link_s) / seq.n_frames
+            row.update(_track_counts(tracks))
             metric_rows.append(row)
             if seq.name == exp.overlay_sequence and tname == exp.overlay_tracker:
                 overlay = (seq, tracks)
@@ -352,6 +354,16 @@ def _figures(out: RunOutput, metrics: pd.DataFrame, sequences: pd.DataFrame, ove
         write_stack(out.path("overlay_frame.tif"), seq.frames[k - 1][None])
 
 
+def _track_counts(tracks: pd.DataFrame) -> dict[str, float]:
+    """Truth-free description of a tracker's result: its tracks and their mean length (frames)."""
+    lengths = tracks.groupby("particle")["frame"].size()
+    mean = float(lengths.mean()) if lengths.size else 0.0
+    return {"n_tracks": int(lengths.size), "mean_track_frames": mean}
+
+
 def _print_table(metrics: pd.DataFrame) -> None:
-    cols = ["sequence", "tracker", "alpha", "jsc", "rmse_px", "id_switches", "ms_per_frame"]
-    print(metrics[cols].to_string(index=False, float_format=lambda v: f"{v:.3f}"))
+    scored = metrics["alpha"].notna().any()
+    cols = ["sequence", "tracker"]
+    cols += ["alpha", "jsc", "rmse_px", "id_switches"] if scored else ["n_tracks", "mean_track_frames"]
+    table = metrics[[*cols, "ms_per_frame"]]
+    print(table.to_string(index=False, float_format=lambda v: f"{v:.3f}", na_rep="-"))
