@@ -151,6 +151,10 @@ def _figure(summary: Any) -> Any:
     return fig
 
 
+def _time_to_grip_text(median_s: float) -> str:
+    return f"median time to grip {median_s:.1f} s" if math.isfinite(median_s) else "no grip"
+
+
 def run(cfg: DictConfig, out: Any) -> dict[str, Any]:
     """Run the grasp trials (see the module docstring); returns the fields added to ``run.json``."""
     e = cfg.experiment
@@ -196,7 +200,7 @@ def run(cfg: DictConfig, out: Any) -> dict[str, Any]:
                 f"grasp_trials [{backend}] {r.speed_mm_s:g} mm/s, {r.concentration_per_mm2:g} beads/mm^2, "
                 f"adhesion {r.adhesion:g}, jitter {r.jitter_px:g} px, seed {r.seed}: "
                 f"{r.successes}/{r.n} = {r.rate:.0%} (Wilson 95% {r.ci_low:.0%}-{r.ci_high:.0%}), "
-                f"median time to grip {r.median_time_to_grip_s:.1f} s"
+                f"{_time_to_grip_text(r.median_time_to_grip_s)}"
             )
             fails = {k[2:]: v for k, v in r._asdict().items() if k.startswith("n_") and v}
             if fails:
