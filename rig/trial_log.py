@@ -8,7 +8,9 @@ timings are committed as they happen; the row is completed when the trial ends.
 A trial still ``running`` when the log is next opened, whose process is gone,
 was interrupted: opening the log marks it ``aborted`` with the reason
 ``aborted`` (a live process's trials are left alone, so several runs can share
-one log).
+one log; so are trials running on another host, whose processes cannot be seen
+from here: that host's next opening settles them). Keep the log on a local disk:
+SQLite's WAL mode does not work over a network file system.
 
 Tables
 ------
@@ -28,6 +30,7 @@ import math
 import os
 import socket
 import sqlite3
+import time
 from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any
@@ -92,6 +95,31 @@ def _num(value: Any) -> float | None:
     return v if math.isfinite(v) else None
 
 
+#: How long a writer waits for another's lock (s).
+BUSY_TIMEOUT_S = 30.0
+
+
+def _set_wal(db: sqlite3.Connection) -> None:
+    """Switch to WAL, retrying: when several processes create the log at once, SQLite can
+    refuse the switch as ``database is locked`` without waiting on the busy timeout, or
+    leave the old mode in place and return its name."""
+    deadline = time.monotonic() + BUSY_TIMEOUT_S
+    delay_s = 0.01
+    while True:
+        try:
+            mode = str(db.execute("PRAGMA journal_mode=WAL").fetchone()[0]).lower()
+        except sqlite3.OperationalError as exc:
+            if "locked" not in str(exc):
+                raise
+            mode = f"locked ({exc})"
+        if mode == "wal":
+            return
+        if time.monotonic() > deadline:
+            raise sqlite3.OperationalError(f"the trial log could not switch to WAL mode: {mode}")
+        time.sleep(delay_s)
+        delay_s = min(2 * delay_s, 0.5)
+
+
 class TrialLog:
     """Open (creating if needed) the trial log at ``path``; interrupted trials become ``aborted``.
 
@@ -104,8 +132,8 @@ class TrialLog:
     def __init__(self, path: str | Path) -> None:
         self.path = Path(path)
         self.path.parent.mkdir(parents=True, exist_ok=True)
-        self.db = sqlite3.connect(self.path, timeout=30.0, isolation_level=None)
-        self.db.execute("PRAGMA journal_mode=WAL")
+        self.db = sqlite3.connect(self.path, timeout=BUSY_TIMEOUT_S, isolation_level=None)
+        _set_wal(self.db)
         self.db.execute("PRAGMA synchronous=FULL")
         self.db.execute("PRAGMA foreign_keys=ON")
         self.db.executescript(_SCHEMA)
@@ -116,7 +144,7 @@ class TrialLog:
         """Mark trials left ``running`` by a process that no longer exists as aborted; return how many."""
         host = socket.gethostname()
         rows = self.db.execute("SELECT id, pid, host FROM trials WHERE status = 'running'").fetchall()
-        dead = [tid for tid, pid, h in rows if h != host or pid is None or not _alive(int(pid))]
+        dead = [tid for tid, pid, h in rows if h == host and (pid is None or not _alive(int(pid)))]
         if dead:
             with self._tx():
                 self.db.executemany(

@@ -87,6 +87,45 @@ def test_a_dead_process_s_running_trial_reads_as_aborted_and_a_live_one_is_left(
         assert t.loc[mine, "status"] == "running"  # this process still runs it
 
 
+def test_a_trial_running_on_another_host_is_left_running(tmp_path):
+    path = tmp_path / "t.sqlite"
+    with TrialLog(path) as log:
+        away = log.start("away", {}, seed=0, trial=1, backend="sim")
+        log.db.execute("UPDATE trials SET host=?, pid=? WHERE id=?", ("another-host.invalid", 1, away))
+    with TrialLog(path) as log:
+        assert log.recovered == 0
+        assert log.trials().set_index("id").loc[away, "status"] == "running"
+
+
+def test_the_switch_to_wal_is_retried_while_another_process_holds_the_log(tmp_path):
+    import sqlite3
+
+    import rig.trial_log as trial_log
+
+    calls = []
+
+    class Flaky:
+        """A connection whose first WAL switches fail as SQLite's can under a concurrent creation:
+        once refused as locked, once left in the old mode."""
+
+        def __init__(self, db):
+            self.db = db
+
+        def execute(self, sql, *args):
+            if sql == "PRAGMA journal_mode=WAL" and len(calls) < 2:
+                calls.append(sql)
+                if len(calls) == 1:
+                    raise sqlite3.OperationalError("database is locked")
+                return self.db.execute("PRAGMA journal_mode")  # the old mode, 'delete'
+            return self.db.execute(sql, *args)
+
+    db = sqlite3.connect(tmp_path / "t.sqlite", isolation_level=None)
+    trial_log._set_wal(Flaky(db))
+    assert len(calls) == 2
+    assert db.execute("PRAGMA journal_mode").fetchone()[0] == "wal"
+    db.close()
+
+
 CHILD = textwrap.dedent(
     """
     import sys
