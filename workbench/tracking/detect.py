@@ -226,8 +226,11 @@ def _refine(
     if n == 0:
         return pts.copy()
     r = np.maximum(np.broadcast_to(np.asarray(radius_px, dtype=np.float64), (n,)), min_radius_px)
+    # The first iteration reads the annulus (to 1.3 r + 3 px); the later ones only the disk
+    # (weight 0 beyond r + 2.5 px of a centre at most 0.5 px from its window's centre), on
+    # smaller windows: the same sums over fewer zeros.
     half = int(np.ceil(r.max() * 1.3 + 4.0))
-    offs = np.arange(-half, half + 1)
+    half_disk = min(half, int(np.ceil(r.max() + 3.0)))
     rows, cols = frame.shape
     neighbours = (
         pts if others is None else np.vstack([pts, np.asarray(others, dtype=np.float64).reshape(-1, 2)])
@@ -240,6 +243,8 @@ def _refine(
     out = pts.copy()
     bg = has_ring = None
     for it in range(max(int(iterations), 1)):
+        h = half if it == 0 else half_disk
+        offs = np.arange(-h, h + 1)
         cx = np.clip(np.rint(out[:, 0]).astype(np.intp), 0, cols - 1)
         cy = np.clip(np.rint(out[:, 1]).astype(np.intp), 0, rows - 1)
         px = cx[:, None] + offs[None, :]  # (n, P) image columns
@@ -247,7 +252,7 @@ def _refine(
         in_y, in_x = (py >= 0) & (py < rows), (px >= 0) & (px < cols)
         # Pixels of the patches inside the image; None when all are (the usual case).
         inside = None if in_y.all() and in_x.all() else in_y[:, :, None] & in_x[:, None, :]
-        patch = windows.at(cx, cy)  # (n, P, P), float64 in [0, 1]; arbitrary outside the image
+        patch = windows.at(cx, cy, h)  # (n, P, P), float64 in [0, 1]; arbitrary outside the image
         ddx, ddy = (px - out[:, 0, None]) ** 2, (py - out[:, 1, None]) ** 2
         rho2 = ddy[:, :, None] + ddx[:, None, :]
         rho = np.sqrt(rho2)
@@ -291,12 +296,19 @@ class _Windows:
             self.padded = cv2.copyMakeBorder(frame, half, half, half, half, cv2.BORDER_REPLICATE)
         else:
             self.padded = np.pad(frame, half, mode="edge")
-        size = 2 * half + 1
-        self.view = np.lib.stride_tricks.sliding_window_view(self.padded, (size, size))
+        self._views: dict[int, np.ndarray] = {}
 
-    def at(self, cx: np.ndarray, cy: np.ndarray) -> np.ndarray:
-        """Windows centred on (cx, cy) (integer px inside the frame), shape (n, P, P), float64."""
-        return _scaled(self.view[cy, cx])
+    def at(self, cx: np.ndarray, cy: np.ndarray, half: int | None = None) -> np.ndarray:
+        """Windows of half-size ``half`` (at most the padding; default it) centred on (cx, cy).
+
+        (cx, cy) are integer px inside the frame; shape (n, P, P), float64.
+        """
+        h = self.half if half is None else half
+        if h not in self._views:  # the padded frame cropped to a padding of h
+            d = self.half - h
+            inner = self.padded[d : self.padded.shape[0] - d, d : self.padded.shape[1] - d]
+            self._views[h] = np.lib.stride_tricks.sliding_window_view(inner, (2 * h + 1, 2 * h + 1))
+        return _scaled(self._views[h][cy, cx])
 
 
 def _voronoi_mine(
