@@ -196,16 +196,24 @@ def _in_um(value: object, unit: str) -> float | None:
 
 def read_planes(path: Path, layout: TiffLayout) -> np.ndarray:
     """Every frame of ``layout`` at once, shape (n, Y, X[, S])."""
+    n_plane_axes = 3 if layout.rgb else 2
+    every = layout.planes.size == int(np.prod(layout.shape[: len(layout.shape) - n_plane_axes]))
     try:
         with tifffile.TiffFile(path) as tif:
             series = tif.series[0]
-            if layout.pages_are_planes:
-                return np.stack([series.pages[int(k)].asarray() for k in layout.planes])
-            data = series.asarray()
+            if layout.pages_are_planes and not every:  # a few pages, each read into its place
+                pages = series.pages
+                first = pages[int(layout.planes[0])].asarray()
+                out = np.empty((layout.planes.size, *first.shape), first.dtype)
+                out[0] = first
+                for i, k in enumerate(layout.planes[1:], start=1):
+                    out[i] = pages[int(k)].asarray()
+                return out
+            data = series.asarray()  # every plane: tifffile's one read
     except Exception as exc:  # tifffile raises several types for corrupt files
         raise DataReadError(f"cannot read {path}: {exc}") from exc
-    n_plane_axes = 3 if layout.rgb else 2
-    return data.reshape(-1, *data.shape[data.ndim - n_plane_axes :])[layout.planes]
+    planes = data.reshape(-1, *data.shape[data.ndim - n_plane_axes :])
+    return planes if every else planes[layout.planes]
 
 
 def iter_planes(path: Path, layout: TiffLayout) -> Iterator[np.ndarray]:
