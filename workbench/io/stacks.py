@@ -6,7 +6,9 @@ frames is scored in constant memory, and :func:`write_stack_frames` writes one t
 same way.
 
 Frame order is kept: a TIFF's page order, or a folder's file names in natural
-order (``img2`` before ``img10``). Pixels keep their dtype (8/16-bit integers or
+order (``img2`` before ``img10``). A TIFF with more axes than the frames'
+(OME-TIFF, ImageJ hyperstack) gives the planes :mod:`workbench.io.tiff_axes`
+chooses. Pixels keep their dtype (8/16-bit integers or
 float). Float data outside [0, 1] is rescaled by the stack's global minimum and
 maximum (one linear map for all frames, so relative focus values are kept) and
 the rescaling is recorded in ``notes``. RGB frames are converted to grey
@@ -149,9 +151,9 @@ def _z_and_truth(
     """z of each frame (um) and the true frame: from the step, or from :func:`write_stack`'s metadata.
 
     The step given wins over the file's calibration (OME ``PhysicalSizeZ``, ImageJ
-    ``spacing``). A negative step is a stack recorded downwards; a zero or non-finite
-    step, and a true frame outside 1..n, are refused (:class:`ConfigError`): every accuracy figure would
-    be wrong without a word.
+    ``spacing``). A negative step is a stack recorded downwards. A zero or non-finite
+    step, and a true frame outside 1..n, are refused (:class:`ConfigError`): every
+    accuracy figure would be wrong without a word.
     """
     if z_step_um is not None and not (math.isfinite(z_step_um) and z_step_um != 0.0):
         raise ConfigError(f"z step {z_step_um} um must be a finite, non-zero number")
