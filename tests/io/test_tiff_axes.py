@@ -5,6 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import tifffile
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from workbench.errors import ConfigError, InvalidStackError
 from workbench.io import open_stack, read_stack
@@ -33,6 +35,16 @@ def test_a_channel_of_an_ome_z_stack_is_selected_not_interleaved(tmp_path):
         stack = _both(path, select={"C": c})
         np.testing.assert_array_equal(stack.frames, data[:, c])
         assert stack.notes[0] == f"axes ZCYX (Z=5 x C=2): frames along Z, C={c}"
+
+
+def test_an_axis_of_one_plane_can_be_selected(tmp_path):
+    """tifffile drops one-plane axes from ``series.axes``; the file still has them (OME: TZC)."""
+    data = _planes((5, 16, 20))
+    path = tmp_path / "z.ome.tif"
+    tifffile.imwrite(path, data, metadata={"axes": "ZYX"})
+    np.testing.assert_array_equal(_both(path, select={"C": 0, "T": 0}).frames, data)
+    with pytest.raises(ConfigError, match=r"select C=1 lies outside axis C .* \(0..0\)"):
+        read_stack(path, select={"C": 1})
 
 
 def test_two_varying_axes_without_select_are_refused_by_both_readers(tmp_path):
@@ -85,7 +97,7 @@ def test_rgb_planes_of_a_z_stack_are_converted_to_grey(tmp_path):
 @pytest.mark.parametrize(
     ("select", "message"),
     [
-        ({"T": 0}, r"select names axis 'T'; .* has axes ZC besides YX"),
+        ({"Q": 0}, r"select names axis 'Q'; .* has axes TZC besides YX"),
         ({"C": 2}, r"select C=2 lies outside axis C of .* \(0..1\)"),
     ],
 )
@@ -128,3 +140,30 @@ def test_a_malformed_select_is_a_config_error(tmp_path, select, message):
     tifffile.imwrite(path, _planes((5, 2, 16, 20)), metadata={"axes": "ZCYX"})
     with pytest.raises(ConfigError, match=message):
         read_stack(path, select=select)
+
+
+@st.composite
+def _hyperstacks(draw):
+    """An OME axis order (a subsequence of TZC), sizes, the frames' axis and a select of the others."""
+    axes = "".join(a for a in "TZC" if draw(st.booleans())) or "Z"
+    sizes = [draw(st.integers(1, 3)) for _ in axes]
+    frame = draw(st.sampled_from(axes))
+    sizes[axes.index(frame)] = draw(st.integers(2, 4))
+    select = {a: draw(st.integers(0, s - 1)) for a, s in zip(axes, sizes, strict=True) if a != frame}
+    return axes, tuple(sizes), frame, select
+
+
+@settings(max_examples=30, deadline=None)
+@given(_hyperstacks())
+def test_both_readers_take_the_planes_numpy_indexing_takes(case):
+    import tempfile
+    from pathlib import Path
+
+    axes, sizes, frame, select = case
+    data = _planes((*sizes, 6, 7), seed=len(axes))
+    index = tuple(slice(None) if a == frame else select[a] for a in axes)
+    with tempfile.TemporaryDirectory() as tmp:
+        path = Path(tmp) / "h.ome.tif"
+        tifffile.imwrite(path, data, metadata={"axes": axes + "YX"})
+        stack = _both(path, select=select)
+    np.testing.assert_array_equal(stack.frames, data[index])

@@ -34,7 +34,8 @@ class TiffLayout:
     Attributes
     ----------
     axes : str
-        tifffile's axes of the series (``"ZCYX"``, ``"TZYX"``, ``"IYX"``...).
+        Every axis of the series, one-plane ones included (tifffile's
+        ``get_axes(False)``: ``"TZCYX"`` for an OME-TIFF, ``"QYX"`` for a plain one).
     shape : tuple of int
         Its shape.
     frame_axis : str or None
@@ -88,17 +89,21 @@ def tiff_layout(path: Path, select: Mapping[str, int] | None = None) -> TiffLayo
                     f"{path}: pages differ in size or type ({len(tif.series)} series); expected one stack"
                 )
             series = tif.series[0]
-            axes, shape, n_pages = series.axes, tuple(int(s) for s in series.shape), len(series.pages)
+            # every axis the file declares, one-plane ones too (tifffile's series.axes drops them)
+            axes, shape = series.get_axes(False), tuple(int(s) for s in series.get_shape(False))
+            shown, n_pages = series.axes, len(series.pages)
             samples = int(series.keyframe.samplesperpixel)
             calibration = _z_calibration(tif)
     except (DataReadError, InvalidStackError):
         raise
     except Exception as exc:  # tifffile raises several types for corrupt files
         raise DataReadError(f"cannot read {path}: {exc}") from exc
+    if axes.endswith("S") and shape[-1] == 1:  # one sample per pixel: grey
+        axes, shape = axes[:-1], shape[:-1]
     rgb = axes.endswith("YXS") and shape[-1] in (3, 4) and samples > 1
     n_plane_axes = 3 if rgb else 2
     outer_axes, outer_shape = axes[:-n_plane_axes], shape[:-n_plane_axes]
-    frame_axis, index, notes = _choose(path, outer_axes, outer_shape, checked_select(select))
+    frame_axis, index, notes = _choose(path, outer_axes, outer_shape, checked_select(select), shown)
     planes = (
         np.ravel_multi_index(np.meshgrid(*index, indexing="ij"), outer_shape).ravel()
         if outer_axes
@@ -133,10 +138,14 @@ def checked_select(select: Mapping[str, int] | None) -> dict[str, int]:
 
 
 def _choose(
-    path: Path, axes: str, shape: tuple[int, ...], select: dict[str, int]
+    path: Path, axes: str, shape: tuple[int, ...], select: dict[str, int], shown: str
 ) -> tuple[str | None, list[np.ndarray], list[str]]:
-    """The frame axis, the index taken along each outer axis, and the notes to record."""
-    sizes = " x ".join(f"{a}={s}" for a, s in zip(axes, shape, strict=True))
+    """The frame axis, the index taken along each outer axis, and the notes to record.
+
+    ``axes`` and ``shape`` are every outer axis, one-plane ones included; ``shown`` is
+    tifffile's axes of the series without them, for messages.
+    """
+    sizes = " x ".join(f"{a}={s}" for a, s in zip(axes, shape, strict=True) if s > 1)
     for key, value in select.items():
         if key not in axes:
             raise ConfigError(f"select names axis {key!r}; {path} has axes {axes or 'none'} besides YX")
@@ -156,7 +165,7 @@ def _choose(
     notes = []
     if select or sum(s > 1 for s in shape) > 1:
         chosen = "".join(f", {a}={v}" for a, v in select.items())
-        notes.append(f"axes {axes}YX ({sizes}): frames along {frame_axis}{chosen}")
+        notes.append(f"axes {shown} ({sizes}): frames along {frame_axis}{chosen}")
     return frame_axis, index, notes
 
 
