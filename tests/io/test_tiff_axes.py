@@ -144,26 +144,27 @@ def test_a_malformed_select_is_a_config_error(tmp_path, select, message):
 
 @st.composite
 def _hyperstacks(draw):
-    """An OME axis order (a subsequence of TZC), sizes, the frames' axis and a select of the others."""
+    """An axis order (a subsequence of TZC, as OME-TIFF and ImageJ store them), sizes, the frames'
+    axis, a select of the others, and whether ImageJ (else OME) writes it."""
     axes = "".join(a for a in "TZC" if draw(st.booleans())) or "Z"
     sizes = [draw(st.integers(1, 3)) for _ in axes]
     frame = draw(st.sampled_from(axes))
     sizes[axes.index(frame)] = draw(st.integers(2, 4))
     select = {a: draw(st.integers(0, s - 1)) for a, s in zip(axes, sizes, strict=True) if a != frame}
-    return axes, tuple(sizes), frame, select
+    return axes, tuple(sizes), frame, select, draw(st.booleans())
 
 
-@settings(max_examples=30, deadline=None)
+@settings(max_examples=60, deadline=None)
 @given(_hyperstacks())
 def test_both_readers_take_the_planes_numpy_indexing_takes(case):
     import tempfile
     from pathlib import Path
 
-    axes, sizes, frame, select = case
+    axes, sizes, frame, select, imagej = case
     data = _planes((*sizes, 6, 7), seed=len(axes))
     index = tuple(slice(None) if a == frame else select[a] for a in axes)
     with tempfile.TemporaryDirectory() as tmp:
-        path = Path(tmp) / "h.ome.tif"
-        tifffile.imwrite(path, data, metadata={"axes": axes + "YX"})
+        path = Path(tmp) / ("h.tif" if imagej else "h.ome.tif")
+        tifffile.imwrite(path, data, imagej=imagej, metadata={"axes": axes + "YX"})
         stack = _both(path, select=select)
     np.testing.assert_array_equal(stack.frames, data[index])
