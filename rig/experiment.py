@@ -11,6 +11,7 @@ the run is interrupted.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import replace
 from pathlib import Path
 from typing import Any
@@ -24,7 +25,7 @@ from rig.trials import Condition, conditions_grid, run_trials, summarise, with_c
 from workbench.errors import ConfigError
 from workbench.tracking.linking import TrackerSpec
 
-__all__ = ["grasp_spec", "mmcore_spec", "rig_factory", "run", "sim_world_spec"]
+__all__ = ["grasp_spec", "mmcore_spec", "rig_factory", "run"]
 
 
 def grasp_spec(e: DictConfig) -> GraspSpec:
@@ -74,7 +75,7 @@ def mmcore_spec(rig_cfg: DictConfig) -> Any:
     )
 
 
-def sim_world_spec(rig_cfg: DictConfig) -> Any:
+def _sim_world_spec(rig_cfg: DictConfig) -> Any:
     """The :class:`rig.sim.world.WorldSpec` of a ``rig=sim`` config, before any trial condition."""
     from rig.sim import FaultSpec, WorldSpec
 
@@ -92,13 +93,19 @@ def sim_world_spec(rig_cfg: DictConfig) -> Any:
     )
 
 
-def rig_factory(rig_cfg: DictConfig) -> tuple[Any, str]:
-    """``make_rig(condition, seed_sequence) -> (rig, truth)`` for the configured backend, and its name."""
+def rig_factory(rig_cfg: DictConfig, conditions: Sequence[Condition] = ()) -> tuple[Any, str]:
+    """``make_rig(condition, seed_sequence) -> (rig, truth)`` for the configured backend, and its name.
+
+    ``conditions`` are checked against the backend's own limits first (the simulated
+    world's 3 mm/s), so a bad one fails before any trial is logged.
+    """
     kind = str(rig_cfg.kind)
     if kind == "sim":
         from rig.sim import make_sim_rig
 
-        base = sim_world_spec(rig_cfg)
+        base = _sim_world_spec(rig_cfg)
+        for cond in conditions:
+            with_condition(base, cond)
 
         def make_sim(cond: Condition, ss: np.random.SeedSequence) -> tuple[Any, Any]:
             return make_sim_rig(with_condition(base, cond), seed=ss)
@@ -165,11 +172,7 @@ def run(cfg: DictConfig, out: Any) -> dict[str, Any]:
         raise ConfigError("grasp_trials needs a rig: rig=sim, rig=mmcore or rig=mmcore_demo")
     if int(e.n_trials) < 1:
         raise ConfigError(f"n_trials {e.n_trials} must be >= 1")
-    if str(rig_cfg.kind) == "sim":  # the simulated world's limits (3 mm/s), before any trial is logged
-        base = sim_world_spec(rig_cfg)
-        for cond in conds:
-            with_condition(base, cond)
-    make_rig, backend = rig_factory(rig_cfg)
+    make_rig, backend = rig_factory(rig_cfg, conds)
     stop = OperatorStop(e.stop_file)
     if stop.stop_file is not None and stop.stop_file.exists():
         raise ConfigError(f"the stop file {stop.stop_file} exists; remove it to run trials")
