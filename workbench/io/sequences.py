@@ -20,9 +20,9 @@ import numpy as np
 import pandas as pd
 import tifffile
 
-from workbench.errors import ConfigError, DataReadError, InvalidStackError
+from workbench.errors import DataReadError, InvalidStackError
 from workbench.io.stacks import _as_frames, read_image_folder
-from workbench.io.tiff_axes import read_planes, tiff_layout
+from workbench.io.tiff_axes import read_planes, refuse_select, tiff_layout
 
 __all__ = [
     "TRUTH_COLUMNS",
@@ -205,15 +205,15 @@ def read_sequence(
     if not p.exists():
         raise DataReadError(f"sequence path {p} does not exist")
     notes: list[str] = []
-    if select and not (p.is_file() and p.suffix.lower() in (".tif", ".tiff")):
-        raise ConfigError(f"select {dict(select)} applies to a multi-dimensional TIFF; {p} is not one")
     if p.is_dir():
+        refuse_select(select, p)
         data = read_image_folder(p, notes)
     elif p.suffix.lower() in (".tif", ".tiff"):
         layout = tiff_layout(p, select)
         notes.extend(layout.notes)
         data = read_planes(p, layout)
     elif p.suffix.lower() in VIDEO_SUFFIXES:
+        refuse_select(select, p)
         data = _read_video(p)
         notes.append("video decoded by OpenCV, converted to grey")
     else:

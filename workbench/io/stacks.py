@@ -31,7 +31,7 @@ from skimage.color import rgb2gray
 
 from workbench.datatypes import FocusStack
 from workbench.errors import ConfigError, DataReadError, InvalidStackError
-from workbench.io.tiff_axes import TiffLayout, iter_planes, read_planes, tiff_layout
+from workbench.io.tiff_axes import TiffLayout, iter_planes, read_planes, refuse_select, tiff_layout
 
 IMAGE_SUFFIXES = (".tif", ".tiff", ".png", ".bmp", ".jpg", ".jpeg", ".pgm")
 
@@ -170,11 +170,6 @@ def _z_and_truth(
     return z, true_frame
 
 
-def _no_select(select: Mapping[str, int] | None, folder: Path) -> None:
-    if select:
-        raise ConfigError(f"select {dict(select)} applies to a multi-dimensional TIFF; {folder} is a folder")
-
-
 def _workbench_metadata(path: Path) -> tuple[list[float] | None, float | None]:
     """z positions and true frame that :func:`write_stack` stored, if any."""
     try:
@@ -234,7 +229,7 @@ def read_stack(
     saved: tuple[list[float] | None, float | None] = (None, None)
     calibrated = None
     if p.is_dir():
-        _no_select(select, p)
+        refuse_select(select, p)
         data = read_image_folder(p, notes)
     elif p.suffix.lower() in (".tif", ".tiff"):
         layout = tiff_layout(p, select)
@@ -416,7 +411,7 @@ def open_stack(
     saved: tuple[list[float] | None, float | None] = (None, None)
     layout = None
     if p.is_dir():
-        _no_select(select, p)
+        refuse_select(select, p)
         files = _image_files(p)
         n, rgb = len(files), _read_image_file(files[0]).ndim == 3
         notes.append(_folder_note(files))

@@ -121,6 +121,12 @@ def tiff_layout(path: Path, select: Mapping[str, int] | None = None) -> TiffLayo
     )
 
 
+def refuse_select(select: Mapping[str, int] | None, path: Path) -> None:
+    """ConfigError when a ``select`` is given for ``path``, which is not a TIFF (a folder, a video)."""
+    if select:
+        raise ConfigError(f"select {dict(select)} applies to a multi-dimensional TIFF; {path} is not one")
+
+
 def checked_select(select: Mapping[str, int] | None) -> dict[str, int]:
     """``select`` as a dict of axis letter to plane index; ConfigError for anything else."""
     if select is None:
