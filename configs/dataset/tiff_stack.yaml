@@ -1,5 +1,7 @@
 # A recorded focus stack: a multi-page TIFF or a folder of images.
 #   workbench dataset=tiff_stack dataset.path=/data/stack.tif dataset.z_step_um=22.2 noise=none
+# 12-bit data in 16-bit files: dataset.bit_depth=12 (default: the file's OME SignificantBits, else the
+# type's own range). More axes than Z (OME-TIFF, ImageJ): dataset.select={C:1}.
 defaults:
   - tiff_stack_schema
   - _self_

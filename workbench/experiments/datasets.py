@@ -80,6 +80,7 @@ def load_focus_stack(dataset: Any, seed: int) -> FocusStack:
             true_frame=dataset.true_frame,
             name=dataset.name,
             select=select_option(dataset.select),
+            bit_depth=dataset.bit_depth,
         )
     raise ConfigError(f"dataset kind {kind!r} is not a focus stack; expected synth_stack or tiff_stack")
 
@@ -97,6 +98,7 @@ def open_focus_stack(dataset: Any, seed: int) -> FocusStack | StackReader:
             true_frame=dataset.true_frame,
             name=dataset.name,
             select=select_option(dataset.select),
+            bit_depth=dataset.bit_depth,
         )
     return load_focus_stack(dataset, seed)
 

@@ -80,7 +80,7 @@ def run(cfg: Any, out: RunOutput) -> dict[str, Any]:
     _figures(out, scores.curves, measures, stack)
     snr_mean, snr_sd = _snr_stats(np.asarray(snr))
     if cfg.experiment.print_table:
-        _print_table(summary, snr_mean, snr_sd)
+        _print_table(summary, snr_mean, snr_sd, stack.notes)
     return {
         "snr_db_mean": snr_mean,
         "snr_db_sd": snr_sd,
@@ -135,7 +135,9 @@ def _figures(out: RunOutput, curves: Any, measures: list[str], stack: FocusStack
         out.save_figure("focus_other.png", fig)
 
 
-def _print_table(summary: Any, snr_mean: float, snr_sd: float) -> None:
+def _print_table(summary: Any, snr_mean: float, snr_sd: float, notes: tuple[str, ...] = ()) -> None:
+    for note in notes:  # how the stack was read (axes, calibration, scaling), before the figures
+        print(f"stack: {note}")
     cols = ["measure", "peak_frame", "true_frame", "width50_steps", "ms_per_frame"]
     table = summary[cols].copy()
     table["measure"] = [get_measure(m).label for m in table["measure"]]

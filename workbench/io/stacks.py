@@ -11,8 +11,11 @@ order (``img2`` before ``img10``). A TIFF with more axes than the frames'
 chooses. Pixels keep their dtype (8/16-bit integers or
 float). Float data outside [0, 1] is rescaled by the stack's global minimum and
 maximum (one linear map for all frames, so relative focus values are kept) and
-the rescaling is recorded in ``notes``. RGB frames are converted to grey
-(``skimage.color.rgb2gray``, Rec. 709 luma) with a :class:`ColourConversionWarning`.
+the rescaling is recorded in ``notes``. Integer levels of a camera with fewer bits
+than its container (12-bit data in 16-bit TIFFs) are scaled by that camera's full
+scale when ``bit_depth`` or the file says so (:mod:`workbench.io.bit_depth`). RGB
+frames are converted to grey (``skimage.color.rgb2gray``, Rec. 709 luma) with a
+:class:`ColourConversionWarning`.
 """
 
 from __future__ import annotations
@@ -31,6 +34,7 @@ from skimage.color import rgb2gray
 
 from workbench.datatypes import FocusStack
 from workbench.errors import ConfigError, DataReadError, InvalidStackError
+from workbench.io.bit_depth import full_scale, low_range_note, scaled, to_full_scale
 from workbench.io.tiff_axes import TiffLayout, iter_planes, read_planes, refuse_select, tiff_layout
 
 IMAGE_SUFFIXES = (".tif", ".tiff", ".png", ".bmp", ".jpg", ".jpeg", ".pgm")
@@ -190,6 +194,7 @@ def read_stack(
     name: str | None = None,
     min_frames: int = 2,
     select: Mapping[str, int] | None = None,
+    bit_depth: int | None = None,
 ) -> FocusStack:
     """Read a focus stack from a multi-page TIFF or a folder of images.
 
@@ -211,6 +216,11 @@ def read_stack(
         For a TIFF with more axes than the frames' (OME-TIFF, ImageJ hyperstack): the
         plane to take of each other axis, by tifffile's axis letter, e.g. ``{"C": 1}``
         (see :mod:`workbench.io.tiff_axes`).
+    bit_depth : int, optional
+        Bits per pixel the camera digitised, when fewer than the file's integer type
+        holds (12 for a 12-bit camera's 16-bit TIFF): levels are scored as
+        ``level / (2**bit_depth - 1)``, as float64. Default: the file's OME
+        ``SignificantBits``, else the type's own range (see :mod:`workbench.io.bit_depth`).
 
     Raises
     ------
@@ -218,28 +228,30 @@ def read_stack(
         Missing path, unreadable or unknown file, empty folder.
     InvalidStackError
         Too few frames, frames of different sizes, NaN/inf pixels, two varying axes
-        without ``select``.
+        without ``select``, a level above the full scale of ``bit_depth``.
     ConfigError
-        A ``select`` outside the file's axes, a zero step, a true frame outside the stack.
+        A ``select`` outside the file's axes, a zero step, a true frame outside the stack,
+        a ``bit_depth`` outside 1..the type's bits or for float pixels.
     """
     p = Path(path)
     if not p.exists():
         raise DataReadError(f"stack path {p} does not exist")
     notes: list[str] = []
     saved: tuple[list[float] | None, float | None] = (None, None)
-    calibrated = None
+    calibrated, file_bits = None, None
     if p.is_dir():
         refuse_select(select, p)
         data = read_image_folder(p, notes)
     elif p.suffix.lower() in (".tif", ".tiff"):
         layout = tiff_layout(p, select)
         notes.extend(layout.notes)
-        data, calibrated = read_planes(p, layout), layout.z_step_um
+        data, calibrated, file_bits = read_planes(p, layout), layout.z_step_um, layout.significant_bits
         if z_step_um is None and true_frame is None:
             saved = _workbench_metadata(p)
     else:
         raise DataReadError(f"{p} is neither a folder nor a TIFF file (.tif, .tiff)")
     frames = _as_frames(np.asarray(data), str(p), notes)
+    frames = to_full_scale(frames, bit_depth, file_bits, str(p), notes)
     if frames.shape[0] < min_frames:
         raise InvalidStackError(
             f"{p} has {frames.shape[0]} frame(s); a focus stack needs at least {min_frames}"
@@ -302,8 +314,11 @@ class StackReader:
     frame_shape : (int, int)
         Height and width of every frame (px).
     dtype : numpy.dtype
-        Pixel type of the frames :meth:`iter_frames` yields (float data rescaled to [0, 1]
-        comes as float64).
+        Pixel type of the frames :meth:`iter_frames` yields (float data rescaled to [0, 1],
+        and integer levels scaled by a camera's full scale, come as float64).
+    full_scale : int or None
+        The level that maps to 1.0 when the camera has fewer bits than the file's type
+        (:mod:`workbench.io.bit_depth`); the frames are stored as ``stored_dtype``.
     """
 
     path: Path
@@ -318,6 +333,8 @@ class StackReader:
     files: tuple[Path, ...] = field(default=(), repr=False)
     float_range: tuple[float, float] | None = field(default=None, repr=False)
     layout: TiffLayout | None = field(default=None, repr=False)
+    full_scale: int | None = field(default=None, repr=False)
+    stored_dtype: np.dtype | None = field(default=None, repr=False)
 
     def iter_frames(self) -> Iterator[np.ndarray]:
         """Yield the frames in order as 2-D grey arrays; only one frame is held at a time.
@@ -353,12 +370,13 @@ class StackReader:
             if self.float_range is not None:  # as read_stack: one linear map to [0, 1] for all frames
                 lo, hi = self.float_range
                 return (frame.astype(np.float64) - lo) / ((hi - lo) or 1.0)
-        if frame.dtype != self.dtype:
+        stored = self.stored_dtype or self.dtype
+        if frame.dtype != stored:
             raise InvalidStackError(
                 f"{self.source} frame {k} has dtype {frame.dtype}; "
-                f"frames differ in type (frame 1 is {self.dtype})"
+                f"frames differ in type (frame 1 is {stored})"
             )
-        return frame
+        return frame if self.full_scale is None else scaled(frame, self.full_scale, self.source, k)
 
 
 def _grey_frame(data: np.ndarray, source: str) -> np.ndarray:
@@ -389,12 +407,15 @@ def open_stack(
     name: str | None = None,
     min_frames: int = 2,
     select: Mapping[str, int] | None = None,
+    bit_depth: int | None = None,
 ) -> StackReader:
     """Open a focus stack (multi-page TIFF or folder of images) to read a frame at a time.
 
     Same parameters, checks and conversions as :func:`read_stack`, without loading
     the frames: only the first frame is read here (and, for float data, every frame
     once, one at a time, for the global range that :func:`read_stack` rescales by).
+    A level above a ``bit_depth``'s full scale is found when its frame is read; the
+    note on a 16-bit stack of low levels looks at frame 1 only.
 
     Raises
     ------
@@ -402,6 +423,8 @@ def open_stack(
         Missing path, unreadable or unknown file, empty folder.
     InvalidStackError
         Too few frames, pages of different sizes, NaN/inf pixels.
+    ConfigError
+        As :func:`read_stack`.
     """
     p = Path(path)
     if not p.exists():
@@ -449,6 +472,15 @@ def open_stack(
         files=files,
         layout=layout,
     )
+    file_bits = layout.significant_bits if layout is not None else None
+    scale = full_scale(first.dtype, bit_depth, file_bits, probe.source, notes)
+    if scale is not None:
+        scaled(first, scale, probe.source)
+        changed = {"notes": tuple(notes), "full_scale": scale, "stored_dtype": first.dtype}
+        return StackReader(**{**reader.__dict__, **changed, "dtype": np.dtype(np.float64)})
+    note = low_range_note(int(first.max()), first.dtype, "frame 1") if bit_depth is None else None
+    if note:
+        return StackReader(**{**reader.__dict__, "notes": (*notes, note)})
     if np.issubdtype(first.dtype, np.floating):
         lo, hi = _float_range(reader)
         if lo < 0.0 or hi > 1.0:

@@ -9,6 +9,8 @@ as interleaved planes.
 
 The focus-drive step is taken from the file's own calibration when the frames run
 along ``Z``: OME ``PhysicalSizeZ`` (with its unit) or ImageJ ``spacing`` in microns.
+The camera's bit depth, where the file records it, is OME ``SignificantBits``
+(see :mod:`workbench.io.bit_depth`).
 """
 
 from __future__ import annotations
@@ -51,6 +53,8 @@ class TiffLayout:
         Focus step from the file's calibration when the frames run along ``Z``.
     notes : tuple of str
         What was chosen, for the stack's record.
+    significant_bits : int or None
+        OME ``SignificantBits``: the bits per pixel the camera digitised.
     """
 
     axes: str
@@ -61,6 +65,7 @@ class TiffLayout:
     pages_are_planes: bool
     z_step_um: float | None
     notes: tuple[str, ...]
+    significant_bits: int | None = None
 
     @property
     def n_frames(self) -> int:
@@ -94,6 +99,7 @@ def tiff_layout(path: Path, select: Mapping[str, int] | None = None) -> TiffLayo
             shown, n_pages = series.axes, len(series.pages)
             samples = int(series.keyframe.samplesperpixel)
             calibration = _z_calibration(tif)
+            significant_bits = _significant_bits(tif)
     except (DataReadError, InvalidStackError):
         raise
     except Exception as exc:  # tifffile raises several types for corrupt files
@@ -118,6 +124,7 @@ def tiff_layout(path: Path, select: Mapping[str, int] | None = None) -> TiffLayo
         pages_are_planes=n_pages == int(np.prod(outer_shape, dtype=np.int64)),
         z_step_um=calibration if frame_axis == "Z" else None,
         notes=tuple(notes),
+        significant_bits=significant_bits,
     )
 
 
@@ -185,9 +192,8 @@ def _along(axis: str, size: int, select: dict[str, int], frame_axis: str | None)
 def _z_calibration(tif: tifffile.TiffFile) -> float | None:
     """Z spacing in um from OME ``PhysicalSizeZ`` or ImageJ ``spacing``; None when absent or unknown."""
     if tif.is_ome and tif.ome_metadata:
-        try:
-            root = ET.fromstring(tif.ome_metadata)
-        except ET.ParseError:
+        root = _ome_root(tif)
+        if root is None:
             return None
         for element in root.iter():
             if element.tag.endswith("Pixels") and "PhysicalSizeZ" in element.attrib:
@@ -198,6 +204,27 @@ def _z_calibration(tif: tifffile.TiffFile) -> float | None:
     if meta and "spacing" in meta:
         return _in_um(meta["spacing"], str(meta.get("unit", "")).replace("\\u00B5", "µ"))
     return None
+
+
+def _significant_bits(tif: tifffile.TiffFile) -> int | None:
+    """OME ``SignificantBits`` of the first ``Pixels`` element; None when absent or not a count."""
+    root = _ome_root(tif)
+    if root is None:
+        return None
+    for element in root.iter():
+        if element.tag.endswith("Pixels"):
+            value = element.attrib.get("SignificantBits", "")
+            return int(value) if value.isdigit() and int(value) > 0 else None
+    return None
+
+
+def _ome_root(tif: tifffile.TiffFile) -> ET.Element | None:
+    if not (tif.is_ome and tif.ome_metadata):
+        return None
+    try:
+        return ET.fromstring(tif.ome_metadata)
+    except ET.ParseError:
+        return None
 
 
 def _in_um(value: object, unit: str) -> float | None:

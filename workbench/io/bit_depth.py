@@ -1,0 +1,137 @@
+"""The grey level a recorded stack's full scale is: the camera's bit depth, not only its container's.
+
+A 12-bit camera writes 16-bit TIFFs whose levels stop at 4095. Scored on the
+container's range (``/ 65535``, the workbench's dtype policy) such a stack uses a
+sixteenth of [0, 1]: the histogram entropy then sees 16 of its 256 bins, and every
+measure works on values 16 times smaller than on the paper's 8-bit images. With
+the camera's bit depth ``b`` the frames are scored as ``level / (2**b - 1)``, the
+same map to [0, 1] the paper's 8-bit frames had.
+
+Where the bit depth comes from, first found wins:
+
+1. ``bit_depth`` given by the caller (``dataset.bit_depth``);
+2. the file's OME ``SignificantBits``, when it is below the container's bits
+   (Micro-Manager's and tifffile's OME-TIFFs carry it);
+3. the container's own bits: no rescaling. A 16-bit stack whose levels stay below
+   4096 gets a note saying so, since it was probably digitised with fewer bits.
+
+A level above the full scale is refused rather than clipped: the bit depth is wrong.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from workbench.errors import ConfigError, InvalidStackError
+
+#: A 16-bit stack whose levels stay below this was probably digitised with fewer bits.
+LOW_RANGE_LEVEL = 4096
+
+
+def full_scale(
+    dtype: np.dtype,
+    bit_depth: int | None,
+    file_bits: int | None,
+    source: str,
+    notes: list[str],
+) -> int | None:
+    """The level that maps to 1.0 when it is not the dtype's own maximum, else None.
+
+    Parameters
+    ----------
+    dtype : numpy.dtype
+        Pixel type of the frames as stored.
+    bit_depth : int, optional
+        The camera's bits per pixel as the caller gives it.
+    file_bits : int, optional
+        The file's OME ``SignificantBits``.
+    source : str
+        The stack's path, for messages.
+    notes : list of str
+        Receives a note when a bit depth below the container's is used.
+
+    Raises
+    ------
+    ConfigError
+        ``bit_depth`` is not a whole number in 1..the container's bits, or is given
+        for float or signed pixels.
+    """
+    if bit_depth is not None:
+        container = _container_bits(dtype, source, f"bit_depth {bit_depth!r}")
+        if isinstance(bit_depth, bool) or not isinstance(bit_depth, int | np.integer):
+            raise ConfigError(f"bit_depth {bit_depth!r} must be a whole number of bits, e.g. 12")
+        if not 1 <= int(bit_depth) <= container:
+            raise ConfigError(
+                f"bit_depth {bit_depth} must lie in 1..{container} for the {dtype} pixels of {source}"
+            )
+        bits, origin = int(bit_depth), "dataset.bit_depth"
+    elif file_bits is not None and np.issubdtype(dtype, np.unsignedinteger):
+        container = np.iinfo(dtype).bits
+        if not 1 <= file_bits < container:
+            return None
+        bits, origin = file_bits, "the file's SignificantBits"
+    else:
+        return None
+    if bits == np.iinfo(dtype).bits:
+        return None
+    scale = 2**bits - 1
+    notes.append(f"{bits}-bit levels ({origin}) scaled by {scale} to [0, 1]")
+    return scale
+
+
+def to_full_scale(
+    frames: np.ndarray, bit_depth: int | None, file_bits: int | None, source: str, notes: list[str]
+) -> np.ndarray:
+    """A loaded stack (n, H, W) scaled by the camera's full scale, or as it is.
+
+    As :func:`full_scale` decides; without a bit depth, a 16-bit stack whose frame 1
+    stays below 4096 gets the :func:`low_range_note` (frame 1, as a streaming reader
+    sees it first).
+    """
+    scale = full_scale(frames.dtype, bit_depth, file_bits, source, notes)
+    if scale is not None:
+        return scaled(frames, scale, source)
+    if bit_depth is None and frames.dtype == np.uint16 and frames.size:
+        note = low_range_note(int(frames[0].max()), frames.dtype, "frame 1")
+        notes.extend([note] if note else [])
+    return frames
+
+
+def _container_bits(dtype: np.dtype, source: str, what: str) -> int:
+    if not np.issubdtype(dtype, np.unsignedinteger):
+        raise ConfigError(f"{what} applies to unsigned integer pixels; {source} holds {dtype}")
+    return int(np.iinfo(dtype).bits)
+
+
+def scaled(frames: np.ndarray, scale: int, source: str, first_frame: int = 1) -> np.ndarray:
+    """``frames / scale`` as float64 in [0, 1], after checking no level lies above ``scale``.
+
+    ``frames`` is one frame (2-D) or a stack (3-D); ``first_frame`` numbers the first
+    of them in messages.
+
+    Raises
+    ------
+    InvalidStackError
+        A level above the full scale (the bit depth given is too small).
+    """
+    stack = frames if frames.ndim == 3 else frames[None]
+    peaks = stack.reshape(stack.shape[0], -1).max(axis=1)
+    over = np.flatnonzero(peaks > scale)
+    if over.size:
+        k = int(over[0])
+        bits = int(scale).bit_length()
+        raise InvalidStackError(
+            f"{source} frame {first_frame + k} reaches level {int(peaks[k])}, above the {bits}-bit "
+            f"full scale {scale}; give the camera's real bit depth as dataset.bit_depth"
+        )
+    return frames.astype(np.float64) / float(scale)
+
+
+def low_range_note(peak_level: int, dtype: np.dtype, where: str) -> str | None:
+    """A note when 16-bit levels stay below 4096 (``where``: "frame 1", "the stack"), else None."""
+    if np.dtype(dtype) != np.uint16 or peak_level >= LOW_RANGE_LEVEL:
+        return None
+    return (
+        f"uint16 levels reach only {peak_level} of 65535 in {where}: if the camera digitises "
+        "fewer bits (10, 12), give dataset.bit_depth"
+    )
