@@ -131,6 +131,30 @@ def test_recorded_sequence_without_truth_reports_its_tracks(tmp_path, capsys):
     assert "n_tracks" in printed and "None" not in printed and "alpha" not in printed
 
 
+def test_a_12_bit_recording_tracks_as_its_8_bit_twin_with_its_bit_depth(tmp_path, capsys):
+    seq = synth_sequence(SequenceSpec(n_frames=4), rng=np.random.default_rng(9))
+    write_sequence(tmp_path / "rec8.tif", seq, truth_path=tmp_path / "truth.csv")
+    twelve = np.rint(seq.frames.astype(np.float64) * (4095 / 255)).astype(np.uint16)
+    write_sequence(tmp_path / "rec12.tif", twelve)
+
+    def alpha(path, *extra):
+        common = ["experiment=tracking_compare", "dataset=tiff_sequence", f"dataset.path={path}"]
+        cfg = _compose([*common, f"dataset.truth={tmp_path / 'truth.csv'}", "experiment.only=[enhanced_pcss]",
+                        "noise=none", *extra])  # fmt: skip
+        run_dir = tmp_path / f"run_{path.stem}{len(extra)}"
+        run_experiment(cfg, run_dir)
+        return float(pd.read_csv(run_dir / "tracking_metrics.csv")["alpha"].iloc[0])
+
+    eight = alpha(tmp_path / "rec8.tif")
+    capsys.readouterr()
+    # read on the 16-bit range the beads are a few levels deep: the detector sees nothing, and says why
+    assert alpha(tmp_path / "rec12.tif") < 0.1
+    assert "sequence rec12: uint16 levels reach only" in capsys.readouterr().out
+    assert eight > 0.85
+    # the same picture, but for the 12-bit rounding that the sub-pixel refinement sees
+    assert alpha(tmp_path / "rec12.tif", "dataset.bit_depth=12") == pytest.approx(eight, abs=0.005)
+
+
 def test_recorded_sequence_takes_one_channel_of_an_ome_tiff(tmp_path):
     import tifffile
 

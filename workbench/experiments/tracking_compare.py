@@ -202,6 +202,7 @@ def run(cfg: Any, out: RunOutput) -> dict[str, Any]:
             dt_s=ds.dt_s,
             pixel_um=(ds.pixel_um_x, ds.pixel_um_y),
             select=select_option(ds.select),
+            bit_depth=ds.bit_depth,
         )
         seqs.append((seq, [], {"n_frames": seq.n_frames}, _default_target(seq, ds.target)))
     else:
@@ -305,6 +306,10 @@ def run(cfg: Any, out: RunOutput) -> dict[str, Any]:
         out.write_csv("detection_metrics.csv", pd.DataFrame(det_rows))
     _figures(out, metrics, sequences, overlay, exp, seqs)
     if exp.print_table:
+        if kind == "tiff_sequence":  # how the recording was read (axes, scaling), before the scores
+            for seq, *_ in seqs:
+                for note in seq.notes:
+                    print(f"sequence {seq.name}: {note}")
         _print_table(metrics)
     overlay_info = None
     if overlay is not None:
@@ -316,6 +321,7 @@ def run(cfg: Any, out: RunOutput) -> dict[str, Any]:
     return {
         "overlay": overlay_info,
         "sequences": [s.name for s, *_ in seqs],
+        "sequence_notes": {s.name: list(s.notes) for s, *_ in seqs},
         "trackers": list(trackers),
         "snr_db_mean": {str(r["sequence"]): r["snr_db"] for r in seq_rows},
         "tracker_failures": failures,

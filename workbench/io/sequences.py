@@ -5,7 +5,8 @@ optional ground-truth table of tracks (``frame, particle, x, y`` in px, frames
 numbered from 1, x = column, y = row, origin at the centre of pixel (0, 0)).
 TIFF and folder reading share the rules of :mod:`workbench.io.stacks`
 (natural file order, dtype kept, RGB to grey with a warning, float data
-outside [0, 1] rescaled); video is read with OpenCV and converted to grey
+outside [0, 1] rescaled, ``bit_depth`` for a camera with fewer bits than its
+file's type); video is read with OpenCV and converted to grey
 (``cv2.COLOR_BGR2GRAY``).
 """
 
@@ -21,6 +22,7 @@ import pandas as pd
 import tifffile
 
 from workbench.errors import DataReadError, InvalidStackError
+from workbench.io.bit_depth import to_full_scale
 from workbench.io.stacks import _as_frames, read_image_folder
 from workbench.io.tiff_axes import read_planes, refuse_select, tiff_layout
 
@@ -172,6 +174,7 @@ def read_sequence(
     pixel_um: tuple[float, float] = (2.494, 2.491),
     min_frames: int = 1,
     select: Mapping[str, int] | None = None,
+    bit_depth: int | None = None,
 ) -> ImageSequence:
     """Read a recorded sequence (multi-page TIFF, folder of images or video) and its truth.
 
@@ -193,32 +196,42 @@ def read_sequence(
     select : mapping of str to int, optional
         For a TIFF with more axes than the frames' (OME-TIFF, ImageJ hyperstack): the
         plane of each other axis, e.g. ``{"C": 0}`` (see :mod:`workbench.io.tiff_axes`).
+    bit_depth : int, optional
+        Bits per pixel the camera digitised when fewer than the file's type holds:
+        levels become ``level / (2**bit_depth - 1)``. Default: the file's OME
+        ``SignificantBits``, else the type's range (:mod:`workbench.io.bit_depth`).
+        The detectors see frames on this scale (their Canny thresholds are 8-bit
+        levels), so a 12-bit sequence read on the 16-bit range looks nearly blank.
 
     Raises
     ------
     DataReadError
         Missing path, unknown format, unreadable file, bad truth CSV.
     InvalidStackError
-        Too few frames, frames of different sizes, NaN pixels.
+        Too few frames, frames of different sizes, NaN pixels, a level above the full
+        scale of ``bit_depth``.
+    ConfigError
+        A ``select`` outside the file's axes, a ``bit_depth`` that cannot apply.
     """
     p = Path(path)
     if not p.exists():
         raise DataReadError(f"sequence path {p} does not exist")
     notes: list[str] = []
+    file_bits = None
     if p.is_dir():
         refuse_select(select, p)
         data = read_image_folder(p, notes)
     elif p.suffix.lower() in (".tif", ".tiff"):
         layout = tiff_layout(p, select)
         notes.extend(layout.notes)
-        data = read_planes(p, layout)
+        data, file_bits = read_planes(p, layout), layout.significant_bits
     elif p.suffix.lower() in VIDEO_SUFFIXES:
         refuse_select(select, p)
         data = _read_video(p)
         notes.append("video decoded by OpenCV, converted to grey")
     else:
         raise DataReadError(f"{p} is neither a folder, a TIFF file nor a video ({', '.join(VIDEO_SUFFIXES)})")
-    frames = _as_frames(np.asarray(data), str(p), notes)
+    frames = to_full_scale(_as_frames(np.asarray(data), str(p), notes), bit_depth, file_bits, str(p), notes)
     if frames.shape[0] < min_frames:
         raise InvalidStackError(f"{p} has {frames.shape[0]} frame(s); expected at least {min_frames}")
     table = read_truth_csv(truth, n_frames=frames.shape[0]) if truth is not None else None

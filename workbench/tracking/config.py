@@ -68,6 +68,9 @@ class TiffSequenceConfig:
     #: plane of each axis other than the frames' (OME-TIFF, ImageJ hyperstack), e.g. {C: 0}; Any,
     #: so that ``dataset.select={C:1}`` replaces it (Hydra merges an override into a typed dict)
     select: Any = None
+    #: bits the camera digitised when fewer than the file's type holds (12 for 12-bit data in a
+    #: 16-bit TIFF); null = the file's OME SignificantBits, else the type's own range
+    bit_depth: int | None = None
 
 
 @dataclass
