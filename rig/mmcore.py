@@ -26,6 +26,11 @@ real. What the demo devices cannot show, and how the backend stands in:
 * The reference plane of the flexible arms cannot be sensed: it is the
   calibrated ``z_reference_um`` (stage coordinates), below which Z commands are
   refused.
+* A camera that digitises fewer bits than its pixel type (12 bits in uint16)
+  has its levels shifted to the top of the type (``v << 4``), so its full scale
+  is the type's, as the focus measures and the detector assume (to 4095 * 16 /
+  65535 = 0.99977 of it). Read on the type's range, a 12-bit frame's beads would be
+  a few 8-bit levels deep and the detector would find none.
 """
 
 from __future__ import annotations
@@ -151,13 +156,27 @@ class MMCamera(Camera):
 
     def _do_snap(self) -> np.ndarray:
         _call("snap", self.core.snapImage)
-        return np.asarray(_call("get image", self.core.getImage))
+        frame = np.asarray(_call("get image", self.core.getImage))
+        return to_type_full_scale(frame, int(_call("bit depth", self.core.getImageBitDepth)))
 
     def _do_get_exposure_ms(self) -> float:
         return float(self.core.getExposure())
 
     def _do_set_exposure_ms(self, exposure_ms: float) -> None:
         _call("set exposure", self.core.setExposure, self.label, exposure_ms)
+
+
+def to_type_full_scale(frame: np.ndarray, bit_depth: int) -> np.ndarray:
+    """An unsigned frame of ``bit_depth``-bit levels shifted to the top of its type (``v << (bits - b)``).
+
+    A frame already using its type's bits, or of another type, is returned as it is.
+    """
+    if not np.issubdtype(frame.dtype, np.unsignedinteger):
+        return frame
+    shift = np.iinfo(frame.dtype).bits - int(bit_depth)
+    if not 0 < shift < np.iinfo(frame.dtype).bits:
+        return frame
+    return np.left_shift(frame, shift, dtype=frame.dtype)
 
 
 def _wait(core: Any, label: str, timeout_s: float, clock: MMClock) -> None:

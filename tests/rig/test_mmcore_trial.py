@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import numpy as np
 import pandas as pd
 import pytest
 from rig_helpers import mm_rig
@@ -89,3 +90,37 @@ def test_a_user_configuration_file_names_the_devices(tmp_path, mm_core):
         assert core.getPosition("IX71 Focus") == pytest.approx(44.4, abs=0.06)
     finally:
         core.unloadAllDevices()
+
+
+def test_a_12_bit_camera_frame_is_shifted_to_the_top_of_uint16(mm_core):
+    from rig.mmcore import MMCamera
+
+    camera = mm_core.getCameraDevice()
+    before = {p: mm_core.getProperty(camera, p) for p in ("PixelType", "BitDepth")}
+    try:
+        mm_core.setProperty(camera, "PixelType", "16bit")
+        mm_core.setProperty(camera, "BitDepth", "12")
+        assert mm_core.getImageBitDepth() == 12
+        mm_core.snapImage()
+        raw = mm_core.getImage()
+        frame = MMCamera(mm_core, camera, (2.494, 2.491))._do_snap()  # the demo's pattern is fixed
+        assert frame.dtype == np.uint16 and raw.dtype == np.uint16
+        np.testing.assert_array_equal(frame, raw.astype(np.uint16) * 16)
+        assert raw.max() < 4096 and frame.max() == raw.max() * 16
+    finally:
+        for prop, value in before.items():
+            mm_core.setProperty(camera, prop, value)
+
+
+def test_levels_of_a_b_bit_camera_fill_their_type():
+    from rig.mmcore import to_type_full_scale
+
+    frame = np.array([[0, 1, 4095]], np.uint16)
+    np.testing.assert_array_equal(to_type_full_scale(frame, 12), [[0, 16, 65520]])
+    np.testing.assert_array_equal(to_type_full_scale(frame, 16), frame)  # the type's own bits
+    assert to_type_full_scale(frame, 16) is frame
+    eight = np.array([[3, 255]], np.uint8)
+    assert to_type_full_scale(eight, 8) is eight
+    np.testing.assert_array_equal(to_type_full_scale(np.array([[3]], np.uint8), 6), [[12]])
+    floats = np.zeros((2, 2), np.float32)
+    assert to_type_full_scale(floats, 12) is floats
