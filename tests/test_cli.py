@@ -256,3 +256,14 @@ def test_paper_set_stops_at_a_failing_step(tmp_path):
     with pytest.raises(WorkbenchError, match="step 'bad' failed with exit status 2"):
         run_experiment(cfg, tmp_path / "paper")
     assert not (tmp_path / "paper" / "steps.csv").exists()
+
+
+def test_a_note_says_which_crop_the_wavelet_measures_score():
+    from workbench.experiments.focus_compare import crop_notes
+
+    assert crop_notes((480, 640), ["e_phf2", "m_w"]) == []
+    assert crop_notes((241, 323), ["tenenbaum", "smd"]) == []  # no wavelet measure: nothing cropped
+    assert crop_notes((241, 323), ["e_thf1", "tenenbaum"]) == [
+        "wavelet measures score the top-left 240 x 322, 240 x 320, 240 x 320 px of the 241 x 323 frames "
+        "(1, 2, 3 levels)"
+    ]

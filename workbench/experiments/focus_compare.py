@@ -45,6 +45,22 @@ def measure_options(focus: Any) -> dict[str, dict[str, object]]:
     return options
 
 
+def crop_notes(frame_shape: tuple[int, int], measures: list[str]) -> list[str]:
+    """A note when the wavelet measures drop edge rows or columns of frames of ``frame_shape`` (px).
+
+    A Haar level halves each side, so a ``levels``-level measure scores the largest
+    top-left crop whose sides are multiples of ``2**levels`` (REFERENCE.md section 3:
+    crop odd sizes and say so). Levels: 1 for E_THF1, M1, M2; 2 for E_PHF2, M3; 3 for
+    M_w and the Pertuz wavelet operators.
+    """
+    wavelet = [m for m in measures if get_measure(m).family == "wavelet"]
+    rows, cols = frame_shape
+    if not wavelet or (rows % 8 == 0 and cols % 8 == 0):
+        return []
+    crops = ", ".join(f"{(rows // b) * b} x {(cols // b) * b}" for b in (2, 4, 8))
+    return [f"wavelet measures score the top-left {crops} px of the {rows} x {cols} frames (1, 2, 3 levels)"]
+
+
 def _snr_stats(snr: np.ndarray) -> tuple[float, float]:
     finite = snr[np.isfinite(snr)]
     if finite.size == 0:
@@ -79,8 +95,9 @@ def run(cfg: Any, out: RunOutput) -> dict[str, Any]:
     out.write_csv("focus_summary.csv", summary)
     _figures(out, scores.curves, measures, stack)
     snr_mean, snr_sd = _snr_stats(np.asarray(snr))
+    notes = (*stack.notes, *crop_notes(stack.frame_shape, measures))
     if cfg.experiment.print_table:
-        _print_table(summary, snr_mean, snr_sd, stack.notes)
+        _print_table(summary, snr_mean, snr_sd, notes)
     return {
         "snr_db_mean": snr_mean,
         "snr_db_sd": snr_sd,
@@ -89,7 +106,7 @@ def run(cfg: Any, out: RunOutput) -> dict[str, Any]:
             "name": stack.name,
             "source": stack.source,
             "n_frames": stack.n_frames,
-            "notes": list(stack.notes),
+            "notes": list(notes),
         },
         "true_frame": stack.true_frame,
     }
