@@ -50,6 +50,8 @@ class SceneConfig:
     background: float = 0.595
     vignetting: float = 0.06
     floor_texture: float = 0.02
+    #: correlation length of the floor texture (Gaussian sigma, px)
+    floor_texture_px: float = 1.0
 
 
 @dataclass

@@ -73,3 +73,26 @@ def test_sixteen_bit_camera_and_bad_settings():
         Camera(bit_depth=12)
     with pytest.raises(ConfigError, match="numerical aperture"):
         Optics(na=1.5)
+
+
+def test_the_floor_texture_correlation_length_reaches_the_scene_from_the_config():
+    from hydra import compose, initialize_config_dir
+
+    from workbench.cli import CONFIG_DIR
+    from workbench.experiments.datasets import scene_from_config
+    from workbench.synth.scene import floor_layer
+
+    with initialize_config_dir(config_dir=CONFIG_DIR, version_base="1.3"):
+        cfg = compose(config_name="config", overrides=["dataset.scene.floor_texture_px=4"])
+    scene = scene_from_config(cfg.dataset, cfg.seed, n_beads=0, with_tips=False)
+    assert scene.floor_texture_px == 4.0
+    fine = floor_layer(default_scene(np.random.default_rng(0), n_beads=0, with_tips=False))
+    coarse = floor_layer(scene)
+    assert fine.std() == pytest.approx(0.02) and coarse.std() == pytest.approx(0.02)
+
+    def lag1(field):  # correlation of neighbouring pixels along a row
+        return float(np.corrcoef(field[:, :-1].ravel(), field[:, 1:].ravel())[0, 1])
+
+    # a Gaussian of sigma s correlates neighbours by exp(-1 / (4 s^2)): 0.78 at 1 px, 0.98 at 4 px
+    assert lag1(fine) == pytest.approx(math.exp(-1 / 4), abs=0.03)
+    assert lag1(coarse) == pytest.approx(math.exp(-1 / 64), abs=0.03)

@@ -44,6 +44,7 @@ def scene_from_config(
         background=sc.background,
         vignetting=sc.vignetting,
         floor_texture=sc.floor_texture,
+        floor_texture_px=sc.floor_texture_px,
     )
 
 

@@ -41,6 +41,7 @@ def default_scene(
     background: float = 0.595,
     vignetting: float = 0.06,
     floor_texture: float = 0.02,
+    floor_texture_px: float = 1.0,
 ) -> Scene:
     """The default scene: ``n_beads`` beads on the floor and (optionally) the gripper tips.
 
@@ -48,7 +49,8 @@ def default_scene(
     mid-plane), as in the paper's focus test (Section 3.2). ``background`` 0.595
     gives the default scene the image power ``mean(I^2)`` = 0.32 of the paper's
     images, so that its noise variance 0.0008 gives its 26 dB (Eq. 8). The floor
-    carries a faint fixed texture (2% std) as real well floors do.
+    carries a faint fixed texture (2% std, correlated over ``floor_texture_px`` = 1 px)
+    as real well floors do.
     """
     camera = camera or Camera()
     optics = optics or Optics()
@@ -72,6 +74,7 @@ def default_scene(
         background=background,
         vignetting=vignetting,
         floor_texture=floor_texture,
+        floor_texture_px=floor_texture_px,
     )
 
 
