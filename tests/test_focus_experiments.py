@@ -9,7 +9,7 @@ import pytest
 from hydra import compose, initialize_config_dir
 
 import workbench.cli as cli
-from workbench.errors import ConfigError, TravelLimitError
+from workbench.errors import ConfigError, DataReadError, TravelLimitError
 from workbench.focus import EXTRA_COLUMNS, SUMMARY_COLUMNS
 from workbench.focus.registry import ALL_MEASURES
 from workbench.runinfo import PROJECT_ROOT
@@ -111,6 +111,24 @@ def test_focus_search_end_to_end_and_a_bad_range(tmp_path):
 def test_a_dataset_the_experiment_cannot_use_is_refused_before_any_frame(tmp_path, overrides, message):
     """The nonexistent path shows no frame was read: reading it would fail with another error."""
     with pytest.raises(ConfigError, match=message):
+        cli.run_experiment(_compose(overrides), tmp_path / "run")
+    assert not (tmp_path / "run").exists()
+
+
+@pytest.mark.parametrize(
+    ("overrides", "error", "message"),
+    [
+        (["experiment=focus_noise_sweep", "experiment.snr_levels=[]"], ConfigError, "snr_levels is empty"),
+        (["experiment=focus_noise_sweep", "experiment.scenes=[]"], ConfigError, "scenes is empty"),
+        (
+            ["experiment=depth_estimation", "experiment.template=/nonexistent/tips.tif"],
+            DataReadError,
+            r"tips template /nonexistent/tips\.tif \(experiment\.template\) does not exist",
+        ),
+    ],
+)
+def test_an_empty_sweep_or_a_missing_template_is_named(tmp_path, overrides, error, message):
+    with pytest.raises(error, match=message):
         cli.run_experiment(_compose(overrides), tmp_path / "run")
     assert not (tmp_path / "run").exists()
 

@@ -75,6 +75,24 @@ def test_sixteen_bit_camera_and_bad_settings():
         Optics(na=1.5)
 
 
+@pytest.mark.parametrize(
+    ("settings", "message"),
+    [
+        ({"vignetting": -0.1}, r"vignetting -0\.1 must lie in \[0, 1\)"),
+        ({"vignetting": 1.0}, r"vignetting 1\.0 must lie in \[0, 1\)"),
+        ({"floor_texture": -0.02}, r"floor texture -0\.02 must be a standard deviation >= 0"),
+        ({"floor_texture": math.nan}, r"floor texture nan must be"),
+        ({"floor_texture_px": 0.0}, r"correlation length 0\.0 px must be > 0"),
+        ({"floor_texture_px": -2.0}, r"correlation length -2\.0 px must be > 0"),
+    ],
+)
+def test_scene_settings_outside_their_range_are_refused(settings, message):
+    from workbench.synth.scene import Scene
+
+    with pytest.raises(ConfigError, match=message):
+        Scene(**settings)
+
+
 def test_the_floor_texture_correlation_length_reaches_the_scene_from_the_config():
     from hydra import compose, initialize_config_dir
 

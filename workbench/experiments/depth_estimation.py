@@ -15,13 +15,14 @@ template, then Eq. 9. Writes:
 from __future__ import annotations
 
 import math
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 import pandas as pd
 
 from workbench.datatypes import FocusStack
-from workbench.errors import ConfigError
+from workbench.errors import ConfigError, DataReadError
 from workbench.experiments.datasets import load_focus_stack, noise_spec, rng_for
 from workbench.focus import get_measure, score_stack
 from workbench.focus.criteria import step_from_z
@@ -64,6 +65,8 @@ def measure_kwargs(measure: str, focus: Any) -> dict[str, object]:
 def _template(cfg: Any, noisy: np.ndarray, two_plane: TwoPlaneStack | None) -> tuple[np.ndarray, str]:
     exp = cfg.experiment
     if exp.template is not None:
+        if not Path(exp.template).exists():
+            raise DataReadError(f"tips template {exp.template} (experiment.template) does not exist")
         frames = read_stack(exp.template, min_frames=1).frames
         if frames.shape[0] != 1:
             raise ConfigError(

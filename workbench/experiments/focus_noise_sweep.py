@@ -88,6 +88,10 @@ def run(cfg: Any, out: RunOutput) -> dict[str, Any]:
     measures = list(cfg.focus.measures)
     options = measure_options(cfg.focus)
     levels = _levels(cfg)
+    if not levels:
+        raise ConfigError("experiment.snr_levels is empty; give at least one level (dB, or null: no noise)")
+    if not exp.scenes:
+        raise ConfigError(f"experiment.scenes is empty; give at least one of {SCENES}")
     stacks = [scene_stack(cfg, s) for s in exp.scenes]
     summaries, curves = [], []
     snr_by_level: dict[str, float] = {}

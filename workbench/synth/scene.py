@@ -17,6 +17,7 @@ opaque and carry a fine fixed texture from laser cutting.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import cv2
@@ -141,6 +142,12 @@ class Scene:
             raise ConfigError(f"background grey level {self.background} must lie in (0, 1]")
         if len(self.shape) != 2 or min(self.shape) < 8:
             raise ConfigError(f"frame shape {self.shape} must be (rows, columns), each at least 8 px")
+        if not 0.0 <= self.vignetting < 1.0:
+            raise ConfigError(f"vignetting {self.vignetting} must lie in [0, 1) (fall-off at the corners)")
+        if not (math.isfinite(self.floor_texture) and self.floor_texture >= 0.0):
+            raise ConfigError(f"floor texture {self.floor_texture} must be a standard deviation >= 0")
+        if not (math.isfinite(self.floor_texture_px) and self.floor_texture_px > 0.0):
+            raise ConfigError(f"floor texture correlation length {self.floor_texture_px} px must be > 0")
 
 
 def illumination(scene: Scene) -> np.ndarray:
