@@ -96,6 +96,13 @@ def test_bad_detector_options():
         DetectorSpec(radius_px=(9.0, 4.0))
     with pytest.raises(ConfigError, match="refinement"):
         DetectorSpec(refine="yes")
+    with pytest.raises(ConfigError, match=r"blur_sigma_px -1\.0 must be >= 0"):
+        DetectorSpec(blur_sigma_px=-1.0)
+    with pytest.raises(ConfigError, match="refine_iterations and snap_edges_px must be >= 0"):
+        DetectorSpec(refine_iterations=-1)
+    with pytest.raises(ConfigError, match=r"min_zncc 1\.5 must lie in \[-1, 1\]"):
+        DetectorSpec(min_zncc=1.5)
+    assert DetectorSpec(blur_sigma_px=0.0, refine_iterations=0).blur_sigma_px == 0.0  # both mean "none"
 
 
 def test_zncc_detector_with_a_template_learnt_from_the_data(drifting_sequence):

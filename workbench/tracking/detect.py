@@ -62,7 +62,7 @@ class DetectorSpec:
     accumulator : float
         Hough accumulator threshold (votes); lower finds more, and more false, circles.
     blur_sigma_px : float
-        Gaussian smoothing before edges (px).
+        Gaussian smoothing before edges (px); 0 smooths nothing.
     refine : str
         Sub-pixel refinement of the Hough centres: ``"edges"`` (the centroid
         of the bead's closed Canny contour, :func:`detect_edges`, when one lies
@@ -102,6 +102,14 @@ class DetectorSpec:
             raise ConfigError(f"unknown refinement {self.refine!r}; expected one of {REFINEMENTS}")
         if self.min_dist_px <= 0 or self.canny_high <= 0 or self.accumulator <= 0:
             raise ConfigError("detector min_dist_px, canny_high and accumulator must be positive")
+        if not self.blur_sigma_px >= 0:
+            raise ConfigError(f"detector blur_sigma_px {self.blur_sigma_px} must be >= 0 (0: no smoothing)")
+        if self.refine_iterations < 0 or self.snap_edges_px < 0 or self.template_half_px < 1:
+            raise ConfigError(
+                "detector refine_iterations and snap_edges_px must be >= 0, template_half_px >= 1"
+            )
+        if not -1.0 <= self.min_zncc <= 1.0:
+            raise ConfigError(f"detector min_zncc {self.min_zncc} must lie in [-1, 1] (a ZNCC)")
 
 
 _CLOSE_KERNEL = np.ones((3, 3), np.uint8)
