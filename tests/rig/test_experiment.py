@@ -114,6 +114,11 @@ def test_the_machine_s_micro_manager_file_can_come_from_the_environment(monkeypa
         (["experiment.speeds_mm_s=[0.6,5.0]"], r"platform speed 5.0 mm/s must lie in \[0, 3\]"),
         (["experiment.adhesions=[1.5]"], r"adhesion = 1.5 must lie in \[0, 1\]"),
         (["experiment.concentrations_per_mm2=[-1]"], "concentration_per_mm2 = -1.0 must be"),
+        (["rig.noise_variance=-1"], "noise_variance = -1.0 must be >= 0"),
+        (["rig.bead_z_sd_um=-1"], "bead_z_sd_um = -1.0 must be >= 0"),
+        (["rig.focus_speed_um_s=0"], "focus_speed_um_s = 0.0 must be > 0"),
+        (["rig.faults.drop_frame_p=2"], r"fault drop_frame_p = 2.0 must be a probability in \[0, 1\]"),
+        (["rig.faults.uneven_illumination=-1"], "uneven_illumination -1.0 must be > -1"),
     ],
 )
 def test_bad_trial_conditions_fail_before_any_trial_is_logged(tmp_path, overrides, message):
