@@ -29,7 +29,10 @@ __all__ = ["grasp_spec", "mmcore_spec", "rig_factory", "run"]
 
 
 def grasp_spec(e: DictConfig) -> GraspSpec:
-    """The procedure's parameters from the experiment config."""
+    """The procedure's parameters from the experiment config (checked by :class:`GraspSpec`)."""
+    for name in ("target_px", "tips_px"):
+        if len(e[name]) != 2:
+            raise ConfigError(f"experiment.{name} {list(e[name])} must be [x, y] (px)")
     return replace(
         GraspSpec(),
         target=str(e.target),
@@ -172,6 +175,11 @@ def run(cfg: DictConfig, out: Any) -> dict[str, Any]:
         raise ConfigError("grasp_trials needs a rig: rig=sim, rig=mmcore or rig=mmcore_demo")
     if int(e.n_trials) < 1:
         raise ConfigError(f"n_trials {e.n_trials} must be >= 1")
+    empty = [k for k in ("speeds_mm_s", "concentrations_per_mm2", "adhesions", "jitters_px", "seeds")
+             if e[k] is not None and len(e[k]) == 0]  # fmt: skip
+    if empty:
+        raise ConfigError(f"experiment.{empty[0]} is empty: no trial condition to run")
+    grasp = grasp_spec(e)  # checked before the rig is built and before the log is opened
     make_rig, backend = rig_factory(rig_cfg, conds)
     stop = OperatorStop(e.stop_file)
     if stop.stop_file is not None and stop.stop_file.exists():
@@ -183,7 +191,7 @@ def run(cfg: DictConfig, out: Any) -> dict[str, Any]:
             int(e.n_trials),
             make_rig,
             log,
-            grasp=grasp_spec(e),
+            grasp=grasp,
             backend=backend,
             stop=stop,
             progress=bool(e.progress),

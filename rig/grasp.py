@@ -47,8 +47,8 @@ import numpy as np
 import pandas as pd
 
 from rig.errors import Aborted, DeviceError, FrameDropped, GraspFailure, LimitReached
-from rig.protocols import Rig
-from workbench.errors import WorkbenchError
+from rig.protocols import MAX_SPEED_MM_S, Rig
+from workbench.errors import ConfigError, WorkbenchError
 from workbench.focus import score
 from workbench.focus.depth import estimate_depth, frames_the_rule_reads, template_scores
 from workbench.tracking.detect import DetectorSpec, detect
@@ -71,6 +71,9 @@ PHASES = (
 )
 
 EventSink = Callable[[str, str, dict[str, Any]], None]
+
+#: How step (3) picks the bead to grip: nearest the tips, nearest ``target_px``, or by ``target_index``.
+TARGET_RULES = ("nearest_tips", "pixel", "index")
 
 
 @dataclass(frozen=True)
@@ -125,6 +128,33 @@ class GraspSpec:
     max_time_s: float = 120.0
     max_dropped_frames: int = 5
     stage_axes_sign: tuple[float, float] = (1.0, 1.0)
+
+    def __post_init__(self) -> None:
+        """Refuse values the procedure cannot run with, before any trial is logged."""
+        if self.target not in TARGET_RULES:
+            raise ConfigError(f"unknown target rule {self.target!r}; expected one of {TARGET_RULES}")
+        for name in ("tips_px", "target_px"):
+            value = getattr(self, name)
+            if len(value) != 2 or not all(math.isfinite(v) for v in value):
+                raise ConfigError(f"{name} {list(value)} must be two finite numbers [x, y] (px)")
+        if not 0.0 < self.delta < 1.0:
+            raise ConfigError(f"delta {self.delta} must lie in (0, 1): a relative drop of E_PHF2 (Eq. 15)")
+        for name in ("r_max_px", "sampling_s", "fine_step_um", "fine_min_step_um", "servo_gain",
+                     "approach_tol_px", "max_time_s"):  # fmt: skip
+            if not (math.isfinite(getattr(self, name)) and getattr(self, name) > 0):
+                raise ConfigError(f"{name} {getattr(self, name)} must be > 0")
+        for name in ("servo_speed_mm_s", "transport_speed_mm_s", "flush_speed_mm_s"):
+            if not 0.0 < getattr(self, name) <= MAX_SPEED_MM_S:
+                raise ConfigError(f"{name} {getattr(self, name)} must lie in (0, {MAX_SPEED_MM_S:g}] mm/s")
+        for name in ("open_voltage_v", "grip_voltage_v"):
+            if not 0.0 <= getattr(self, name) <= 100.0:
+                raise ConfigError(f"{name} {getattr(self, name)} must lie in [0, 100] V (the amplifier's)")
+        counts = ("target_index", "no_target_retries", "max_lost_frames", "max_dropped_frames")
+        for name in counts:
+            if getattr(self, name) < 0:
+                raise ConfigError(f"{name} {getattr(self, name)} must be >= 0")
+        if self.search_positions < 2 or self.fine_max_steps < 1 or self.track_frames < 1:
+            raise ConfigError("search_positions must be >= 2, fine_max_steps and track_frames >= 1")
 
 
 @dataclass

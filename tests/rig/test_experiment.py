@@ -119,16 +119,19 @@ def test_the_machine_s_micro_manager_file_can_come_from_the_environment(monkeypa
         (["rig.focus_speed_um_s=0"], "focus_speed_um_s = 0.0 must be > 0"),
         (["rig.faults.drop_frame_p=2"], r"fault drop_frame_p = 2.0 must be a probability in \[0, 1\]"),
         (["rig.faults.uneven_illumination=-1"], "uneven_illumination -1.0 must be > -1"),
+        (["experiment.delta=5"], r"delta 5.0 must lie in \(0, 1\)"),
+        (["experiment.servo_speed_mm_s=10"], r"servo_speed_mm_s 10.0 must lie in \(0, 3\] mm/s"),
+        (["experiment.target=largest"], "unknown target rule 'largest'"),
+        (["experiment.tracker=kalman"], "unknown tracker 'kalman'"),
+        (["experiment.target_px=[1]"], r"experiment.target_px \[1.0\] must be \[x, y\]"),
+        (["experiment.seeds=[]"], "experiment.seeds is empty: no trial condition to run"),
     ],
 )
 def test_bad_trial_conditions_fail_before_any_trial_is_logged(tmp_path, overrides, message):
-    from rig.trial_log import TrialLog
     from workbench.errors import ConfigError
 
     with pytest.raises(ConfigError, match=message):
         _run(tmp_path, overrides)
     assert not (tmp_path / "run").exists()
     log_path = tmp_path / "trials.sqlite"
-    if log_path.exists():  # opened by an earlier step at most: it holds no trial
-        with TrialLog(log_path) as log:
-            assert len(log.trials()) == 0
+    assert not log_path.exists()  # every check runs before the log is opened
