@@ -86,6 +86,11 @@ def run(cfg: Any, out: RunOutput) -> dict[str, Any]:
             f"focus_search renders its own frames: dataset must be synth_stack, not {cfg.dataset.kind!r}"
         )
     exp = cfg.experiment
+    for name in ("strategies", "measures", "snr_db", "refine"):
+        if len(exp[name]) == 0:
+            raise ConfigError(f"experiment.{name} is empty; give at least one")
+    if not exp.found_within_um > 0:
+        raise ConfigError(f"experiment.found_within_um {exp.found_within_um} must be > 0 (um)")
     d = exp.drive
     spec = DriveSpec(
         step_angle_deg=d.step_angle_deg,
