@@ -361,14 +361,15 @@ def tracking_section(run: Run, folder: Path, rel: str) -> Section:
     metric_cols = ["sequence", "tracker", "alpha", "beta", "jsc", "jsc_theta", "rmse_px", "id_switches",
                    "target_followed", "ms_per_frame"]  # fmt: skip
     metrics = read_table(run, "tracking_metrics.csv", metric_cols)
-    sequences = read_table(run, "sequences.csv", ["sequence", "sweeps", "drift_mm_s", "n_beads"])
+    # a recorded sequence has no drift or density columns, and no truth: scores and figures as it allows
+    sequences = read_table(run, "sequences.csv", ["sequence", "sweeps"])
     section = Section(rel, f"Particle tracking (Section 4) — {run.path.name}", run)
     scored = metrics.dropna(subset=["alpha"])
     for sweep, x, xlabel in (
         ("drift", "drift_mm_s", "platform drift (mm/s)"),
         ("density", "n_beads", "beads per field"),
     ):
-        if sequences["sweeps"].fillna("").str.contains(sweep).any():
+        if x in sequences and sequences["sweeps"].fillna("").str.contains(sweep).any():
             fig = alpha_against_figure(
                 scored, sequences, x=x, sweep=sweep, xlabel=xlabel, title=f"alpha against {sweep}"
             )
@@ -377,42 +378,43 @@ def tracking_section(run: Run, folder: Path, rel: str) -> Section:
                 Figure(f"{rel}/alpha_vs_{sweep}.png", f"Chenouard alpha against {xlabel}, per tracker")
             )
     names = list(dict.fromkeys(scored["sequence"]))[:6]
-    save_figure(
-        metrics_bar_figure(scored, names, title="Chenouard alpha and JSC"), folder, "alpha_jsc_bars.png"
-    )
-    section.figures.append(
-        Figure(f"{rel}/alpha_jsc_bars.png", "Alpha and JSC of every tracker on the first sequences")
-    )
+    if names:
+        save_figure(
+            metrics_bar_figure(scored, names, title="Chenouard alpha and JSC"), folder, "alpha_jsc_bars.png"
+        )
+        section.figures.append(
+            Figure(f"{rel}/alpha_jsc_bars.png", "Alpha and JSC of every tracker on the first sequences")
+        )
     overlay = run.info.get("overlay")
     if overlay and (run.path / "overlay_frame.tif").is_file():
         frame = read_stack(run.path / "overlay_frame.tif", min_frames=1).frames[0]
         tracks = read_table(
             run, f"tracks_{overlay['tracker']}.csv", ["sequence", "frame", "particle", "x", "y"]
         )
-        truth = read_table(run, "truth.csv", ["sequence", "frame", "x", "y"])
+        truth = None
+        if (run.path / "truth.csv").is_file():
+            truth = read_table(run, "truth.csv", ["sequence", "frame", "x", "y"])
         seq = overlay["sequence"]
         fig = tracks_overlay_figure(
             frame,
             tracks[tracks["sequence"] == seq],
             frame_no=int(overlay["frame"]),
-            truth=truth[truth["sequence"] == seq],
-            title=f"{overlay['tracker']} on {seq}, frame {overlay['frame']} (rings: truth)",
+            truth=None if truth is None else truth[truth["sequence"] == seq],
+            title=f"{overlay['tracker']} on {seq}, frame {overlay['frame']}"
+            + (" (rings: truth)" if truth is not None else ""),
         )
         save_figure(fig, folder, "tracks_overlay.png")
         section.figures.append(
             Figure(f"{rel}/tracks_overlay.png", f"Tracks of {overlay['tracker']} drawn over one frame")
         )
-    shown = metrics[
-        ["sequence", "tracker", "alpha", "jsc", "rmse_px", "id_switches", "target_followed", "ms_per_frame"]
-    ]
-    add_table(
-        section,
-        folder,
-        rel,
-        "tracking_metrics",
-        "Chenouard scores per sequence and tracker (eps = 5 px)",
-        shown,
-    )
+    if scored.empty and {"n_tracks", "mean_track_frames"} <= set(metrics.columns):  # no truth to score
+        shown = metrics[["sequence", "tracker", "n_tracks", "mean_track_frames", "ms_per_frame"]]
+        caption = "Tracks per sequence and tracker (no truth to score them against)"
+    else:
+        cols = ["sequence", "tracker", "alpha", "jsc", "rmse_px", "id_switches", "target_followed"]
+        shown = metrics[[*cols, "ms_per_frame"]]
+        caption = "Chenouard scores per sequence and tracker (eps = 5 px)"
+    add_table(section, folder, rel, "tracking_metrics", caption, shown)
     paper = metrics[(metrics["sequence"] == "paper_drift") & (metrics["tracker"] == "enhanced_pcss")]
     if not paper.empty:
         row = paper.iloc[0]

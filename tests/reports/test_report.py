@@ -114,6 +114,38 @@ def test_cli_refuses_a_missing_results_folder(tmp_path, capsys):
     assert not (tmp_path / "out").exists()
 
 
+def test_tracking_runs_on_recorded_sequences_get_a_section(tmp_path):
+    """With truth: scores; without: the truth-free track counts. Neither is an "older schema"."""
+    import numpy as np
+    import pandas as pd
+
+    from workbench.io.sequences import write_sequence
+    from workbench.synth.sequence import SequenceSpec, synth_sequence
+
+    seq = synth_sequence(SequenceSpec(n_frames=4), rng=np.random.default_rng(9))
+    write_sequence(tmp_path / "rec.tif", seq, truth_path=tmp_path / "truth.csv")
+    root = tmp_path / "results"
+    for name, extra in (("scored", [f"dataset.truth={tmp_path / 'truth.csv'}"]), ("untruthed", [])):
+        with initialize_config_dir(config_dir=CONFIG_DIR, version_base="1.3"):
+            cfg = compose(
+                config_name="config",
+                overrides=["experiment=tracking_compare", "dataset=tiff_sequence",
+                           f"dataset.path={tmp_path / 'rec.tif'}", "experiment.only=[pcss]",
+                           "experiment.print_table=false", *extra],
+            )  # fmt: skip
+        run_experiment(cfg, root / "tracking_compare" / name)
+    sections, skipped = build_report(root, tmp_path / "out")
+    assert skipped == []
+    assert [s.anchor for s in sections] == ["tracking_compare-scored", "tracking_compare-untruthed"]
+    scored = pd.read_csv(tmp_path / "out" / "tracking_compare-scored" / "tracking_metrics.csv")
+    assert scored["alpha"].iloc[0] > 0.85
+    untruthed = pd.read_csv(tmp_path / "out" / "tracking_compare-untruthed" / "tracking_metrics.csv")
+    assert list(untruthed.columns) == ["sequence", "tracker", "n_tracks", "mean_track_frames", "ms_per_frame"]
+    assert untruthed["n_tracks"].iloc[0] > 0
+    assert [f.file.rsplit("/", 1)[1] for f in sections[0].figures] == ["alpha_jsc_bars.png"]
+    assert sections[1].figures == []
+
+
 def _chromium() -> str | None:
     """Debian's chromium, installed on first use where it is missing."""
     found = shutil.which("chromium")
