@@ -156,3 +156,17 @@ def test_cli_scores_a_12_bit_stack_and_refuses_a_depth_too_small(tmp_path):
     errors = [line for line in result.stderr.splitlines() if line.startswith("workbench: error:")]
     assert len(errors) == 1 and "above the 10-bit full scale 1023" in errors[0]
     assert not bad_dir.exists()
+
+
+def test_a_12_bit_sequence_is_read_as_float32_on_its_full_scale(tmp_path):
+    from workbench.io.sequences import read_sequence, write_sequence
+
+    data = _twelve_bit(n=6)
+    path = write_sequence(tmp_path / "rec12.tif", data)
+    seq = read_sequence(path, bit_depth=12)
+    assert seq.frames.dtype == np.float32  # a recording is long: half the memory of float64
+    np.testing.assert_array_equal(seq.frames, (data / 4095.0).astype(np.float32))
+    assert "12-bit levels (dataset.bit_depth) scaled by 4095 to [0, 1]" in seq.notes
+    assert read_sequence(path).frames.dtype == np.uint16
+    with pytest.raises(InvalidStackError, match="above the 10-bit full scale 1023"):
+        read_sequence(path, bit_depth=10)

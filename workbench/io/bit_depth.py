@@ -80,9 +80,14 @@ def full_scale(
 
 
 def to_full_scale(
-    frames: np.ndarray, bit_depth: int | None, file_bits: int | None, source: str, notes: list[str]
+    frames: np.ndarray,
+    bit_depth: int | None,
+    file_bits: int | None,
+    source: str,
+    notes: list[str],
+    dtype: type = np.float64,
 ) -> np.ndarray:
-    """A loaded stack (n, H, W) scaled by the camera's full scale, or as it is.
+    """A loaded stack (n, H, W) scaled by the camera's full scale (as ``dtype``), or as it is.
 
     As :func:`full_scale` decides; without a bit depth, a 16-bit stack whose frame 1
     stays below 4096 gets the :func:`low_range_note` (frame 1, as a streaming reader
@@ -90,7 +95,7 @@ def to_full_scale(
     """
     scale = full_scale(frames.dtype, bit_depth, file_bits, source, notes)
     if scale is not None:
-        return scaled(frames, scale, source)
+        return scaled(frames, scale, source, dtype=dtype)
     if bit_depth is None and frames.dtype == np.uint16 and frames.size:
         note = low_range_note(int(frames[0].max()), frames.dtype, "frame 1")
         notes.extend([note] if note else [])
@@ -103,8 +108,10 @@ def _container_bits(dtype: np.dtype, source: str, what: str) -> int:
     return int(np.iinfo(dtype).bits)
 
 
-def scaled(frames: np.ndarray, scale: int, source: str, first_frame: int = 1) -> np.ndarray:
-    """``frames / scale`` as float64 in [0, 1], after checking no level lies above ``scale``.
+def scaled(
+    frames: np.ndarray, scale: int, source: str, first_frame: int = 1, dtype: type = np.float64
+) -> np.ndarray:
+    """``frames / scale`` as ``dtype`` in [0, 1], after checking no level lies above ``scale``.
 
     ``frames`` is one frame (2-D) or a stack (3-D); ``first_frame`` numbers the first
     of them in messages.
@@ -124,7 +131,7 @@ def scaled(frames: np.ndarray, scale: int, source: str, first_frame: int = 1) ->
             f"{source} frame {first_frame + k} reaches level {int(peaks[k])}, above the {bits}-bit "
             f"full scale {scale}; give the camera's real bit depth as dataset.bit_depth"
         )
-    return frames.astype(np.float64) / float(scale)
+    return (frames.astype(np.float64) / float(scale)).astype(dtype, copy=False)
 
 
 def low_range_note(peak_level: int, dtype: np.dtype, where: str) -> str | None:

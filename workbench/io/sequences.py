@@ -198,7 +198,8 @@ def read_sequence(
         plane of each other axis, e.g. ``{"C": 0}`` (see :mod:`workbench.io.tiff_axes`).
     bit_depth : int, optional
         Bits per pixel the camera digitised when fewer than the file's type holds:
-        levels become ``level / (2**bit_depth - 1)``. Default: the file's OME
+        levels become ``level / (2**bit_depth - 1)``, as float32 (half the memory of
+        float64, twice that of uint16). Default: the file's OME
         ``SignificantBits``, else the type's range (:mod:`workbench.io.bit_depth`).
         The detectors see frames on this scale (their Canny thresholds are 8-bit
         levels), so a 12-bit sequence read on the 16-bit range looks nearly blank.
@@ -231,7 +232,9 @@ def read_sequence(
         notes.append("video decoded by OpenCV, converted to grey")
     else:
         raise DataReadError(f"{p} is neither a folder, a TIFF file nor a video ({', '.join(VIDEO_SUFFIXES)})")
-    frames = to_full_scale(_as_frames(np.asarray(data), str(p), notes), bit_depth, file_bits, str(p), notes)
+    # float32: a recording holds thousands of frames, and the detectors need no finer levels
+    frames = _as_frames(np.asarray(data), str(p), notes)
+    frames = to_full_scale(frames, bit_depth, file_bits, str(p), notes, dtype=np.float32)
     if frames.shape[0] < min_frames:
         raise InvalidStackError(f"{p} has {frames.shape[0]} frame(s); expected at least {min_frames}")
     table = read_truth_csv(truth, n_frames=frames.shape[0]) if truth is not None else None
