@@ -267,3 +267,43 @@ def test_a_note_says_which_crop_the_wavelet_measures_score():
         "wavelet measures score the top-left 240 x 322, 240 x 320, 240 x 320 px of the 241 x 323 frames "
         "(1, 2, 3 levels)"
     ]
+
+
+def test_a_region_of_interest_is_scored_alone(tmp_path, default_stack, capsys):
+    frames = default_stack.frames[6:18]
+    path = write_stack(tmp_path / "rec.tif", FocusStack(frames, default_stack.z_um[6:18], "rec", "test", 6.0))
+    roi = [250, 120, 140, 96]  # x, y, width, height: the jaws' tips
+    cfg = _compose(
+        [
+            "dataset=tiff_stack",
+            f"dataset.path={path}",
+            "noise=none",
+            "focus.measures=[e_phf2,histogram_entropy,tenenbaum]",
+            f"experiment.roi_px=[{','.join(map(str, roi))}]",
+            "experiment.save_stack=true",
+        ]
+    )
+    run_experiment(cfg, tmp_path / "out")
+    assert "stack: scored the region x=250, y=120, 140 x 96 px" in capsys.readouterr().out
+    curves = pd.read_csv(tmp_path / "out" / "focus_curves.csv")
+    cut = frames[:, 120 : 120 + 96, 250 : 250 + 140]
+    expected = score_stack(cut, list(cfg.focus.measures), z_um=default_stack.z_um[6:18], stack_name="rec")
+    np.testing.assert_allclose(curves["value"], expected.curves["value"], rtol=1e-12)
+    np.testing.assert_array_equal(read_stack(tmp_path / "out" / "stack.tif").frames, cut)
+    assert json.loads((tmp_path / "out" / "run.json").read_text())["roi_px"] == roi
+
+
+@pytest.mark.parametrize(
+    ("roi", "message"),
+    [
+        ("[600,0,100,100]", r"roi_px \[600, 0, 100, 100\] leaves the 640 x 480 px frame"),
+        ("[0,0,1,50]", "width and height must be at least 2 px"),
+        ("[1,2,3]", "must be four whole numbers"),
+    ],
+)
+def test_a_region_outside_the_frame_is_refused_before_any_output(tmp_path, roi, message):
+    from workbench.errors import ConfigError
+
+    with pytest.raises(ConfigError, match=message):
+        run_experiment(_compose([f"experiment.roi_px={roi}"]), tmp_path / "run")
+    assert not (tmp_path / "run").exists()

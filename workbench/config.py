@@ -115,6 +115,8 @@ class FocusCompareConfig:
     name: str = "focus_compare"
     save_stack: bool = False
     print_table: bool = True
+    #: score only this region of each frame: [x, y, width, height] (px, x = column, y = row)
+    roi_px: list[int] | None = None
 
 
 @dataclass

@@ -8,6 +8,11 @@ the ``focus`` group on every frame, and write:
 * ``fig6_wavelet.png``: E_THF1, E_PHF2 and the wavelet functions (Figure 6);
 * optionally ``stack.tif``, the noisy stack that was scored.
 
+``experiment.roi_px=[x, y, width, height]`` scores a region of every frame instead
+of the whole frame (px; x = column, y = row of its top-left pixel): a bead, the
+tips, the part of a recording that is in the sample. The region is cut before the
+noise is added, and the SNR (Eq. 8) is measured on it.
+
 Frames stream: a recorded stack is read, noised, scored (and written) one frame at
 a time, so memory does not grow with the number of frames (``make bench`` measures
 it for two stack lengths). The noise is drawn frame after frame from one generator,
@@ -23,6 +28,7 @@ from typing import Any
 import numpy as np
 
 from workbench.datatypes import FocusStack
+from workbench.errors import ConfigError
 from workbench.experiments.datasets import noise_spec, open_focus_stack, rng_for
 from workbench.figures import focus_curves_figure
 from workbench.focus import StackScorer, get_measure, summarise_curves
@@ -73,15 +79,17 @@ def run(cfg: Any, out: RunOutput) -> dict[str, Any]:
     measures = list(cfg.focus.measures)
     options = measure_options(cfg.focus)  # checks every name before any work
     stack = open_focus_stack(cfg.dataset, cfg.seed)
+    roi = region(cfg.experiment.roi_px, stack.frame_shape)
+    shape = stack.frame_shape if roi is None else (roi[3], roi[2])
     scorer = StackScorer(measures, options=options, name=stack.name)
     snr: list[float] = []
-    frames = _noised_and_scored(stack, noise_spec(cfg.noise), rng_for(cfg.seed, 1), scorer, snr)
+    frames = _noised_and_scored(stack, noise_spec(cfg.noise), rng_for(cfg.seed, 1), scorer, snr, roi)
     if cfg.experiment.save_stack:
         write_stack_frames(
             out.path("stack.tif"),
             frames,
             n_frames=stack.n_frames,
-            frame_shape=stack.frame_shape,
+            frame_shape=shape,
             dtype=stack.dtype,
             metadata=stack_metadata(stack),
         )
@@ -95,7 +103,8 @@ def run(cfg: Any, out: RunOutput) -> dict[str, Any]:
     out.write_csv("focus_summary.csv", summary)
     _figures(out, scores.curves, measures, stack)
     snr_mean, snr_sd = _snr_stats(np.asarray(snr))
-    notes = (*stack.notes, *crop_notes(stack.frame_shape, measures))
+    roi_note = [] if roi is None else [f"scored the region x={roi[0]}, y={roi[1]}, {roi[2]} x {roi[3]} px"]
+    notes = (*stack.notes, *roi_note, *crop_notes(shape, measures))
     if cfg.experiment.print_table:
         _print_table(summary, snr_mean, snr_sd, notes)
     return {
@@ -109,7 +118,30 @@ def run(cfg: Any, out: RunOutput) -> dict[str, Any]:
             "notes": list(notes),
         },
         "true_frame": stack.true_frame,
+        "roi_px": None if roi is None else list(roi),
     }
+
+
+def region(roi_px: Any, frame_shape: tuple[int, int]) -> tuple[int, int, int, int] | None:
+    """``experiment.roi_px`` ``[x, y, width, height]`` checked against frames of ``frame_shape`` (rows, cols).
+
+    Raises
+    ------
+    ConfigError
+        Not four whole numbers, a width or height below 2 px, or a region that leaves the frame.
+    """
+    if roi_px is None:
+        return None
+    values = list(roi_px)
+    if len(values) != 4 or not all(isinstance(v, int) and not isinstance(v, bool) for v in values):
+        raise ConfigError(f"roi_px {values} must be four whole numbers [x, y, width, height] (px)")
+    x, y, w, h = values
+    rows, cols = frame_shape
+    if w < 2 or h < 2:
+        raise ConfigError(f"roi_px {values}: width and height must be at least 2 px")
+    if x < 0 or y < 0 or x + w > cols or y + h > rows:
+        raise ConfigError(f"roi_px {values} leaves the {cols} x {rows} px frame (x, y from 0)")
+    return x, y, w, h
 
 
 def _noised_and_scored(
@@ -118,9 +150,13 @@ def _noised_and_scored(
     rng: np.random.Generator,
     scorer: StackScorer,
     snr: list[float],
+    roi: tuple[int, int, int, int] | None = None,
 ) -> Iterator[np.ndarray]:
-    """Yield each noisy frame after scoring it and appending its Eq. 8 SNR (dB) to ``snr``."""
+    """Yield each noisy frame (its ``roi`` when given) once scored, adding its Eq. 8 SNR to ``snr``."""
     for frame in stack.iter_frames():
+        if roi is not None:
+            x, y, w, h = roi
+            frame = frame[y : y + h, x : x + w]
         noisy, frame_snr = apply_noise(frame[None], spec, rng)
         scorer.add(noisy[0])
         snr.append(float(frame_snr[0]))
