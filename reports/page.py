@@ -48,6 +48,10 @@ def _section_html(section: Section) -> str:
         + (f' · <a href="{html.escape(section.config_file)}">config</a>' if section.config_file else "")
         + "</p>",
     ]
+    notes = _input_notes(info)
+    if notes:
+        items = "".join(f"<li>{html.escape(n)}</li>" for n in notes)
+        parts.append(f'<p class="meta">how the input was read:</p><ul class="meta">{items}</ul>')
     if section.claims:
         rows = "".join(
             f"<tr><td>{html.escape(q)}</td><td>{html.escape(p)}</td><td>{html.escape(o)}</td></tr>"
@@ -70,6 +74,19 @@ def _section_html(section: Section) -> str:
             f'<h3>{html.escape(table.caption)}</h3><p class="meta">{links}</p>{to_html(table.frame)}'
         )
     return "\n".join(parts)
+
+
+def _input_notes(info: dict) -> list[str]:
+    """The notes a run recorded on reading its input (axes, calibration, bit depth, region).
+
+    A generated sequence's notes (its drift, its beads) are in its run.json, not here.
+    """
+    stack = info.get("stack")
+    notes = list(stack.get("notes", [])) if isinstance(stack, dict) else []
+    if info.get("recorded"):
+        for name, seq_notes in (info.get("sequence_notes") or {}).items():
+            notes += [f"{name}: {n}" for n in seq_notes]
+    return [str(n) for n in notes]
 
 
 def render_page(sections: list[Section], skipped: list[Skipped], results_label: str) -> str:

@@ -123,9 +123,12 @@ def test_tracking_runs_on_recorded_sequences_get_a_section(tmp_path):
     from workbench.synth.sequence import SequenceSpec, synth_sequence
 
     seq = synth_sequence(SequenceSpec(n_frames=4), rng=np.random.default_rng(9))
-    write_sequence(tmp_path / "rec.tif", seq, truth_path=tmp_path / "truth.csv")
+    write_sequence(tmp_path / "rec8.tif", seq, truth_path=tmp_path / "truth.csv")
+    twelve_bit = np.rint(seq.frames * (4095 / 255)).astype(np.uint16)  # the same frames from a 12-bit camera
+    write_sequence(tmp_path / "rec.tif", twelve_bit)
     root = tmp_path / "results"
     for name, extra in (("scored", [f"dataset.truth={tmp_path / 'truth.csv'}"]), ("untruthed", [])):
+        extra = [*extra, "dataset.bit_depth=12"]
         with initialize_config_dir(config_dir=CONFIG_DIR, version_base="1.3"):
             cfg = compose(
                 config_name="config",
@@ -144,6 +147,8 @@ def test_tracking_runs_on_recorded_sequences_get_a_section(tmp_path):
     assert untruthed["n_tracks"].iloc[0] > 0
     assert [f.file.rsplit("/", 1)[1] for f in sections[0].figures] == ["alpha_jsc_bars.png"]
     assert sections[1].figures == []
+    page = (tmp_path / "out" / "index.html").read_text()
+    assert page.count("<li>rec: 12-bit levels (dataset.bit_depth) scaled by 4095 to [0, 1]</li>") == 2
 
 
 def _chromium() -> str | None:

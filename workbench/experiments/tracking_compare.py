@@ -322,6 +322,7 @@ def run(cfg: Any, out: RunOutput) -> dict[str, Any]:
         "overlay": overlay_info,
         "sequences": [s.name for s, *_ in seqs],
         "sequence_notes": {s.name: list(s.notes) for s, *_ in seqs},
+        "recorded": kind == "tiff_sequence",
         "trackers": list(trackers),
         "snr_db_mean": {str(r["sequence"]): r["snr_db"] for r in seq_rows},
         "tracker_failures": failures,
