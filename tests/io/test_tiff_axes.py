@@ -168,3 +168,39 @@ def test_both_readers_take_the_planes_numpy_indexing_takes(case):
         tifffile.imwrite(path, data, imagej=imagej, metadata={"axes": axes + "YX"})
         stack = _both(path, select=select)
     np.testing.assert_array_equal(stack.frames, data[index])
+
+
+def test_one_position_of_a_multi_position_ome_tiff_is_read_with_its_own_calibration(tmp_path):
+    path = tmp_path / "positions.ome.tif"
+    first, second = _planes((4, 16, 20), seed=1), _planes((4, 16, 20), seed=2).astype(np.uint16) * 16
+    with tifffile.TiffWriter(path, ome=True) as tif:
+        tif.write(first, metadata={"axes": "ZYX", "PhysicalSizeZ": 5.0})
+        tif.write(
+            second,
+            metadata={"axes": "ZYX", "PhysicalSizeZ": 2.5, "SignificantBits": 12},
+        )
+    with pytest.raises(
+        InvalidStackError,
+        match=r"holds 2 image series \(stage positions\); choose one with dataset.series=0..1",
+    ):
+        read_stack(path)
+    a = _both(path, series=0)
+    np.testing.assert_array_equal(a.frames, first)
+    np.testing.assert_allclose(a.z_um, np.arange(4) * 5.0)
+    b = _both(path, series=1)
+    np.testing.assert_array_equal(b.frames, second / 4095.0)  # its own SignificantBits
+    np.testing.assert_allclose(b.z_um, np.arange(4) * 2.5)
+    assert b.notes[0] == "series 1 of 2"
+    np.testing.assert_array_equal(read_sequence(path, series=0).frames, first)
+    for bad in (2, -1, True):
+        with pytest.raises(ConfigError, match="lies outside the 2 image series"):
+            read_stack(path, series=bad)
+
+
+def test_a_series_of_a_folder_is_refused(tmp_path):
+    for k in range(2):
+        tifffile.imwrite(tmp_path / f"z{k}.tif", _planes((8, 8), seed=k))
+    with pytest.raises(ConfigError, match="series 0 applies to a TIFF of several image series"):
+        read_stack(tmp_path, series=0)
+    with pytest.raises(ConfigError, match="series 0 applies"):
+        open_stack(tmp_path, series=0)

@@ -82,6 +82,7 @@ def load_focus_stack(dataset: Any, seed: int) -> FocusStack:
             name=dataset.name,
             select=select_option(dataset.select),
             bit_depth=dataset.bit_depth,
+            series=dataset.series,
         )
     raise ConfigError(f"dataset kind {kind!r} is not a focus stack; expected synth_stack or tiff_stack")
 
@@ -100,6 +101,7 @@ def open_focus_stack(dataset: Any, seed: int) -> FocusStack | StackReader:
             name=dataset.name,
             select=select_option(dataset.select),
             bit_depth=dataset.bit_depth,
+            series=dataset.series,
         )
     return load_focus_stack(dataset, seed)
 

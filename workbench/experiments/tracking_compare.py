@@ -203,6 +203,7 @@ def run(cfg: Any, out: RunOutput) -> dict[str, Any]:
             pixel_um=(ds.pixel_um_x, ds.pixel_um_y),
             select=select_option(ds.select),
             bit_depth=ds.bit_depth,
+            series=ds.series,
         )
         seqs.append((seq, [], {"n_frames": seq.n_frames}, _default_target(seq, ds.target)))
     else:

@@ -175,6 +175,7 @@ def read_sequence(
     min_frames: int = 1,
     select: Mapping[str, int] | None = None,
     bit_depth: int | None = None,
+    series: int | None = None,
 ) -> ImageSequence:
     """Read a recorded sequence (multi-page TIFF, folder of images or video) and its truth.
 
@@ -203,6 +204,9 @@ def read_sequence(
         ``SignificantBits``, else the type's range (:mod:`workbench.io.bit_depth`).
         The detectors see frames on this scale (their Canny thresholds are 8-bit
         levels), so a 12-bit sequence read on the 16-bit range looks nearly blank.
+    series : int, optional
+        Which image series of a TIFF that holds several (one per stage position);
+        required for such a file.
 
     Raises
     ------
@@ -220,14 +224,14 @@ def read_sequence(
     notes: list[str] = []
     file_bits = None
     if p.is_dir():
-        refuse_select(select, p)
+        refuse_select(select, p, series)
         data = read_image_folder(p, notes)
     elif p.suffix.lower() in (".tif", ".tiff"):
-        layout = tiff_layout(p, select)
+        layout = tiff_layout(p, select, series)
         notes.extend(layout.notes)
         data, file_bits = read_planes(p, layout), layout.significant_bits
     elif p.suffix.lower() in VIDEO_SUFFIXES:
-        refuse_select(select, p)
+        refuse_select(select, p, series)
         data = _read_video(p)
         notes.append("video decoded by OpenCV, converted to grey")
     else:

@@ -195,6 +195,7 @@ def read_stack(
     min_frames: int = 2,
     select: Mapping[str, int] | None = None,
     bit_depth: int | None = None,
+    series: int | None = None,
 ) -> FocusStack:
     """Read a focus stack from a multi-page TIFF or a folder of images.
 
@@ -221,6 +222,9 @@ def read_stack(
         holds (12 for a 12-bit camera's 16-bit TIFF): levels are scored as
         ``level / (2**bit_depth - 1)``, as float64. Default: the file's OME
         ``SignificantBits``, else the type's own range (see :mod:`workbench.io.bit_depth`).
+    series : int, optional
+        Which image series of a TIFF that holds several (one per stage position of a
+        multi-position acquisition); required for such a file.
 
     Raises
     ------
@@ -240,10 +244,10 @@ def read_stack(
     saved: tuple[list[float] | None, float | None] = (None, None)
     calibrated, file_bits = None, None
     if p.is_dir():
-        refuse_select(select, p)
+        refuse_select(select, p, series)
         data = read_image_folder(p, notes)
     elif p.suffix.lower() in (".tif", ".tiff"):
-        layout = tiff_layout(p, select)
+        layout = tiff_layout(p, select, series)
         notes.extend(layout.notes)
         data, calibrated, file_bits = read_planes(p, layout), layout.z_step_um, layout.significant_bits
         if z_step_um is None and true_frame is None:
@@ -251,12 +255,12 @@ def read_stack(
     else:
         raise DataReadError(f"{p} is neither a folder nor a TIFF file (.tif, .tiff)")
     frames = _as_frames(np.asarray(data), str(p), notes)
-    frames = to_full_scale(frames, bit_depth, file_bits, str(p), notes)
     if frames.shape[0] < min_frames:
         raise InvalidStackError(
             f"{p} has {frames.shape[0]} frame(s); a focus stack needs at least {min_frames}"
         )
     z, true_frame = _z_and_truth(frames.shape[0], z_step_um, true_frame, saved, notes, calibrated)
+    frames = to_full_scale(frames, bit_depth, file_bits, str(p), notes)  # notes in open_stack's order
     return FocusStack(
         frames=frames,
         z_um=z,
@@ -408,6 +412,7 @@ def open_stack(
     min_frames: int = 2,
     select: Mapping[str, int] | None = None,
     bit_depth: int | None = None,
+    series: int | None = None,
 ) -> StackReader:
     """Open a focus stack (multi-page TIFF or folder of images) to read a frame at a time.
 
@@ -434,12 +439,12 @@ def open_stack(
     saved: tuple[list[float] | None, float | None] = (None, None)
     layout = None
     if p.is_dir():
-        refuse_select(select, p)
+        refuse_select(select, p, series)
         files = _image_files(p)
         n, rgb = len(files), _read_image_file(files[0]).ndim == 3
         notes.append(_folder_note(files))
     elif p.suffix.lower() in (".tif", ".tiff"):
-        layout = tiff_layout(p, select)
+        layout = tiff_layout(p, select, series)
         n, rgb = layout.n_frames, layout.rgb
         notes.extend(layout.notes)
         if z_step_um is None and true_frame is None:

@@ -7,6 +7,9 @@ axis must have one plane, or be fixed by ``select`` (``{"C": 1}``: the second
 channel). A file with two varying axes and no ``select`` is refused rather than read
 as interleaved planes.
 
+A file with several image series (a multi-position acquisition: one series per
+stage position) is read one series at a time, chosen by ``series``.
+
 The focus-drive step is taken from the file's own calibration when the frames run
 along ``Z``: OME ``PhysicalSizeZ`` (with its unit) or ImageJ ``spacing`` in microns.
 The camera's bit depth, where the file records it, is OME ``SignificantBits``
@@ -55,6 +58,8 @@ class TiffLayout:
         What was chosen, for the stack's record.
     significant_bits : int or None
         OME ``SignificantBits``: the bits per pixel the camera digitised.
+    series : int
+        Which of the file's image series (0 for a file with one).
     """
 
     axes: str
@@ -66,6 +71,7 @@ class TiffLayout:
     z_step_um: float | None
     notes: tuple[str, ...]
     significant_bits: int | None = None
+    series: int = 0
 
     @property
     def n_frames(self) -> int:
@@ -73,34 +79,37 @@ class TiffLayout:
         return int(self.planes.size)
 
 
-def tiff_layout(path: Path, select: Mapping[str, int] | None = None) -> TiffLayout:
+def tiff_layout(path: Path, select: Mapping[str, int] | None = None, series: int | None = None) -> TiffLayout:
     """The :class:`TiffLayout` of ``path``, with ``select`` fixing axes other than the frames'.
+
+    ``series`` picks one image series of a file that has several (positions of a
+    multi-position acquisition, or pages of different sizes); None accepts a file of
+    one series only.
 
     Raises
     ------
     DataReadError
         Not a readable TIFF, or no image data.
     InvalidStackError
-        Pages of different sizes, or two varying axes without ``select``.
+        Several image series without ``series``, or two varying axes without ``select``.
     ConfigError
-        ``select`` names an axis the file does not have, or an index outside it.
+        ``select`` names an axis the file does not have, or an index outside it; a
+        ``series`` outside the file's.
     """
     try:
         with tifffile.TiffFile(path) as tif:
             if len(tif.series) == 0:
                 raise DataReadError(f"cannot read {path}: no image data")
-            if len(tif.series) > 1:
-                raise InvalidStackError(
-                    f"{path}: pages differ in size or type ({len(tif.series)} series); expected one stack"
-                )
-            series = tif.series[0]
+            n_series = len(tif.series)
+            k = _series_index(path, n_series, series, bool(tif.is_ome))
+            chosen = tif.series[k]
             # every axis the file declares, one-plane ones too (tifffile's series.axes drops them)
-            axes, shape = series.get_axes(False), tuple(int(s) for s in series.get_shape(False))
-            shown, n_pages = series.axes, len(series.pages)
-            samples = int(series.keyframe.samplesperpixel)
-            calibration = _z_calibration(tif)
-            significant_bits = _significant_bits(tif)
-    except (DataReadError, InvalidStackError):
+            axes, shape = chosen.get_axes(False), tuple(int(s) for s in chosen.get_shape(False))
+            shown, n_pages = chosen.axes, len(chosen.pages)
+            samples = int(chosen.keyframe.samplesperpixel)
+            calibration = _z_calibration(tif, k)
+            significant_bits = _significant_bits(tif, k)
+    except (DataReadError, InvalidStackError, ConfigError):
         raise
     except Exception as exc:  # tifffile raises several types for corrupt files
         raise DataReadError(f"cannot read {path}: {exc}") from exc
@@ -123,15 +132,36 @@ def tiff_layout(path: Path, select: Mapping[str, int] | None = None) -> TiffLayo
         rgb=rgb,
         pages_are_planes=n_pages == int(np.prod(outer_shape, dtype=np.int64)),
         z_step_um=calibration if frame_axis == "Z" else None,
-        notes=tuple(notes),
+        notes=tuple([f"series {k} of {n_series}", *notes] if n_series > 1 else notes),
         significant_bits=significant_bits,
+        series=k,
     )
 
 
-def refuse_select(select: Mapping[str, int] | None, path: Path) -> None:
-    """ConfigError when a ``select`` is given for ``path``, which is not a TIFF (a folder, a video)."""
+def _series_index(path: Path, n_series: int, series: int | None, ome: bool) -> int:
+    """The series to read: ``series`` checked against the file's ``n_series``.
+
+    An OME-TIFF of several series holds several images (stage positions); another TIFF
+    has several when its pages differ in size or type.
+    """
+    if series is None:
+        if n_series > 1:
+            what = "image series (stage positions)" if ome else "series: its pages differ in size or type"
+            raise InvalidStackError(
+                f"{path} holds {n_series} {what}; choose one with dataset.series=0..{n_series - 1}"
+            )
+        return 0
+    if isinstance(series, bool) or not isinstance(series, int | np.integer) or not 0 <= series < n_series:
+        raise ConfigError(f"series {series!r} lies outside the {n_series} image series of {path}")
+    return int(series)
+
+
+def refuse_select(select: Mapping[str, int] | None, path: Path, series: int | None = None) -> None:
+    """ConfigError when a ``select`` or a ``series`` is given for ``path``, not a TIFF (a folder, a video)."""
     if select:
         raise ConfigError(f"select {dict(select)} applies to a multi-dimensional TIFF; {path} is not one")
+    if series is not None:
+        raise ConfigError(f"series {series} applies to a TIFF of several image series; {path} is not one")
 
 
 def checked_select(select: Mapping[str, int] | None) -> dict[str, int]:
@@ -189,42 +219,36 @@ def _along(axis: str, size: int, select: dict[str, int], frame_axis: str | None)
     return np.arange(size) if axis == frame_axis else np.zeros(1, np.intp)
 
 
-def _z_calibration(tif: tifffile.TiffFile) -> float | None:
+def _z_calibration(tif: tifffile.TiffFile, series: int = 0) -> float | None:
     """Z spacing in um from OME ``PhysicalSizeZ`` or ImageJ ``spacing``; None when absent or unknown."""
     if tif.is_ome and tif.ome_metadata:
-        root = _ome_root(tif)
-        if root is None:
+        pixels = _ome_pixels(tif, series)
+        if pixels is None or "PhysicalSizeZ" not in pixels.attrib:
             return None
-        for element in root.iter():
-            if element.tag.endswith("Pixels") and "PhysicalSizeZ" in element.attrib:
-                unit = element.attrib.get("PhysicalSizeZUnit", "µm")
-                return _in_um(element.attrib["PhysicalSizeZ"], unit)
-        return None
+        return _in_um(pixels.attrib["PhysicalSizeZ"], pixels.attrib.get("PhysicalSizeZUnit", "µm"))
     meta = tif.imagej_metadata if tif.is_imagej else None
     if meta and "spacing" in meta:
         return _in_um(meta["spacing"], str(meta.get("unit", "")).replace("\\u00B5", "µ"))
     return None
 
 
-def _significant_bits(tif: tifffile.TiffFile) -> int | None:
-    """OME ``SignificantBits`` of the first ``Pixels`` element; None when absent or not a count."""
-    root = _ome_root(tif)
-    if root is None:
-        return None
-    for element in root.iter():
-        if element.tag.endswith("Pixels"):
-            value = element.attrib.get("SignificantBits", "")
-            return int(value) if value.isdigit() and int(value) > 0 else None
-    return None
+def _significant_bits(tif: tifffile.TiffFile, series: int = 0) -> int | None:
+    """OME ``SignificantBits`` of the series' ``Pixels`` element; None when absent or not a count."""
+    pixels = _ome_pixels(tif, series)
+    value = pixels.attrib.get("SignificantBits", "") if pixels is not None else ""
+    return int(value) if value.isdigit() and int(value) > 0 else None
 
 
-def _ome_root(tif: tifffile.TiffFile) -> ET.Element | None:
+def _ome_pixels(tif: tifffile.TiffFile, series: int) -> ET.Element | None:
+    """The ``Pixels`` element of the ``series``-th OME ``Image`` (tifffile's series order), if any."""
     if not (tif.is_ome and tif.ome_metadata):
         return None
     try:
-        return ET.fromstring(tif.ome_metadata)
+        root = ET.fromstring(tif.ome_metadata)
     except ET.ParseError:
         return None
+    pixels = [e for e in root.iter() if e.tag.endswith("}Pixels") or e.tag == "Pixels"]
+    return pixels[series] if series < len(pixels) else None
 
 
 def _in_um(value: object, unit: str) -> float | None:
@@ -242,7 +266,7 @@ def read_planes(path: Path, layout: TiffLayout) -> np.ndarray:
     every = layout.planes.size == int(np.prod(layout.shape[: len(layout.shape) - n_plane_axes]))
     try:
         with tifffile.TiffFile(path) as tif:
-            series = tif.series[0]
+            series = tif.series[layout.series]
             if layout.pages_are_planes and not every:  # a few pages, each read into its place
                 pages = series.pages
                 first = pages[int(layout.planes[0])].asarray()
@@ -265,7 +289,7 @@ def iter_planes(path: Path, layout: TiffLayout) -> Iterator[np.ndarray]:
         return
     try:
         with tifffile.TiffFile(path) as tif:
-            pages = tif.series[0].pages
+            pages = tif.series[layout.series].pages
             for k in layout.planes:
                 yield pages[int(k)].asarray()
     except Exception as exc:  # tifffile raises several types for corrupt files

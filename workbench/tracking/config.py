@@ -71,6 +71,8 @@ class TiffSequenceConfig:
     #: bits the camera digitised when fewer than the file's type holds (12 for 12-bit data in a
     #: 16-bit TIFF); null = the file's OME SignificantBits, else the type's own range
     bit_depth: int | None = None
+    #: which image series of a TIFF holding several (a multi-position acquisition: 0, 1, ...)
+    series: int | None = None
 
 
 @dataclass
