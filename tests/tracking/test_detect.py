@@ -125,3 +125,17 @@ def test_zncc_detector_with_a_template_learnt_from_the_data(drifting_sequence):
     assert np.mean(d.min(axis=1) < 5.0) > 0.95  # precision
     with pytest.raises(ConfigError, match="needs a bead template"):
         detect(seq.frames[2], DetectorSpec(kind="zncc"))
+
+
+def test_a_detector_sized_for_another_magnification_is_named():
+    from workbench.tracking.detect import radius_mismatch
+
+    spec = DetectorSpec()  # radii 5-11 px: 30-50 um beads at 2.49 um/px
+    assert radius_mismatch(spec, (30 / 2.494, 50 / 2.494)) is None
+    assert radius_mismatch(spec, None) is None
+    warning = radius_mismatch(spec, (24.0, 40.0))  # the same beads at 1.25 um/px
+    assert warning == (
+        "the beads' radii 12.0-20.0 px lie outside the detector's 5-11 px: "
+        "set experiment.detector.radius_px=[11,21] (and min_dist_px to about 22)"
+    )
+    assert radius_mismatch(DetectorSpec(radius_px=(11.0, 21.0)), (24.0, 40.0)) is None

@@ -10,7 +10,7 @@ import pytest
 from hydra import compose, initialize_config_dir
 
 from workbench.cli import CONFIG_DIR, run_experiment
-from workbench.errors import DataReadError
+from workbench.errors import ConfigError, DataReadError
 from workbench.io.sequences import write_sequence
 from workbench.synth.sequence import SequenceSpec, synth_sequence
 
@@ -153,6 +153,24 @@ def test_a_12_bit_recording_tracks_as_its_8_bit_twin_with_its_bit_depth(tmp_path
     assert eight > 0.85
     # the same picture, but for the 12-bit rounding that the sub-pixel refinement sees
     assert alpha(tmp_path / "rec12.tif", "dataset.bit_depth=12") == pytest.approx(eight, abs=0.005)
+
+
+def test_a_recording_at_another_magnification_gets_a_warning_naming_the_detector_sizes(tmp_path, capsys):
+    seq = synth_sequence(SequenceSpec(n_frames=3), rng=np.random.default_rng(9))
+    write_sequence(tmp_path / "rec.tif", seq)
+    common = ["experiment=tracking_compare", "dataset=tiff_sequence", f"dataset.path={tmp_path / 'rec.tif'}",
+              "experiment.only=[pcss]", "experiment.print_table=false"]  # fmt: skip
+    run_experiment(_compose([*common, "dataset.pixel_um_x=1.25", "dataset.pixel_um_y=1.25"]), tmp_path / "a")
+    printed = capsys.readouterr().out
+    assert (
+        "warning: sequence rec: the beads' radii 12.0-20.0 px lie outside the detector's 5-11 px" in printed
+    )
+    notes = json.loads((tmp_path / "a" / "run.json").read_text())["detector_notes"]
+    assert list(notes) == ["rec"] and "radius_px=[11,21]" in notes["rec"]
+    run_experiment(_compose(common), tmp_path / "b")  # the paper's 2.49 um/px: the sizes fit
+    assert "warning" not in capsys.readouterr().out
+    with pytest.raises(ConfigError, match=r"bead_diameter_um \[50.0, 30.0\] must be \[low, high\]"):
+        run_experiment(_compose([*common, "dataset.bead_diameter_um=[50,30]"]), tmp_path / "c")
 
 
 def test_recorded_sequence_takes_one_channel_of_an_ome_tiff(tmp_path):

@@ -43,7 +43,7 @@ from workbench.synth import Camera, NoiseSpec, Optics
 from workbench.synth.motion import drift_px_per_frame
 from workbench.synth.sequence import synth_sequence
 from workbench.tracking.config import detector_spec, sequence_spec, tracker_spec
-from workbench.tracking.detect import DetectorSpec, bead_template, detect
+from workbench.tracking.detect import DetectorSpec, bead_template, detect, radius_mismatch
 from workbench.tracking.figures import alpha_against_figure, metrics_bar_figure, tracks_overlay_figure
 from workbench.tracking.linking import TrackerFailedError, link
 from workbench.tracking.scores import score_tracks
@@ -205,12 +205,25 @@ def run(cfg: Any, out: RunOutput) -> dict[str, Any]:
             bit_depth=ds.bit_depth,
             series=ds.series,
         )
+        if ds.bead_diameter_um is not None:  # the particles' size in px, for the detector check
+            d_um = [float(d) for d in ds.bead_diameter_um]
+            if len(d_um) != 2 or not 0 < d_um[0] <= d_um[1]:
+                raise ConfigError(f"dataset.bead_diameter_um {d_um} must be [low, high] with 0 < low <= high")
+            px = 0.5 * (float(ds.pixel_um_x) + float(ds.pixel_um_y))
+            seq = replace(seq, bead_diameter_px=(d_um[0] / px, d_um[1] / px))
         seqs.append((seq, [], {"n_frames": seq.n_frames}, _default_target(seq, ds.target)))
     else:
         raise ConfigError(
             f"dataset kind {kind!r} is not a sequence; expected synth_sequence or tiff_sequence"
         )
 
+    # the detector's sizes are px: say so where they do not fit the beads (another magnification)
+    detector_notes = {}
+    for seq, *_ in seqs:
+        warning = radius_mismatch(det_spec, seq.bead_diameter_px)
+        if warning:
+            detector_notes[seq.name] = warning
+            print(f"warning: sequence {seq.name}: {warning}")
     track_tables: dict[str, list[pd.DataFrame]] = {name: [] for name in trackers}
     metric_rows, det_rows, seq_rows, truth_tables = [], [], [], []
     failures: list[dict[str, str]] = []
@@ -324,6 +337,7 @@ def run(cfg: Any, out: RunOutput) -> dict[str, Any]:
         "sequences": [s.name for s, *_ in seqs],
         "sequence_notes": {s.name: list(s.notes) for s, *_ in seqs},
         "recorded": kind == "tiff_sequence",
+        "detector_notes": detector_notes,
         "trackers": list(trackers),
         "snr_db_mean": {str(r["sequence"]): r["snr_db"] for r in seq_rows},
         "tracker_failures": failures,

@@ -73,6 +73,8 @@ class TiffSequenceConfig:
     bit_depth: int | None = None
     #: which image series of a TIFF holding several (a multi-position acquisition: 0, 1, ...)
     series: int | None = None
+    #: the particles' diameters [low, high] (um), to check the detector's sizes (px) against; null: unknown
+    bead_diameter_um: list[float] | None = field(default_factory=lambda: [30.0, 50.0])
 
 
 @dataclass

@@ -112,6 +112,26 @@ class DetectorSpec:
             raise ConfigError(f"detector min_zncc {self.min_zncc} must lie in [-1, 1] (a ZNCC)")
 
 
+def radius_mismatch(spec: DetectorSpec, bead_diameter_px: tuple[float, float] | None) -> str | None:
+    """A warning when ``spec.radius_px`` does not cover beads of ``bead_diameter_px`` (px), else None.
+
+    The detector's sizes are in px, set for the paper's 30-50 um beads at 2.49 um/px
+    (radii 5-11 px); at another magnification they no longer fit the beads, and the
+    Hough stage misses or splits them without an error.
+    """
+    if bead_diameter_px is None:
+        return None
+    r_lo, r_hi = bead_diameter_px[0] / 2.0, bead_diameter_px[1] / 2.0
+    lo, hi = spec.radius_px
+    if lo <= r_lo and r_hi <= hi:
+        return None
+    return (
+        f"the beads' radii {r_lo:.1f}-{r_hi:.1f} px lie outside the detector's {lo:g}-{hi:g} px: "
+        f"set experiment.detector.radius_px=[{max(r_lo - 1.0, 1.0):.0f},{r_hi + 1.0:.0f}] "
+        f"(and min_dist_px to about {1.8 * r_lo:.0f})"
+    )
+
+
 _CLOSE_KERNEL = np.ones((3, 3), np.uint8)
 _EPS32 = float(np.finfo(np.float32).eps)
 
