@@ -137,3 +137,13 @@ def test_a_downward_step_and_the_last_frame_as_truth_are_accepted(tmp_path):
     stack = read_stack(tmp_path / "plain.tif", z_step_um=-5.0, true_frame=4.0)
     np.testing.assert_allclose(stack.z_um, [0, -5, -10, -15])
     assert stack.true_frame == 4.0
+
+
+@pytest.mark.parametrize("compression", ["lzw", "packbits", "zstd", "deflate"])
+def test_compressed_tiffs_are_read_whole_and_streamed(tmp_path, compression):
+    """Acquisition and export software compress their TIFFs; tifffile decodes them with imagecodecs."""
+    data = (np.random.default_rng(3).random((4, 24, 32)) * 4095).astype(np.uint16)
+    path = tmp_path / f"{compression}.tif"
+    tifffile.imwrite(path, data, compression=compression, photometric="minisblack")
+    np.testing.assert_array_equal(read_stack(path).frames, data)
+    np.testing.assert_array_equal(np.stack(list(open_stack(path).iter_frames())), data)
