@@ -147,3 +147,10 @@ def test_compressed_tiffs_are_read_whole_and_streamed(tmp_path, compression):
     tifffile.imwrite(path, data, compression=compression, photometric="minisblack")
     np.testing.assert_array_equal(read_stack(path).frames, data)
     np.testing.assert_array_equal(np.stack(list(open_stack(path).iter_frames())), data)
+
+
+def test_a_jpeg_compressed_tiff_is_read_to_within_its_loss(tmp_path):
+    ramp = np.tile((np.arange(32) * 8).astype(np.uint8), (4, 32, 1))
+    tifffile.imwrite(tmp_path / "j.tif", ramp, compression="jpeg", photometric="minisblack")
+    frames = read_stack(tmp_path / "j.tif").frames
+    assert frames.dtype == np.uint8 and np.abs(frames.astype(int) - ramp).max() <= 4
