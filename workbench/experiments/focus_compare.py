@@ -32,6 +32,7 @@ from workbench.errors import ConfigError
 from workbench.experiments.datasets import noise_spec, open_focus_stack, rng_for
 from workbench.figures import focus_curves_figure
 from workbench.focus import StackScorer, get_measure, summarise_curves
+from workbench.focus.wavelet import boundary_notes
 from workbench.io import StackReader, stack_metadata, write_stack_frames
 from workbench.io.results import RunOutput
 from workbench.synth import NoiseSpec, apply_noise
@@ -104,7 +105,7 @@ def run(cfg: Any, out: RunOutput) -> dict[str, Any]:
     _figures(out, scores.curves, measures, stack)
     snr_mean, snr_sd = _snr_stats(np.asarray(snr))
     roi_note = [] if roi is None else [f"scored the region x={roi[0]}, y={roi[1]}, {roi[2]} x {roi[3]} px"]
-    notes = (*stack.notes, *roi_note, *crop_notes(shape, measures))
+    notes = (*stack.notes, *roi_note, *crop_notes(shape, measures), *boundary_notes(shape, options))
     if cfg.experiment.print_table:
         _print_table(summary, snr_mean, snr_sd, notes)
     return {

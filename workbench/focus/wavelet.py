@@ -33,6 +33,7 @@ differenced), ``v`` and ``d``; the paper's HL1, LH1, HH1 are the same set.
 from __future__ import annotations
 
 import functools
+import warnings
 from collections.abc import Callable
 from functools import partial
 
@@ -193,7 +194,7 @@ def level2_details(g: FloatImage, *, wavelet: str = "haar", method: str = "auto"
     g = crop_to_levels(g, 2)
     if _method(method, wavelet) == "fast":
         return block_bands(g, _PYRAMID2)
-    return pywt.wavedec2(g, wavelet, mode=PYWT_MODE, level=2)[1]
+    return _wavedec2(g, wavelet, 2)[1]
 
 
 # --- entropy --------------------------------------------------------------------------
@@ -411,12 +412,54 @@ def m_w(g: FloatImage, *, wavelet: str = "haar", method: str = "auto") -> float:
         high = sum(float(np.sum(np.square(b))) for b in haar_details(g)) / g.size
         low = 3.0 * float(np.mean(g))
     else:
-        coeffs = pywt.wavedec2(g, wavelet, mode=PYWT_MODE, level=3)
+        coeffs = _wavedec2(g, wavelet, 3)
         high = float(np.mean(sum(np.square(r) for r in _level1_detail_reconstructions(coeffs, wavelet))))
         low = float(
             np.mean(sum(np.abs(_approximation_reconstruction(coeffs, wavelet, k)) for k in (1, 2, 3)))
         )
     return high / low if low > 0.0 else 0.0
+
+
+def _wavedec2(g: FloatImage, wavelet: str, levels: int) -> list:
+    """``pywt.wavedec2`` in periodization mode, without its warning for frames too small for ``levels``.
+
+    Below ``(filter length - 1) * 2**levels`` px a side (``pywt.dwt_max_level``) every
+    coefficient mixes in the periodised border. The value is still defined, and an
+    experiment says so once in its record (:func:`boundary_notes`) rather than a
+    warning per frame.
+    """
+    with warnings.catch_warnings():
+        warnings.filterwarnings("ignore", message="Level value of .* is too high", category=UserWarning)
+        return pywt.wavedec2(g, wavelet, mode=PYWT_MODE, level=levels)
+
+
+#: Multi-level decompositions through PyWavelets: measure -> (its wavelet option, default, levels).
+_MULTILEVEL = {
+    "m_w": ("wavelet", "haar", 3),
+    "m3": ("wavelet", "haar", 2),
+    "wavr": ("mother_wavelet", "db6", 3),
+}
+
+
+def boundary_notes(frame_shape: tuple[int, int], options: dict[str, dict[str, object]]) -> list[str]:
+    """One note per measure of ``options`` whose decomposition is deeper than frames of ``frame_shape`` allow.
+
+    ``options`` maps each scored measure to its keyword options (the wavelet chosen).
+    Haar never needs one: its filter has length 2.
+    """
+    notes = []
+    for name, opts in options.items():
+        if name not in _MULTILEVEL:
+            continue
+        key, default, levels = _MULTILEVEL[name]
+        wavelet = pywt.Wavelet(_wavelet_name(str(opts.get(key, default))))
+        deepest = pywt.dwt_max_level(min(frame_shape), wavelet.dec_len)
+        if deepest < levels:
+            notes.append(
+                f"{name}: {levels} {wavelet.name} levels on {frame_shape[0]} x {frame_shape[1]} px frames, "
+                f"deeper than the {deepest} they allow: its coefficients mix in the periodised border"
+            )
+    return notes
 
 
 def _zeros_like_coeffs(coeffs: list) -> list:
