@@ -1,4 +1,4 @@
-"""What the readers see in a recording, before a run: ``python -m workbench.inspect PATH``.
+"""What the readers see in a recording, before a run: ``python -m workbench.describe PATH``.
 
 For a TIFF: its image series, each one's axes, shape, pixel type, the camera's
 bits (OME ``SignificantBits``) and Z step (OME ``PhysicalSizeZ``, ImageJ
@@ -7,7 +7,7 @@ and the grey levels of its first frame. For a folder of images: how many, in whi
 order, of which size and type. For a video: OpenCV's frame count and size. Every
 line says which ``dataset.*`` option would change what is read::
 
-    python -m workbench.inspect /data/positions.ome.tif
+    python -m workbench.describe /data/positions.ome.tif
 
 Nothing is written; an unreadable path is a one-line error and exit status 2.
 """
@@ -132,8 +132,8 @@ def _video(p: Path) -> list[str]:
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Command line: ``python -m workbench.inspect PATH [PATH ...]``."""
-    parser = argparse.ArgumentParser(prog="python -m workbench.inspect", description=__doc__.splitlines()[0])
+    """Command line: ``python -m workbench.describe PATH [PATH ...]``."""
+    parser = argparse.ArgumentParser(prog="python -m workbench.describe", description=__doc__.splitlines()[0])
     parser.add_argument("paths", nargs="+", type=Path, help="TIFF files, folders of images or videos")
     args = parser.parse_args(argv)
     status = 0
@@ -141,7 +141,7 @@ def main(argv: list[str] | None = None) -> int:
         try:
             print("\n".join(describe(path)))
         except WorkbenchError as exc:
-            print(f"workbench.inspect: error: {exc}", file=sys.stderr)
+            print(f"workbench.describe: error: {exc}", file=sys.stderr)
             status = 2
     return status
 

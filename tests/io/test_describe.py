@@ -1,11 +1,11 @@
-"""python -m workbench.inspect: what the readers will see in a recording."""
+"""python -m workbench.describe: what the readers will see in a recording."""
 
 from __future__ import annotations
 
 import numpy as np
 import tifffile
 
-from workbench.inspect import describe, main
+from workbench.describe import describe, main
 
 
 def test_a_multi_position_ome_tiff_lists_its_series_with_their_bits_and_steps(tmp_path):
@@ -36,4 +36,4 @@ def test_folders_and_bad_paths(tmp_path, capsys):
     assert lines[0] == f"{tmp_path}: folder of 3 image files, read in natural order z1.tif .. z10.tif"
     assert main([str(tmp_path / "missing.tif")]) == 2
     err = capsys.readouterr().err
-    assert err.strip() == f"workbench.inspect: error: {tmp_path / 'missing.tif'} does not exist"
+    assert err.strip() == f"workbench.describe: error: {tmp_path / 'missing.tif'} does not exist"
