@@ -2,7 +2,7 @@
 
 A 12-bit camera writes 16-bit TIFFs whose levels stop at 4095. Scored on the
 container's range (``/ 65535``, the workbench's dtype policy) such a stack uses a
-sixteenth of [0, 1]: the histogram entropy then sees 16 of its 256 bins, and every
+sixteenth of [0, 1]: the histogram entropy then sees 17 of its 256 bins, and every
 measure works on values 16 times smaller than on the paper's 8-bit images. With
 the camera's bit depth ``b`` the frames are scored as ``level / (2**b - 1)``, the
 same map to [0, 1] the paper's 8-bit frames had.
