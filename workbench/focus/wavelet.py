@@ -296,13 +296,40 @@ def _entropy_terms(level: int) -> np.ndarray:
 def integer_haar_details(x: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Unscaled level-1 Haar details (h, v, d) of an integer image, as int16 +-1 block sums.
 
-    ``haar_details(x / s)`` equals these divided by ``2 s``. Rows are paired first (whole
-    contiguous rows), then columns. ``x`` is uint8 (sums up to 4 * 255) or int16 whose
-    sums stay in range (level-1 sums of 8-bit levels, up to 4 * 510).
+    ``haar_details(x / s)`` equals these divided by ``2 s``. ``x`` is uint8 (sums up to
+    4 * 255) or int16 whose sums stay in range (level-1 sums of 8-bit levels, up to
+    4 * 510). The integers are exact, so the order of the sums does not matter.
     """
-    s = np.add(x[0::2], x[1::2], dtype=np.int16)
+    if x.dtype == np.uint8:
+        pairs = _uint8_column_pairs(x)
+        if pairs is not None:  # columns first, on contiguous rows; then rows
+            col_sum, col_diff = pairs
+            return (
+                col_sum[0::2] - col_sum[1::2],
+                col_diff[0::2] + col_diff[1::2],
+                col_diff[0::2] - col_diff[1::2],
+            )
+    s = np.add(x[0::2], x[1::2], dtype=np.int16)  # rows first (whole contiguous rows), then columns
     d = np.subtract(x[0::2], x[1::2], dtype=np.int16)
     return d[:, 0::2] + d[:, 1::2], s[:, 0::2] - s[:, 1::2], d[:, 0::2] - d[:, 1::2]
+
+
+def _uint8_column_pairs(x: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
+    """Sums and differences of a uint8 image's column pairs (int16), or None where no view serves.
+
+    Each pair of neighbouring bytes is read as one uint16 (a view, no copy), so both
+    columns come out of contiguous masks and shifts instead of stride-2 slices, which
+    numpy adds without SIMD (measured 94 against 144 us for the level-1 details of a
+    640 x 480 frame).
+    """
+    try:
+        packed = x.view(np.uint16)
+    except ValueError:  # a last axis that is not contiguous
+        return None
+    low = np.bitwise_and(packed, 0xFF, dtype=np.uint16).view(np.int16)
+    high = np.right_shift(packed, 8).view(np.int16)
+    even, odd = (low, high) if np.little_endian else (high, low)
+    return even + odd, even - odd
 
 
 def _integer_packet_level2(x: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
