@@ -24,7 +24,7 @@ import tifffile
 
 from workbench.errors import DataReadError, WorkbenchError
 from workbench.io.sequences import VIDEO_SUFFIXES
-from workbench.io.stacks import _image_files, _read_image_file
+from workbench.io.stacks import _image_files, _read_image_file, _workbench_metadata
 from workbench.io.tiff_axes import iter_planes, tiff_layout
 
 
@@ -82,8 +82,13 @@ def _series(p: Path, series: int | None, k: int) -> list[str]:
     lines.append(f"    frames: {layout.n_frames} along {layout.frame_axis or 'none (one plane)'}")
     lines += [f"    {note}" for note in layout.notes if not note.startswith("series ")]
     lines.append(f"    camera bits: {_bits(layout.significant_bits, first.dtype)}")
-    step = f"{layout.z_step_um:g} um (the file's calibration)" if layout.z_step_um else "not recorded"
-    lines.append(f"    Z step: {step}; dataset.z_step_um overrides it")
+    z_saved, true_saved = _workbench_metadata(p)
+    if z_saved is not None:  # written by the workbench (a run's stack.tif): z of every frame
+        truth = f", true frame {true_saved:g}" if true_saved is not None else ""
+        lines.append(f"    Z: the workbench's own z_um of {len(z_saved)} frames{truth}")
+    else:
+        step = f"{layout.z_step_um:g} um (the file's calibration)" if layout.z_step_um else "not recorded"
+        lines.append(f"    Z step: {step}; dataset.z_step_um overrides it")
     lines.append(f"    frame 1: {_levels(first)}")
     return lines
 

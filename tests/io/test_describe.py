@@ -37,3 +37,12 @@ def test_folders_and_bad_paths(tmp_path, capsys):
     assert main([str(tmp_path / "missing.tif")]) == 2
     err = capsys.readouterr().err
     assert err.strip() == f"workbench.describe: error: {tmp_path / 'missing.tif'} does not exist"
+
+
+def test_a_stack_the_workbench_wrote_shows_its_own_z_and_truth(tmp_path):
+    from workbench.datatypes import FocusStack
+    from workbench.io import write_stack
+
+    frames = np.zeros((3, 8, 8), np.uint8)
+    path = write_stack(tmp_path / "s.tif", FocusStack(frames, np.array([0.0, 22.2, 44.4]), "s", "test", 2.0))
+    assert "    Z: the workbench's own z_um of 3 frames, true frame 2" in describe(path)
