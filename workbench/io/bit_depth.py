@@ -66,13 +66,10 @@ def full_scale(
             )
         bits, origin = int(bit_depth), "dataset.bit_depth"
     elif file_bits is not None and np.issubdtype(dtype, np.unsignedinteger):
-        container = np.iinfo(dtype).bits
-        if not 1 <= file_bits < container:
-            return None
         bits, origin = file_bits, "the file's SignificantBits"
     else:
         return None
-    if bits == np.iinfo(dtype).bits:
+    if not 1 <= bits < np.iinfo(dtype).bits:  # the type's own bits (or a file's nonsense): no rescaling
         return None
     scale = 2**bits - 1
     notes.append(f"{bits}-bit levels ({origin}) scaled by {scale} to [0, 1]")
@@ -97,7 +94,7 @@ def to_full_scale(
     if scale is not None:
         return scaled(frames, scale, source, dtype=dtype)
     if bit_depth is None and frames.dtype == np.uint16 and frames.size:
-        note = low_range_note(int(frames[0].max()), frames.dtype, "frame 1")
+        note = low_range_note(int(frames[0].max()), frames.dtype)
         notes.extend([note] if note else [])
     return frames
 
@@ -131,14 +128,16 @@ def scaled(
             f"{source} frame {first_frame + k} reaches level {int(peaks[k])}, above the {bits}-bit "
             f"full scale {scale}; give the camera's real bit depth as dataset.bit_depth"
         )
-    return (frames.astype(np.float64) / float(scale)).astype(dtype, copy=False)
+    # straight into ``dtype``: no float64 copy of a long float32 sequence (the same values, checked
+    # for every level of 10-16 bits)
+    return np.divide(frames, scale, dtype=dtype)
 
 
-def low_range_note(peak_level: int, dtype: np.dtype, where: str) -> str | None:
-    """A note when 16-bit levels stay below 4096 (``where``: "frame 1", "the stack"), else None."""
+def low_range_note(peak_level: int, dtype: np.dtype) -> str | None:
+    """A note when the 16-bit levels of frame 1 stay below 4096 (its highest: ``peak_level``), else None."""
     if np.dtype(dtype) != np.uint16 or peak_level >= LOW_RANGE_LEVEL:
         return None
     return (
-        f"uint16 levels reach only {peak_level} of 65535 in {where}: if the camera digitises "
+        f"uint16 levels reach only {peak_level} of 65535 in frame 1: if the camera digitises "
         "fewer bits (10, 12), give dataset.bit_depth"
     )

@@ -483,7 +483,7 @@ def open_stack(
         scaled(first, scale, probe.source)
         changed = {"notes": tuple(notes), "full_scale": scale, "stored_dtype": first.dtype}
         return StackReader(**{**reader.__dict__, **changed, "dtype": np.dtype(np.float64)})
-    note = low_range_note(int(first.max()), first.dtype, "frame 1") if bit_depth is None else None
+    note = low_range_note(int(first.max()), first.dtype) if bit_depth is None else None
     if note:
         return StackReader(**{**reader.__dict__, "notes": (*notes, note)})
     if np.issubdtype(first.dtype, np.floating):
