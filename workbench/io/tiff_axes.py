@@ -107,8 +107,9 @@ def tiff_layout(path: Path, select: Mapping[str, int] | None = None, series: int
             axes, shape = chosen.get_axes(False), tuple(int(s) for s in chosen.get_shape(False))
             shown, n_pages = chosen.axes, len(chosen.pages)
             samples = int(chosen.keyframe.samplesperpixel)
-            calibration = _z_calibration(tif, k)
-            significant_bits = _significant_bits(tif, k)
+            pixels = _ome_pixels(tif, k)  # the OME XML parsed once, for the step and the bits
+            calibration = _z_calibration(tif, pixels)
+            significant_bits = _significant_bits(pixels)
     except (DataReadError, InvalidStackError, ConfigError):
         raise
     except Exception as exc:  # tifffile raises several types for corrupt files
@@ -219,10 +220,12 @@ def _along(axis: str, size: int, select: dict[str, int], frame_axis: str | None)
     return np.arange(size) if axis == frame_axis else np.zeros(1, np.intp)
 
 
-def _z_calibration(tif: tifffile.TiffFile, series: int = 0) -> float | None:
-    """Z spacing in um from OME ``PhysicalSizeZ`` or ImageJ ``spacing``; None when absent or unknown."""
+def _z_calibration(tif: tifffile.TiffFile, pixels: ET.Element | None) -> float | None:
+    """Z spacing in um from OME ``PhysicalSizeZ`` (of the series' ``pixels``) or ImageJ ``spacing``.
+
+    None when absent or in an unknown unit.
+    """
     if tif.is_ome and tif.ome_metadata:
-        pixels = _ome_pixels(tif, series)
         if pixels is None or "PhysicalSizeZ" not in pixels.attrib:
             return None
         return _in_um(pixels.attrib["PhysicalSizeZ"], pixels.attrib.get("PhysicalSizeZUnit", "µm"))
@@ -232,9 +235,8 @@ def _z_calibration(tif: tifffile.TiffFile, series: int = 0) -> float | None:
     return None
 
 
-def _significant_bits(tif: tifffile.TiffFile, series: int = 0) -> int | None:
-    """OME ``SignificantBits`` of the series' ``Pixels`` element; None when absent or not a count."""
-    pixels = _ome_pixels(tif, series)
+def _significant_bits(pixels: ET.Element | None) -> int | None:
+    """OME ``SignificantBits`` of a series' ``Pixels`` element; None when absent or not a count."""
     value = pixels.attrib.get("SignificantBits", "") if pixels is not None else ""
     return int(value) if value.isdigit() and int(value) > 0 else None
 
