@@ -48,7 +48,7 @@ import pandas as pd
 
 from rig.errors import Aborted, DeviceError, FrameDropped, GraspFailure, LimitReached
 from rig.protocols import MAX_SPEED_MM_S, Rig
-from workbench.errors import ConfigError, WorkbenchError
+from workbench.errors import ConfigError, WorkbenchError, require_at_least, require_positive
 from workbench.focus import score
 from workbench.focus.depth import estimate_depth, frames_the_rule_reads, template_scores
 from workbench.tracking.detect import DetectorSpec, detect
@@ -139,20 +139,17 @@ class GraspSpec:
                 raise ConfigError(f"{name} {list(value)} must be two finite numbers [x, y] (px)")
         if not 0.0 < self.delta < 1.0:
             raise ConfigError(f"delta {self.delta} must lie in (0, 1): a relative drop of E_PHF2 (Eq. 15)")
-        for name in ("r_max_px", "sampling_s", "fine_step_um", "fine_min_step_um", "servo_gain",
-                     "approach_tol_px", "max_time_s"):  # fmt: skip
-            if not (math.isfinite(getattr(self, name)) and getattr(self, name) > 0):
-                raise ConfigError(f"{name} {getattr(self, name)} must be > 0")
+        require_positive(self, "r_max_px", "sampling_s", "fine_step_um", "fine_min_step_um", "servo_gain",
+                         "approach_tol_px", "max_time_s")  # fmt: skip
         for name in ("servo_speed_mm_s", "transport_speed_mm_s", "flush_speed_mm_s"):
             if not 0.0 < getattr(self, name) <= MAX_SPEED_MM_S:
                 raise ConfigError(f"{name} {getattr(self, name)} must lie in (0, {MAX_SPEED_MM_S:g}] mm/s")
         for name in ("open_voltage_v", "grip_voltage_v"):
             if not 0.0 <= getattr(self, name) <= 100.0:
                 raise ConfigError(f"{name} {getattr(self, name)} must lie in [0, 100] V (the amplifier's)")
-        counts = ("target_index", "no_target_retries", "max_lost_frames", "max_dropped_frames")
-        for name in counts:
-            if getattr(self, name) < 0:
-                raise ConfigError(f"{name} {getattr(self, name)} must be >= 0")
+        require_at_least(
+            self, 0, "target_index", "no_target_retries", "max_lost_frames", "max_dropped_frames"
+        )
         if self.search_positions < 2 or self.fine_max_steps < 1 or self.track_frames < 1:
             raise ConfigError("search_positions must be >= 2, fine_max_steps and track_frames >= 1")
 

@@ -2,10 +2,13 @@
 
 Every error the library raises on bad input derives from :class:`WorkbenchError`;
 its message is one line that names what was wrong and what was expected, so the
-command line can print it as it is and exit non-zero.
+command line can print it as it is and exit non-zero. Two helpers check the
+ranges of a spec's fields with such messages.
 """
 
 from __future__ import annotations
+
+import math
 
 
 class WorkbenchError(Exception):
@@ -49,3 +52,19 @@ class TemplateError(WorkbenchError, ValueError):
 
 class TravelLimitError(WorkbenchError, ValueError):
     """A focus-drive command (or a search range) lies outside the drive's travel."""
+
+
+def require_at_least(spec: object, low: float, *names: str) -> None:
+    """:class:`ConfigError` unless each named attribute of ``spec`` is finite and ``>= low``."""
+    for name in names:
+        value = getattr(spec, name)
+        if not (math.isfinite(value) and value >= low):
+            raise ConfigError(f"{name} = {value} must be >= {low:g}")
+
+
+def require_positive(spec: object, *names: str) -> None:
+    """:class:`ConfigError` unless each named attribute of ``spec`` is finite and ``> 0``."""
+    for name in names:
+        value = getattr(spec, name)
+        if not (math.isfinite(value) and value > 0):
+            raise ConfigError(f"{name} = {value} must be > 0")

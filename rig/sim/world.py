@@ -70,7 +70,7 @@ import numpy as np
 
 from rig.protocols import JawModel
 from rig.sim.render import HALF_RES_KERNEL_PX, renderer_for
-from workbench.errors import ConfigError
+from workbench.errors import ConfigError, require_at_least, require_positive
 from workbench.synth.motion import place_beads
 from workbench.synth.optics import Optics
 
@@ -164,26 +164,12 @@ class WorldSpec:
         for name in ("adhesion", "pair_fraction", "leak", "jaw_adhesion"):
             if not 0.0 <= getattr(self, name) <= 1.0:
                 raise ConfigError(f"{name} = {getattr(self, name)} must lie in [0, 1]")
-        _at_least(self, 0.0, "bead_z_sd_um", "jitter_px", "jitter_px_per_mm_s", "grip_z_tolerance_um",
+        require_at_least(self, 0.0, "bead_z_sd_um", "jitter_px", "jitter_px_per_mm_s", "grip_z_tolerance_um",
                   "noise_variance")  # fmt: skip
-        _positive(self, "sampling_s", "platform_travel_um", "grip_depth_um", "focus_speed_um_s",
+        require_positive(self, "sampling_s", "platform_travel_um", "grip_depth_um", "focus_speed_um_s",
                   "stage_speed_mm_s", "flush_speed_mm_s")  # fmt: skip
         if self.z_ref_um >= self.arm_reach_um:
             raise ConfigError("the reference plane z_ref_um must lie below arm_reach_um (arms touch first)")
-
-
-def _at_least(spec: object, low: float, *names: str) -> None:
-    for name in names:
-        value = getattr(spec, name)
-        if not (math.isfinite(value) and value >= low):
-            raise ConfigError(f"{name} = {value} must be >= {low:g}")
-
-
-def _positive(spec: object, *names: str) -> None:
-    for name in names:
-        value = getattr(spec, name)
-        if not (math.isfinite(value) and value > 0):
-            raise ConfigError(f"{name} = {value} must be > 0")
 
 
 _GRIP_FREE, _GRIP_HELD = 0, 1
