@@ -17,6 +17,10 @@ noise, 26 dB; drift 0.6 mm/s; seeds fixed):
   frames, the measured SNR; ``met`` is ``fps >= 100`` and faster than trackpy at an
   alpha at least trackpy's.
 
+``stream N frames: tracking_compare ...`` (N = 500 and 2000; :func:`stream_entries`): the
+whole experiment on a recorded TIFF of N frames, streamed; ``peak_rss_mb`` should not grow
+with N.
+
 It also writes the detail table ``results/bench/bench_tracking.csv``: per sequence, the
 ms per frame of every detector, of the stages of the default detector, of every
 tracker's linking (on the same refined Hough detections; trackpy's on its own) and of
@@ -260,6 +264,64 @@ def measure(quick: bool) -> tuple[list[Entry], pd.DataFrame]:
     return entries, pd.DataFrame(rows)
 
 
+def _write_long_recording(path: Path, n_frames: int) -> None:
+    """A TIFF of ``n_frames`` 8-bit frames: a 50-frame sequence of 40 beads (26 dB), repeated.
+
+    Written a frame at a time. The beads jump back every 50 frames, so tracks end there and
+    new ones start: a test of memory and time, not of accuracy.
+    """
+    from workbench.io import write_stack_frames
+
+    seq = _sequence(40, 50)
+    frames = (seq.frames[k % seq.n_frames] for k in range(n_frames))
+    write_stack_frames(path, frames, n_frames=n_frames, frame_shape=seq.shape, dtype=seq.frames.dtype)
+
+
+def stream_entries(quick: bool) -> list[Entry]:
+    """Peak memory and time of ``tracking_compare`` on recorded sequences of two lengths.
+
+    ``experiment=tracking_compare dataset=tiff_sequence`` with the enhanced PCSS tracker and no
+    truth (one detection pass and one linking pass over the file). ``loaded_mb`` is what the
+    frames would take loaded whole, as uint8.
+    """
+    import tempfile
+
+    from hydra import compose, initialize_config_dir
+
+    from workbench.cli import run_experiment
+
+    lengths = (40, 160) if quick else (500, 2000)
+    entries = []
+    with tempfile.TemporaryDirectory(prefix="bench-track-stream-") as tmp:
+        for n in lengths:
+            path = Path(tmp) / f"long_{n}.tif"
+            _write_long_recording(path, n)
+            with initialize_config_dir(config_dir=str(ROOT / "configs"), version_base="1.3"):
+                cfg = compose(
+                    "config",
+                    overrides=[
+                        "experiment=tracking_compare",
+                        "dataset=tiff_sequence",
+                        f"dataset.path={path}",
+                        "experiment.only=[enhanced_pcss]",
+                        "experiment.print_table=false",
+                    ],
+                )
+            run = Path(tmp) / f"run_{n}"
+            t = time_call(lambda cfg=cfg, run=run: run_experiment(cfg, run), warmup=0, repeats=1)
+            entries.append(
+                entry(
+                    f"stream {n} frames: tracking_compare enhanced_pcss, 40 beads",
+                    t,
+                    frames=n,
+                    ms_per_frame=round(1e3 * t.median_s / n, 2),
+                    loaded_mb=round(n * 640 * 480 / 2**20, 1),
+                )
+            )
+            path.unlink()
+    return entries
+
+
 def _write(table: pd.DataFrame, out: Path) -> Path:
     out.mkdir(parents=True, exist_ok=True)
     path = out / "bench_tracking.csv"
@@ -271,7 +333,7 @@ def run(quick: bool) -> list[Entry]:
     """Entries for ``bench.json``; also writes ``results/bench/bench_tracking.csv``."""
     entries, table = measure(quick)
     _write(table, ROOT / "results" / "bench")
-    return entries
+    return [*entries, *stream_entries(quick)]
 
 
 def main(argv: list[str] | None = None) -> int:

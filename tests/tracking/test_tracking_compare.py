@@ -10,7 +10,7 @@ import pytest
 from hydra import compose, initialize_config_dir
 
 from workbench.cli import CONFIG_DIR, run_experiment
-from workbench.errors import ConfigError, DataReadError
+from workbench.errors import ConfigError, DataReadError, InvalidStackError
 from workbench.io.sequences import write_sequence
 from workbench.synth.sequence import SequenceSpec, synth_sequence
 
@@ -215,6 +215,27 @@ def test_truth_with_missing_columns_fails_without_output(tmp_path):
     with pytest.raises(DataReadError, match="lacks column"):
         run_experiment(cfg, run_dir)
     assert not run_dir.exists() or not any(p.suffix == ".csv" for p in run_dir.iterdir())
+
+
+def test_a_bad_frame_late_in_a_streamed_recording_fails_the_run_without_output(tmp_path):
+    seq = synth_sequence(SequenceSpec(n_frames=4), rng=np.random.default_rng(9))
+    frames = seq.frames.astype(np.uint16) * 16
+    frames[3, 5, 5] = 4096  # past the 12-bit full scale, in frame 4 only
+    write_sequence(tmp_path / "rec.tif", frames)
+    cfg = _compose(
+        [
+            "experiment=tracking_compare",
+            "dataset=tiff_sequence",
+            f"dataset.path={tmp_path / 'rec.tif'}",
+            "dataset.bit_depth=12",
+            "experiment.only=[enhanced_pcss]",
+            "experiment.print_table=false",
+        ]
+    )
+    run_dir = tmp_path / "run"
+    with pytest.raises(InvalidStackError, match="frame 4"):
+        run_experiment(cfg, run_dir)
+    assert not run_dir.exists() or not any(run_dir.iterdir())
 
 
 def test_every_tracker_config_builds_a_tracker():

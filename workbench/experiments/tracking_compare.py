@@ -4,7 +4,10 @@ For every sequence (the ``experiment.sequences`` variants of a generated
 ``synth_sequence``, or the one recorded ``tiff_sequence``), detect the beads
 once (refined Hough by default), link them with every tracker on the same
 detections and frames, and score each result by Chenouard et al. 2014
-(eps = ``experiment.eps_px``). Writes:
+(eps = ``experiment.eps_px``). A recorded sequence is streamed
+(:func:`~workbench.io.sequences.open_sequence`): each detector and the template
+linker read it once through, a frame at a time, so memory does not grow with
+its length. Writes:
 
 * ``tracks_<tracker>.csv``: sequence, frame, particle, x, y (px, frames from 1);
 * ``tracking_metrics.csv``: sequence, tracker, alpha, beta, jsc, jsc_theta,
@@ -38,7 +41,7 @@ from workbench.errors import ConfigError, InvalidImageError
 from workbench.experiments.datasets import noise_spec, select_option
 from workbench.io import write_stack
 from workbench.io.results import RunOutput
-from workbench.io.sequences import ImageSequence, read_sequence, write_sequence
+from workbench.io.sequences import ImageSequence, SequenceFrames, open_sequence, write_sequence
 from workbench.synth import Camera, NoiseSpec, Optics
 from workbench.synth.motion import drift_px_per_frame
 from workbench.synth.sequence import synth_sequence
@@ -125,10 +128,11 @@ def _default_target(seq: ImageSequence, target: int | None) -> int | None:
     return int(first["particle"].to_numpy()[int(np.argmin(d))])
 
 
-def _detect_all(frames: np.ndarray, spec: DetectorSpec) -> tuple[pd.DataFrame, float]:
+def _detect_all(frames: np.ndarray | SequenceFrames, spec: DetectorSpec) -> tuple[pd.DataFrame, float]:
+    """Detections of every frame (``frame`` from 1) and the seconds taken; one pass over the frames."""
     start = time.perf_counter()
     # The zncc detector learns its bead template from the strongest Hough beads of frame 1.
-    template = bead_template(frames, spec) if spec.kind == "zncc" else None
+    template = bead_template(frames[0], spec) if spec.kind == "zncc" else None
     parts = [detect(f, spec, template=template).assign(frame=k + 1) for k, f in enumerate(frames)]
     elapsed = time.perf_counter() - start
     det = pd.concat(parts, ignore_index=True) if parts else pd.DataFrame(columns=["x", "y", "r", "frame"])
@@ -195,7 +199,7 @@ def run(cfg: Any, out: RunOutput) -> dict[str, Any]:
             seqs.append((seq, sweeps, params, _default_target(seq, ds.target)))
     elif kind == "tiff_sequence":
         ds = cfg.dataset
-        seq = read_sequence(
+        seq = open_sequence(  # streamed: a recording of thousands of frames is never loaded whole
             ds.path,
             truth=ds.truth,
             name=ds.name,

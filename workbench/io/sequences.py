@@ -8,13 +8,20 @@ TIFF and folder reading share the rules of :mod:`workbench.io.stacks`
 outside [0, 1] rescaled, ``bit_depth`` for a camera with fewer bits than its
 file's type); video is read with OpenCV and converted to grey
 (``cv2.COLOR_BGR2GRAY``).
+
+:func:`open_sequence` opens a recording without loading it: its frames
+(:class:`SequenceFrames`) are read from the file when they are used, one at a
+time, so a tracking run on thousands of frames holds one frame in memory, not
+the recording. :func:`read_sequence` loads the same frames into one array.
 """
 
 from __future__ import annotations
 
-from collections.abc import Mapping
-from dataclasses import dataclass, field
+import operator
+from collections.abc import Callable, Iterator, Mapping
+from dataclasses import dataclass, field, replace
 from pathlib import Path
+from typing import Any
 
 import cv2
 import numpy as np
@@ -22,14 +29,16 @@ import pandas as pd
 import tifffile
 
 from workbench.errors import DataReadError, InvalidStackError
-from workbench.io.bit_depth import to_full_scale
-from workbench.io.stacks import _as_frames, read_image_folder
-from workbench.io.tiff_axes import read_planes, refuse_select, tiff_layout
+from workbench.io.bit_depth import full_scale, scaled
+from workbench.io.stacks import open_frames
+from workbench.io.tiff_axes import refuse_select
 
 __all__ = [
     "TRUTH_COLUMNS",
     "VIDEO_SUFFIXES",
     "ImageSequence",
+    "SequenceFrames",
+    "open_sequence",
     "read_sequence",
     "read_truth_csv",
     "write_sequence",
@@ -41,14 +50,101 @@ VIDEO_SUFFIXES = (".avi", ".mp4", ".mov", ".mkv", ".m4v", ".wmv", ".mpg", ".mpeg
 TRUTH_COLUMNS = ("frame", "particle", "x", "y")
 
 
+class SequenceFrames:
+    """The frames of a recorded sequence, read from its file when they are used.
+
+    Stands in for the (n, H, W) array :func:`read_sequence` loads, in the ways
+    tracking uses one: ``len``, ``shape``, ``dtype``, iteration in time order (one
+    pass over the file, one frame held at a time), and indexing by frame (from 0).
+    Indexing is cheap when the indices rise, as the linker's do: the frame last read
+    is kept, and a lower index starts a new pass. ``numpy.asarray`` loads every frame.
+    The frames handed out are read-only, since one may be handed out twice.
+
+    Parameters
+    ----------
+    open_pass : callable
+        Starts a pass over the file: returns an iterator of the converted frames.
+    n_frames : int
+        Frames counted on opening.
+    frame_shape : (int, int)
+        Height and width (px).
+    dtype : numpy.dtype
+        Type of the frames yielded.
+    source : str
+        The file or folder, for messages.
+    """
+
+    ndim = 3
+
+    def __init__(
+        self,
+        open_pass: Callable[[], Iterator[np.ndarray]],
+        n_frames: int,
+        frame_shape: tuple[int, int],
+        dtype: np.dtype,
+        source: str,
+    ) -> None:
+        self._open_pass = open_pass
+        self.n_frames = int(n_frames)
+        self.frame_shape = (int(frame_shape[0]), int(frame_shape[1]))
+        self.dtype = np.dtype(dtype)
+        self.source = source
+        self._pass: Iterator[np.ndarray] | None = None
+        self._next = 0  # index of the frame the open pass yields next
+        self._last: np.ndarray | None = None
+
+    @property
+    def shape(self) -> tuple[int, int, int]:
+        """(n_frames, height, width)."""
+        return (self.n_frames, *self.frame_shape)
+
+    def __len__(self) -> int:
+        return self.n_frames
+
+    def __iter__(self) -> Iterator[np.ndarray]:
+        count = 0
+        for frame in self._open_pass():
+            count += 1
+            if count > self.n_frames:
+                raise InvalidStackError(f"{self.source} yields more than the {self.n_frames} frames counted")
+            frame.flags.writeable = False
+            yield frame
+        if count != self.n_frames:
+            raise InvalidStackError(f"{self.source} yields {count} frames; {self.n_frames} were counted")
+
+    def __getitem__(self, index: int) -> np.ndarray:
+        k = operator.index(index)
+        k = k + self.n_frames if k < 0 else k
+        if not 0 <= k < self.n_frames:
+            raise IndexError(f"frame index {index} outside 0..{self.n_frames - 1}")
+        if self._last is not None and k == self._next - 1:
+            return self._last
+        if self._pass is None or k < self._next:
+            self._pass, self._next = iter(self), 0
+        while self._next <= k:
+            self._last = next(self._pass)
+            self._next += 1
+        assert self._last is not None
+        return self._last
+
+    def __array__(self, dtype: Any = None, copy: bool | None = None) -> np.ndarray:
+        if copy is False:
+            raise ValueError("the frames of a recorded sequence are on disk; loading them copies")
+        out = np.empty(self.shape, dtype=self.dtype)
+        for k, frame in enumerate(self):
+            out[k] = frame
+        return out if dtype is None else out.astype(dtype, copy=False)
+
+
 @dataclass(frozen=True)
 class ImageSequence:
     """Frames of a time series and, when known, the true tracks.
 
     Attributes
     ----------
-    frames : ndarray, shape (n, H, W)
-        Grey frames in time order (uint8, uint16 or float in [0, 1]).
+    frames : ndarray, shape (n, H, W), or SequenceFrames
+        Grey frames in time order (uint8, uint16 or float in [0, 1]); a
+        :class:`SequenceFrames` when the recording was opened to stream.
     name : str
         Short name used in result tables.
     source : str
@@ -68,7 +164,7 @@ class ImageSequence:
         SNR (Eq. 8) measured on each frame when noise was added (synthetic data).
     """
 
-    frames: np.ndarray
+    frames: np.ndarray | SequenceFrames
     name: str
     source: str
     truth: pd.DataFrame | None = None
@@ -145,27 +241,51 @@ def read_truth_csv(path: str | Path, *, n_frames: int | None = None) -> pd.DataF
     return table.sort_values(["particle", "frame"], kind="stable").reset_index(drop=True)
 
 
-def _read_video(p: Path) -> np.ndarray:
+def _video_pass(p: Path) -> Iterator[np.ndarray]:
+    """The frames of a video, decoded by OpenCV one at a time and converted to grey."""
     cap = cv2.VideoCapture(str(p))
     try:
         if not cap.isOpened():
             raise DataReadError(f"cannot open video {p} (OpenCV has no decoder for it, or it is corrupt)")
-        frames = []
         while True:
             ok, frame = cap.read()
             if not ok:
-                break
-            if frame.ndim == 3:
-                frame = cv2.cvtColor(frame, cv2.COLOR_BGR2GRAY)
-            frames.append(frame)
+                return
+            yield cv2.cvtColor(frame, cv2.COLOR_BGR2GRAY) if frame.ndim == 3 else frame
     finally:
         cap.release()
-    if not frames:
+
+
+def _open_video(
+    p: Path, bit_depth: int | None, notes: list[str], scaled_dtype: type
+) -> tuple[Callable[[], Iterator[np.ndarray]], int, tuple[int, int], np.dtype]:
+    """A video's passes, frame count, size and type: one decoding pass counts and checks the frames.
+
+    OpenCV's frame count is the container's estimate, so the frames are counted by decoding.
+    """
+    n, first = 0, None
+    for frame in _video_pass(p):
+        n += 1
+        if first is None:
+            first = frame
+        elif frame.shape != first.shape:
+            raise InvalidStackError(
+                f"{p} frame {n} is {frame.shape}; frames differ in size (frame 1 is {first.shape})"
+            )
+    if first is None:
         raise DataReadError(f"video {p} holds no frames that OpenCV can decode")
-    return np.stack(frames)
+    notes.append("video decoded by OpenCV, converted to grey")
+    scale = full_scale(first.dtype, bit_depth, None, str(p), notes)
+
+    def open_pass() -> Iterator[np.ndarray]:
+        for k, frame in enumerate(_video_pass(p), start=1):
+            yield frame if scale is None else scaled(frame, scale, str(p), k, dtype=scaled_dtype)
+
+    dtype = first.dtype if scale is None else np.dtype(scaled_dtype)
+    return open_pass, n, (int(first.shape[0]), int(first.shape[1])), dtype
 
 
-def read_sequence(
+def open_sequence(
     path: str | Path,
     *,
     truth: str | Path | None = None,
@@ -177,7 +297,7 @@ def read_sequence(
     bit_depth: int | None = None,
     series: int | None = None,
 ) -> ImageSequence:
-    """Read a recorded sequence (multi-page TIFF, folder of images or video) and its truth.
+    """Open a recorded sequence (multi-page TIFF, folder of images or video) to read a frame at a time.
 
     Parameters
     ----------
@@ -208,6 +328,15 @@ def read_sequence(
         Which image series of a TIFF that holds several (one per stage position);
         required for such a file.
 
+    Returns
+    -------
+    ImageSequence
+        With ``frames`` a :class:`SequenceFrames`. The file's layout, size, type and
+        the truth are checked here, on frame 1 (a float recording and a video are
+        read once through, for the range and the frame count); a frame that breaks
+        the rules later (another size, NaN pixels, a level above the full scale) is
+        refused when it is read.
+
     Raises
     ------
     DataReadError
@@ -221,29 +350,38 @@ def read_sequence(
     p = Path(path)
     if not p.exists():
         raise DataReadError(f"sequence path {p} does not exist")
-    notes: list[str] = []
-    file_bits = None
-    if p.is_dir():
-        refuse_select(select, p, series)
-        data = read_image_folder(p, notes)
-    elif p.suffix.lower() in (".tif", ".tiff"):
-        layout = tiff_layout(p, select, series)
-        notes.extend(layout.notes)
-        data, file_bits = read_planes(p, layout), layout.significant_bits
+    # float32 when levels are scaled: a recording holds thousands of frames, and the detectors
+    # need no finer levels
+    if p.is_dir() or p.suffix.lower() in (".tif", ".tiff"):
+        reader = open_frames(
+            p,
+            name=name,
+            min_frames=max(min_frames, 1),
+            select=select,
+            bit_depth=bit_depth,
+            series=series,
+            z=None,
+            what="a sequence",
+            scaled_dtype=np.float32,
+        )
+        notes = list(reader.notes)
+        open_pass, n, frame_shape, dtype = (
+            reader.iter_frames,
+            reader.n_frames,
+            reader.frame_shape,
+            reader.dtype,
+        )
     elif p.suffix.lower() in VIDEO_SUFFIXES:
         refuse_select(select, p, series)
-        data = _read_video(p)
-        notes.append("video decoded by OpenCV, converted to grey")
+        notes = []
+        open_pass, n, frame_shape, dtype = _open_video(p, bit_depth, notes, np.float32)
     else:
         raise DataReadError(f"{p} is neither a folder, a TIFF file nor a video ({', '.join(VIDEO_SUFFIXES)})")
-    # float32: a recording holds thousands of frames, and the detectors need no finer levels
-    frames = _as_frames(np.asarray(data), str(p), notes)
-    frames = to_full_scale(frames, bit_depth, file_bits, str(p), notes, dtype=np.float32)
-    if frames.shape[0] < min_frames:
-        raise InvalidStackError(f"{p} has {frames.shape[0]} frame(s); expected at least {min_frames}")
-    table = read_truth_csv(truth, n_frames=frames.shape[0]) if truth is not None else None
+    if n < min_frames:
+        raise InvalidStackError(f"{p} has {n} frame(s); expected at least {min_frames}")
+    table = read_truth_csv(truth, n_frames=n) if truth is not None else None
     return ImageSequence(
-        frames=frames,
+        frames=SequenceFrames(open_pass, n, frame_shape, dtype, str(p)),
         name=name or p.stem,
         source=str(p.resolve()),
         truth=table,
@@ -251,6 +389,37 @@ def read_sequence(
         pixel_um=(float(pixel_um[0]), float(pixel_um[1])),
         notes=tuple(notes),
     )
+
+
+def read_sequence(
+    path: str | Path,
+    *,
+    truth: str | Path | None = None,
+    name: str | None = None,
+    dt_s: float = 0.1,
+    pixel_um: tuple[float, float] = (2.494, 2.491),
+    min_frames: int = 1,
+    select: Mapping[str, int] | None = None,
+    bit_depth: int | None = None,
+    series: int | None = None,
+) -> ImageSequence:
+    """Read a recorded sequence (multi-page TIFF, folder of images or video) and its truth, whole.
+
+    The frames of :func:`open_sequence` (same parameters, conversions and errors),
+    loaded into one (n, H, W) array.
+    """
+    seq = open_sequence(
+        path,
+        truth=truth,
+        name=name,
+        dt_s=dt_s,
+        pixel_um=pixel_um,
+        min_frames=min_frames,
+        select=select,
+        bit_depth=bit_depth,
+        series=series,
+    )
+    return replace(seq, frames=np.asarray(seq.frames))
 
 
 def write_sequence(

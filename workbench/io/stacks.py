@@ -323,6 +323,9 @@ class StackReader:
     full_scale : int or None
         The level that maps to 1.0 when the camera has fewer bits than the file's type
         (:mod:`workbench.io.bit_depth`); the frames are stored as ``stored_dtype``.
+    scaled_dtype : numpy.dtype
+        The float type of frames scaled by ``full_scale`` (float64 for focus stacks,
+        float32 for tracking sequences, which are long).
     """
 
     path: Path
@@ -339,6 +342,7 @@ class StackReader:
     layout: TiffLayout | None = field(default=None, repr=False)
     full_scale: int | None = field(default=None, repr=False)
     stored_dtype: np.dtype | None = field(default=None, repr=False)
+    scaled_dtype: np.dtype = field(default=np.dtype(np.float64), repr=False)
 
     def iter_frames(self) -> Iterator[np.ndarray]:
         """Yield the frames in order as 2-D grey arrays; only one frame is held at a time.
@@ -380,7 +384,9 @@ class StackReader:
                 f"{self.source} frame {k} has dtype {frame.dtype}; "
                 f"frames differ in type (frame 1 is {stored})"
             )
-        return frame if self.full_scale is None else scaled(frame, self.full_scale, self.source, k)
+        if self.full_scale is None:
+            return frame
+        return scaled(frame, self.full_scale, self.source, k, dtype=self.scaled_dtype.type)
 
 
 def _grey_frame(data: np.ndarray, source: str) -> np.ndarray:
@@ -431,9 +437,34 @@ def open_stack(
     ConfigError
         As :func:`read_stack`.
     """
+    z_given = (z_step_um, true_frame)
+    return open_frames(
+        path, name=name, min_frames=min_frames, select=select, bit_depth=bit_depth, series=series, z=z_given
+    )
+
+
+def open_frames(
+    path: str | Path,
+    *,
+    name: str | None = None,
+    min_frames: int = 2,
+    select: Mapping[str, int] | None = None,
+    bit_depth: int | None = None,
+    series: int | None = None,
+    z: tuple[float | None, float | None] | None = None,
+    what: str = "a focus stack",
+    scaled_dtype: type = np.float64,
+) -> StackReader:
+    """Open a TIFF or a folder of images as frames read one at a time (:func:`open_stack`'s engine).
+
+    ``z`` is ``(z_step_um, true_frame)`` for a focus stack, whose z positions come
+    from them or from the file; ``None`` for a time series (``z_um`` all NaN, the
+    file's Z calibration ignored). ``what`` names the data in the too-few-frames
+    message; ``scaled_dtype`` is the float type of frames scaled by a camera's bit depth.
+    """
     p = Path(path)
     if not p.exists():
-        raise DataReadError(f"stack path {p} does not exist")
+        raise DataReadError(f"{'stack' if z is not None else 'sequence'} path {p} does not exist")
     notes: list[str] = []
     files: tuple[Path, ...] = ()
     saved: tuple[list[float] | None, float | None] = (None, None)
@@ -447,21 +478,24 @@ def open_stack(
         layout = tiff_layout(p, select, series)
         n, rgb = layout.n_frames, layout.rgb
         notes.extend(layout.notes)
-        if z_step_um is None and true_frame is None:
+        if z is not None and z == (None, None):
             saved = _workbench_metadata(p)
     else:
         raise DataReadError(f"{p} is neither a folder nor a TIFF file (.tif, .tiff)")
     if n < min_frames:
-        raise InvalidStackError(f"{p} has {n} frame(s); a focus stack needs at least {min_frames}")
+        raise InvalidStackError(f"{p} has {n} frame(s); {what} needs at least {min_frames}")
     if rgb:
         warnings.warn(
-            f"{p}: RGB frames converted to grey (Rec. 709 luma)", ColourConversionWarning, stacklevel=2
+            f"{p}: RGB frames converted to grey (Rec. 709 luma)", ColourConversionWarning, stacklevel=3
         )
         notes.append("RGB converted to grey (skimage.color.rgb2gray)")
-    calibrated = layout.z_step_um if layout is not None else None
-    z, true_frame = _z_and_truth(n, z_step_um, true_frame, saved, notes, calibrated)
+    if z is not None:
+        calibrated = layout.z_step_um if layout is not None else None
+        z_um, true_frame = _z_and_truth(n, z[0], z[1], saved, notes, calibrated)
+    else:
+        z_um, true_frame = np.full(n, np.nan), None
     probe = StackReader(
-        p, name or p.stem, str(p.resolve()), n, (0, 0), np.dtype(np.float64), z, files=files, layout=layout
+        p, name or p.stem, str(p.resolve()), n, (0, 0), np.dtype(np.float64), z_um, files=files, layout=layout
     )
     first = _grey_frame(next(probe._iter_raw()), f"{probe.source} frame 1")
     reader = StackReader(
@@ -471,18 +505,19 @@ def open_stack(
         n_frames=n,
         frame_shape=(int(first.shape[0]), int(first.shape[1])),
         dtype=first.dtype,
-        z_um=z,
+        z_um=z_um,
         true_frame=true_frame,
         notes=tuple(notes),
         files=files,
         layout=layout,
+        scaled_dtype=np.dtype(scaled_dtype),
     )
     file_bits = layout.significant_bits if layout is not None else None
     scale = full_scale(first.dtype, bit_depth, file_bits, probe.source, notes)
     if scale is not None:
         scaled(first, scale, probe.source)
         changed = {"notes": tuple(notes), "full_scale": scale, "stored_dtype": first.dtype}
-        return StackReader(**{**reader.__dict__, **changed, "dtype": np.dtype(np.float64)})
+        return StackReader(**{**reader.__dict__, **changed, "dtype": np.dtype(scaled_dtype)})
     note = low_range_note(int(first.max()), first.dtype) if bit_depth is None else None
     if note:
         return StackReader(**{**reader.__dict__, "notes": (*notes, note)})

@@ -48,6 +48,7 @@ from scipy.spatial import cKDTree
 
 from workbench.errors import ConfigError, InvalidImageError, WorkbenchError
 from workbench.imaging import as_float_image, as_float_stack
+from workbench.io.sequences import SequenceFrames
 from workbench.tracking.detect import refine_centres
 from workbench.tracking.pcss import PatternSpec, neighbour_patterns, similarity_above
 from workbench.tracking.template import Match, match_template
@@ -189,13 +190,17 @@ class _Tracks:
     next_id: int = 0
 
 
-def _frames_array(frames: ArrayLike) -> np.ndarray:
+def _frames_array(frames: ArrayLike | SequenceFrames) -> np.ndarray | SequenceFrames:
     """The frames as a (n, H, W) array: integer and bool stacks as given, others float64 in [0, 1].
 
     Integer frames are converted only where the linker reads pixels (templates,
     search windows), each window by the rule of :func:`~workbench.imaging.as_float_image`,
-    so a long uint8 sequence is never copied to float64 as a whole.
+    so a long uint8 sequence is never copied to float64 as a whole. A recording opened
+    to stream (:class:`~workbench.io.sequences.SequenceFrames`, already on [0, 1] or
+    integer, checked as it is read) is read frame by frame as the linker moves on.
     """
+    if isinstance(frames, SequenceFrames):
+        return frames
     arr = frames if isinstance(frames, np.ndarray) else None
     if (
         arr is not None
@@ -247,7 +252,7 @@ def _match_near(frame: np.ndarray, tmpl: np.ndarray, levels: int, x: float, y: f
 class _Engine:
     """Frame-to-frame linking shared by ``nearest``, ``pcss`` and ``enhanced_pcss``."""
 
-    def __init__(self, spec: TrackerSpec, frames: np.ndarray | None) -> None:
+    def __init__(self, spec: TrackerSpec, frames: np.ndarray | SequenceFrames | None) -> None:
         self.spec = spec
         self.frames = frames
         self.rows: list[tuple[int, np.ndarray, np.ndarray]] = []  # (frame, ids, xy) per recorded batch
@@ -563,7 +568,7 @@ def link(
     detections: pd.DataFrame,
     spec: TrackerSpec,
     *,
-    frames: np.ndarray | None = None,
+    frames: np.ndarray | SequenceFrames | None = None,
     n_frames: int | None = None,
 ) -> tuple[pd.DataFrame, dict[str, int]]:
     """Link detections into tracks with the tracker ``spec``.
@@ -573,8 +578,9 @@ def link(
     detections : DataFrame
         ``frame`` (from 1), ``x``, ``y`` (px), optionally ``r``.
     spec : TrackerSpec
-    frames : ndarray, shape (n, H, W), optional
-        The frames (needed by ``enhanced_pcss`` for template matching).
+    frames : ndarray, shape (n, H, W), or SequenceFrames, optional
+        The frames (needed by ``enhanced_pcss`` for template matching); the linker
+        reads them in frame order, so a streamed recording is read once through.
     n_frames : int, optional
         Number of frames (default: the frames' count, else the last detection frame).
 
