@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 import workbench.focus as focus
-from workbench.errors import InvalidImageError, InvalidStackError
+from workbench.errors import ConfigError, InvalidImageError, InvalidStackError
 from workbench.focus import criteria
 
 
@@ -51,6 +51,19 @@ def test_bad_stacks_are_refused(stack, error, message):
 def test_unknown_measure_is_refused_before_any_work():
     with pytest.raises(focus.UnknownMeasureError):
         focus.score_stack(np.zeros((0, 8, 8)), ["smd", "nope"])  # the stack is bad too: name first
+
+
+@pytest.mark.parametrize(
+    ("measure", "message"),
+    [
+        ("m_w", r"measure m_w: image \(5, 5\) is too small for a 3-level"),
+        ("dcte", r"measure dcte: image \(5, 5\) is smaller than one 8 x 8 DCT block"),
+    ],
+)
+def test_a_frame_too_small_for_a_measure_names_the_measure(measure, message):
+    frames = np.random.default_rng(0).integers(0, 256, (3, 5, 5), dtype=np.uint8)
+    with pytest.raises(ConfigError, match=message):
+        focus.score_stack(frames, ["normalized_variance", measure])
 
 
 def test_constant_curve_normalises_to_zeros():

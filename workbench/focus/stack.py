@@ -10,7 +10,7 @@ import numpy as np
 import pandas as pd
 from numpy.typing import ArrayLike
 
-from workbench.errors import InvalidStackError
+from workbench.errors import ConfigError, InvalidStackError
 from workbench.focus.registry import get_measure
 from workbench.imaging import as_float_image, as_float_stack, checked_image, checked_stack
 
@@ -122,17 +122,20 @@ class StackScorer:
         g = None if is_uint8 else frame
         for entry in self.entries:
             kwargs = self._kwargs[entry.name]
-            if is_uint8:
+            try:
+                if is_uint8:
+                    start = time.perf_counter()
+                    value = entry.score_uint8(frame, kwargs)
+                    if value is not None:
+                        self._seconds[entry.name] += time.perf_counter() - start
+                        self._values[entry.name].append(value)
+                        continue
+                if g is None:
+                    g = as_float_image(frame)
                 start = time.perf_counter()
-                value = entry.score_uint8(frame, kwargs)
-                if value is not None:
-                    self._seconds[entry.name] += time.perf_counter() - start
-                    self._values[entry.name].append(value)
-                    continue
-            if g is None:
-                g = as_float_image(frame)
-            start = time.perf_counter()
-            value = entry.core(g, **kwargs)
+                value = entry.core(g, **kwargs)
+            except ConfigError as exc:  # a frame too small for the measure's decomposition, say
+                raise ConfigError(f"measure {entry.name}: {exc}") from exc
             self._seconds[entry.name] += time.perf_counter() - start
             self._values[entry.name].append(value)
 

@@ -1,6 +1,13 @@
 """Reading and writing stacks and sequences, and the results of runs."""
 
-from workbench.io.sequences import ImageSequence, read_sequence, read_truth_csv, write_sequence
+from workbench.io.sequences import (
+    ImageSequence,
+    SequenceFrames,
+    open_sequence,
+    read_sequence,
+    read_truth_csv,
+    write_sequence,
+)
 from workbench.io.stacks import (
     ColourConversionWarning,
     StackReader,
@@ -14,7 +21,9 @@ from workbench.io.stacks import (
 __all__ = [
     "ColourConversionWarning",
     "ImageSequence",
+    "SequenceFrames",
     "StackReader",
+    "open_sequence",
     "open_stack",
     "read_sequence",
     "read_stack",
