@@ -173,6 +173,34 @@ def test_a_recording_at_another_magnification_gets_a_warning_naming_the_detector
         run_experiment(_compose([*common, "dataset.bead_diameter_um=[50,30]"]), tmp_path / "c")
 
 
+def test_a_tracker_whose_radius_misses_the_paper_s_drift_in_a_recording_gets_a_warning(tmp_path, capsys):
+    seq = synth_sequence(SequenceSpec(n_frames=3), rng=np.random.default_rng(9))
+    write_sequence(tmp_path / "rec.tif", seq)
+    common = ["experiment=tracking_compare", "dataset=tiff_sequence", f"dataset.path={tmp_path / 'rec.tif'}",
+              "experiment.only=[pcss]", "experiment.print_table=false"]  # fmt: skip
+    fine = [
+        *common,
+        "dataset.pixel_um_x=1.25",
+        "dataset.pixel_um_y=1.25",
+        "experiment.detector.radius_px=[11,21]",
+    ]
+    run_experiment(_compose(fine), tmp_path / "a")  # 70 px at 1.25 um/px: 0.875 mm/s, enough
+    assert "warning" not in capsys.readouterr().out
+    run_experiment(_compose([*fine, "experiment.trackers.pcss.search_radius_px=30"]), tmp_path / "b")
+    printed = capsys.readouterr().out
+    assert (
+        "warning: sequence rec: tracker pcss follows drifts up to 0.38 mm/s "
+        "(search radius 30 px at 1.25 um/px, 0.1 s a frame), below the paper's 0.6 mm/s" in printed
+    )
+    assert "search_radius_px to at least 58" in printed  # 48 px a frame, and a fifth more
+    notes = json.loads((tmp_path / "b" / "run.json").read_text())["tracker_notes"]
+    assert list(notes) == ["rec"] and len(notes["rec"]) == 1
+    # at the paper's calibration a longer interval moves the beads as far
+    run_experiment(_compose([*common, "dataset.dt_s=0.2", "experiment.trackers.pcss.search_radius_px=30"]),
+                   tmp_path / "c")  # fmt: skip
+    assert "tracker pcss follows drifts up to 0.37 mm/s" in capsys.readouterr().out
+
+
 def test_recorded_sequence_takes_one_channel_of_an_ome_tiff(tmp_path):
     import tifffile
 

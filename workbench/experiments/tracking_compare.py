@@ -48,7 +48,7 @@ from workbench.synth.sequence import synth_sequence
 from workbench.tracking.config import detector_spec, sequence_spec, tracker_spec
 from workbench.tracking.detect import DetectorSpec, bead_template, detect, radius_mismatch
 from workbench.tracking.figures import alpha_against_figure, metrics_bar_figure, tracks_overlay_figure
-from workbench.tracking.linking import TrackerFailedError, link
+from workbench.tracking.linking import TrackerFailedError, link, reach_warning
 from workbench.tracking.scores import score_tracks
 
 METRIC_COLUMNS = [
@@ -228,6 +228,15 @@ def run(cfg: Any, out: RunOutput) -> dict[str, Any]:
         if warning:
             detector_notes[seq.name] = warning
             print(f"warning: sequence {seq.name}: {warning}")
+    # the trackers' radii are px per frame: say which cannot follow the paper's drift in a recording
+    tracker_notes: dict[str, list[str]] = {}
+    if kind == "tiff_sequence":
+        for seq, *_ in seqs:
+            for tname, spec in trackers.items():
+                warning = reach_warning(tname, spec, seq.pixel_um, seq.dt_s)
+                if warning:
+                    tracker_notes.setdefault(seq.name, []).append(warning)
+                    print(f"warning: sequence {seq.name}: {warning}")
     track_tables: dict[str, list[pd.DataFrame]] = {name: [] for name in trackers}
     metric_rows, det_rows, seq_rows, truth_tables = [], [], [], []
     failures: list[dict[str, str]] = []
@@ -342,6 +351,7 @@ def run(cfg: Any, out: RunOutput) -> dict[str, Any]:
         "sequence_notes": {s.name: list(s.notes) for s, *_ in seqs},
         "recorded": kind == "tiff_sequence",
         "detector_notes": detector_notes,
+        "tracker_notes": tracker_notes,
         "trackers": list(trackers),
         "snr_db_mean": {str(r["sequence"]): r["snr_db"] for r in seq_rows},
         "tracker_failures": failures,

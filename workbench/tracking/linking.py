@@ -37,6 +37,7 @@ Trackers
 
 from __future__ import annotations
 
+import math
 import warnings
 from dataclasses import dataclass, field
 
@@ -154,6 +155,45 @@ class TrackerSpec:
             raise ConfigError(f"rho {self.rho} must lie in [0, 1] (a fraction of the neighbours)")
         if self.template_half_px < 2:
             raise ConfigError(f"template_half_px {self.template_half_px} must be >= 2")
+
+
+#: The paper's platform speed in the grasp trials (mm/s): what a recorded sequence may drift by.
+PAPER_DRIFT_MM_S = 0.6
+
+
+def reach_mm_s(spec: TrackerSpec, pixel_um: tuple[float, float], dt_s: float) -> float:
+    """The fastest drift (mm/s) whose step per frame the tracker's search radius covers.
+
+    ``search_radius_px`` (trackpy's ``search_range``) times the calibration (the smaller
+    of x and y, um/px: the direction of least reach) over the sampling interval ``dt_s``
+    (s). The defaults, 70 px and trackpy's 30 px at 2.49 um/px and 0.1 s, reach 1.74 and
+    0.75 mm/s.
+    """
+    return spec.search_radius_px * min(pixel_um) / dt_s / 1000.0
+
+
+def reach_warning(
+    name: str,
+    spec: TrackerSpec,
+    pixel_um: tuple[float, float],
+    dt_s: float,
+    drift_mm_s: float = PAPER_DRIFT_MM_S,
+) -> str | None:
+    """A warning when tracker ``name`` cannot follow a drift of ``drift_mm_s`` at this calibration, else None.
+
+    The radii are px per frame, set for 2.49 um/px at 10 Hz; at a finer calibration or a
+    longer interval the same platform speed is more px per frame, and a track whose
+    particle moved past the radius ends without an error.
+    """
+    reach = reach_mm_s(spec, pixel_um, dt_s)
+    if reach >= drift_mm_s:
+        return None
+    need_px = math.ceil(1.2 * drift_mm_s * 1000.0 * dt_s / min(pixel_um))  # 20% margin for jitter
+    return (
+        f"tracker {name} follows drifts up to {reach:.2f} mm/s (search radius {spec.search_radius_px:g} px "
+        f"at {min(pixel_um):g} um/px, {dt_s:g} s a frame), below the paper's {drift_mm_s:g} mm/s: if the "
+        f"platform moved so, set experiment.trackers.{name}.search_radius_px to at least {need_px}"
+    )
 
 
 def _check_detections(detections: pd.DataFrame) -> pd.DataFrame:
