@@ -77,7 +77,8 @@ def _section_html(section: Section) -> str:
 
 
 def _input_notes(info: dict) -> list[str]:
-    """The notes a run recorded on reading its input (axes, calibration, bit depth, region).
+    """The notes a run recorded on reading its input (axes, calibration, bit depth, region), and
+    its warnings on sizes in px that do not fit the input.
 
     A generated sequence's notes (its drift, its beads) are in its run.json, not here.
     """
@@ -86,6 +87,11 @@ def _input_notes(info: dict) -> list[str]:
     if info.get("recorded"):
         for name, seq_notes in (info.get("sequence_notes") or {}).items():
             notes += [f"{name}: {n}" for n in seq_notes]
+    # sizes in px that do not fit the recording (tracking_compare's warnings)
+    for name, warning in (info.get("detector_notes") or {}).items():
+        notes.append(f"warning: {name}: {warning}")
+    for name, warnings in (info.get("tracker_notes") or {}).items():
+        notes += [f"warning: {name}: {w}" for w in warnings]
     return [str(n) for n in notes]
 
 

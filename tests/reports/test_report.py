@@ -127,7 +127,8 @@ def test_tracking_runs_on_recorded_sequences_get_a_section(tmp_path):
     twelve_bit = np.rint(seq.frames * (4095 / 255)).astype(np.uint16)  # the same frames from a 12-bit camera
     write_sequence(tmp_path / "rec.tif", twelve_bit)
     root = tmp_path / "results"
-    for name, extra in (("scored", [f"dataset.truth={tmp_path / 'truth.csv'}"]), ("untruthed", [])):
+    slow_camera = ["dataset.dt_s=0.2", "experiment.trackers.pcss.search_radius_px=30"]  # reach 0.37 mm/s
+    for name, extra in (("scored", [f"dataset.truth={tmp_path / 'truth.csv'}"]), ("untruthed", slow_camera)):
         extra = [*extra, "dataset.bit_depth=12"]
         with initialize_config_dir(config_dir=CONFIG_DIR, version_base="1.3"):
             cfg = compose(
@@ -149,6 +150,7 @@ def test_tracking_runs_on_recorded_sequences_get_a_section(tmp_path):
     assert sections[1].figures == []
     page = (tmp_path / "out" / "index.html").read_text()
     assert page.count("<li>rec: 12-bit levels (dataset.bit_depth) scaled by 4095 to [0, 1]</li>") == 2
+    assert page.count("<li>warning: rec: tracker pcss follows drifts up to 0.37 mm/s") == 1
 
 
 def _chromium() -> str | None:
