@@ -8,7 +8,7 @@ import pandas as pd
 import pytest
 import tifffile
 
-from workbench.errors import InvalidStackError
+from workbench.errors import ConfigError, InvalidStackError
 from workbench.io.sequences import SequenceFrames, open_sequence, read_sequence, write_sequence
 from workbench.synth.sequence import SequenceSpec, synth_sequence
 from workbench.tracking.detect import DetectorSpec, detect
@@ -150,3 +150,18 @@ def test_linking_a_streamed_recording_gives_the_loaded_recording_s_tracks(tmp_pa
     b, _ = link(table, tracker, frames=loaded)
     pd.testing.assert_frame_equal(a, b)
     assert len(a) >= 0.9 * len(seq.truth)  # nearly every bead of every frame is in a track
+
+
+@pytest.mark.parametrize(
+    ("kw", "message"),
+    [
+        ({"dt_s": 0.0}, r"sampling interval dt_s 0.0 s must be a finite number > 0"),
+        ({"dt_s": float("nan")}, r"dt_s nan s"),
+        ({"pixel_um": (-1.0, 2.491)}, r"calibration pixel_um \(-1.0, 2.491\) must be two finite"),
+        ({"pixel_um": (2.494, 0.0)}, r"calibration pixel_um \(2.494, 0.0\)"),
+    ],
+)
+def test_an_interval_or_calibration_that_is_not_positive_is_refused(tmp_path, kw, message):
+    path, _ = _uint8_tiff(tmp_path)
+    with pytest.raises(ConfigError, match=message):
+        open_sequence(path, **kw)

@@ -17,6 +17,7 @@ the recording. :func:`read_sequence` loads the same frames into one array.
 
 from __future__ import annotations
 
+import math
 import operator
 from collections.abc import Callable, Iterator, Mapping
 from dataclasses import dataclass, field, replace
@@ -28,7 +29,7 @@ import numpy as np
 import pandas as pd
 import tifffile
 
-from workbench.errors import DataReadError, InvalidStackError
+from workbench.errors import ConfigError, DataReadError, InvalidStackError
 from workbench.io.bit_depth import full_scale, scaled
 from workbench.io.stacks import open_frames
 from workbench.io.tiff_axes import refuse_select
@@ -345,8 +346,15 @@ def open_sequence(
         Too few frames, frames of different sizes, NaN pixels, a level above the full
         scale of ``bit_depth``.
     ConfigError
-        A ``select`` outside the file's axes, a ``bit_depth`` that cannot apply.
+        A ``select`` outside the file's axes, a ``bit_depth`` that cannot apply, an interval
+        or a calibration that is not a positive number.
     """
+    if not (math.isfinite(dt_s) and dt_s > 0.0):
+        raise ConfigError(f"sampling interval dt_s {dt_s} s must be a finite number > 0")
+    if len(pixel_um) != 2 or not all(math.isfinite(v) and v > 0.0 for v in pixel_um):
+        raise ConfigError(
+            f"calibration pixel_um {tuple(pixel_um)} must be two finite um/px values > 0 (x, y)"
+        )
     p = Path(path)
     if not p.exists():
         raise DataReadError(f"sequence path {p} does not exist")
