@@ -146,8 +146,13 @@ def test_tracking_runs_on_recorded_sequences_get_a_section(tmp_path):
     untruthed = pd.read_csv(tmp_path / "out" / "tracking_compare-untruthed" / "tracking_metrics.csv")
     assert list(untruthed.columns) == ["sequence", "tracker", "n_tracks", "mean_track_frames", "ms_per_frame"]
     assert untruthed["n_tracks"].iloc[0] > 0
-    assert [f.file.rsplit("/", 1)[1] for f in sections[0].figures] == ["alpha_jsc_bars.png"]
-    assert sections[1].figures == []
+    assert [f.file.rsplit("/", 1)[1] for f in sections[0].figures] == [
+        "alpha_jsc_bars.png",
+        "tracks_overlay.png",
+    ]
+    assert [f.file.rsplit("/", 1)[1] for f in sections[1].figures] == [
+        "tracks_overlay.png"
+    ]  # no truth: tracks
     page = (tmp_path / "out" / "index.html").read_text()
     assert page.count("<li>rec: 12-bit levels (dataset.bit_depth) scaled by 4095 to [0, 1]</li>") == 2
     assert page.count("<li>warning: rec: tracker pcss follows drifts up to 0.37 mm/s") == 1

@@ -129,6 +129,18 @@ def test_recorded_sequence_without_truth_reports_its_tracks(tmp_path, capsys):
     assert metrics.loc[0, "mean_track_frames"] == pytest.approx(len(tracks) / tracks["particle"].nunique())
     printed = capsys.readouterr().out
     assert "n_tracks" in printed and "None" not in printed and "alpha" not in printed
+    # the one picture of a recording's tracks: its last frame (overlay_frame 10 > 4 frames), the tracker run
+    info = json.loads((tmp_path / "run" / "run.json").read_text())
+    assert info["overlay"] == {"sequence": "rec", "tracker": "pcss", "frame": 4}
+    assert (tmp_path / "run" / "tracks_overlay.png").is_file()
+    assert not (tmp_path / "run" / "alpha_jsc_bars.png").exists()
+
+
+def test_an_overlay_frame_below_1_is_refused_at_start(tmp_path):
+    cfg = _compose([*SMALL, "experiment.overlay_frame=0"])
+    with pytest.raises(ConfigError, match=r"overlay_frame 0 must be >= 1 \(frames are numbered from 1\)"):
+        run_experiment(cfg, tmp_path / "run")
+    assert not (tmp_path / "run").exists() or not any((tmp_path / "run").iterdir())
 
 
 def test_a_12_bit_recording_tracks_as_its_8_bit_twin_with_its_bit_depth(tmp_path, capsys):

@@ -18,8 +18,11 @@ its length. Writes:
 * ``detection_metrics.csv``: sequence, detector, rmse_px, recall, precision,
   ms_per_frame of the Hough (integer, centroid- and edge-refined), edge and
   ZNCC-template (template learnt from frame 1) detectors;
-* ``alpha_vs_drift.png``, ``alpha_vs_density.png``, ``tracks_overlay.png`` (``overlay_frame.tif``: its frame)
-  and ``alpha_jsc_bars.png``;
+* ``alpha_vs_drift.png``, ``alpha_vs_density.png`` and ``alpha_jsc_bars.png`` (with truth);
+* ``tracks_overlay.png``, the tracks of ``experiment.overlay_tracker`` on frame
+  ``experiment.overlay_frame`` (the last frame when the sequence is shorter) of
+  ``experiment.overlay_sequence``, or of the first sequence and tracker run when those
+  are not (a recording); ``overlay_frame.tif`` holds that frame;
 * with ``experiment.save_sequences=true``, ``sequence_<name>.tif`` and
   ``truth_<name>.csv`` of every generated sequence.
 """
@@ -172,6 +175,10 @@ def run(cfg: Any, out: RunOutput) -> dict[str, Any]:
         raise ConfigError("no trackers selected; expected at least one in experiment.trackers")
     det_spec = detector_spec(exp.detector)
     eps = float(exp.eps_px)
+    if int(exp.overlay_frame) < 1:
+        raise ConfigError(
+            f"experiment.overlay_frame {exp.overlay_frame} must be >= 1 (frames are numbered from 1)"
+        )
 
     kind = cfg.dataset.kind
     seqs: list[tuple[ImageSequence, list[str], dict[str, Any], int | None]] = []
@@ -221,6 +228,7 @@ def run(cfg: Any, out: RunOutput) -> dict[str, Any]:
             f"dataset kind {kind!r} is not a sequence; expected synth_sequence or tiff_sequence"
         )
 
+    overlay_choice = _overlay_choice(exp, [s.name for s, *_ in seqs], list(trackers))
     # the detector's sizes are px: say so where they do not fit the beads (another magnification)
     detector_notes = {}
     for seq, *_ in seqs:
@@ -315,8 +323,8 @@ def run(cfg: Any, out: RunOutput) -> dict[str, Any]:
             row["ms_per_frame"] = 1000.0 * (det_s + link_s) / seq.n_frames
             row.update(_track_counts(tracks))
             metric_rows.append(row)
-            if seq.name == exp.overlay_sequence and tname == exp.overlay_tracker:
-                overlay = (seq, tracks)
+            if (seq.name, tname) == overlay_choice:
+                overlay = (seq, tname, tracks)
 
     metrics = pd.DataFrame(metric_rows, columns=METRIC_COLUMNS)
     sequences = pd.DataFrame(seq_rows)
@@ -341,9 +349,9 @@ def run(cfg: Any, out: RunOutput) -> dict[str, Any]:
     overlay_info = None
     if overlay is not None:
         overlay_info = {
-            "sequence": exp.overlay_sequence,
-            "tracker": exp.overlay_tracker,
-            "frame": min(max(int(exp.overlay_frame), 1), overlay[0].n_frames),
+            "sequence": overlay[0].name,
+            "tracker": overlay[1],
+            "frame": min(int(exp.overlay_frame), overlay[0].n_frames),
         }
     return {
         "overlay": overlay_info,
@@ -361,6 +369,19 @@ def run(cfg: Any, out: RunOutput) -> dict[str, Any]:
 
 def _figures(out: RunOutput, metrics: pd.DataFrame, sequences: pd.DataFrame, overlay: Any, exp: Any,
              seqs: list) -> None:  # fmt: skip
+    if overlay is not None:  # with or without truth: on a recording it is the one picture of the tracks
+        seq, tname, tracks = overlay
+        k = min(int(exp.overlay_frame), seq.n_frames)
+        fig = tracks_overlay_figure(
+            seq.frames[k - 1],
+            tracks,
+            frame_no=k,
+            truth=seq.truth,
+            title=f"{tname} on {seq.name}, frame {k}" + (" (rings: truth)" if seq.truth is not None else ""),
+        )
+        out.save_figure("tracks_overlay.png", fig)
+        # The frame itself is stored so that the report can redraw the overlay from stored results.
+        write_stack(out.path("overlay_frame.tif"), np.asarray(seq.frames[k - 1])[None])
     scored = metrics.dropna(subset=["alpha"])
     if scored.empty:
         return
@@ -375,19 +396,19 @@ def _figures(out: RunOutput, metrics: pd.DataFrame, sequences: pd.DataFrame, ove
             out.save_figure(f"alpha_vs_{sweep}.png", fig)
     names = [s.name for s, *_ in seqs][:6]
     out.save_figure("alpha_jsc_bars.png", metrics_bar_figure(scored, names, title="Chenouard alpha and JSC"))
-    if overlay is not None:
-        seq, tracks = overlay
-        k = min(max(int(exp.overlay_frame), 1), seq.n_frames)
-        fig = tracks_overlay_figure(
-            seq.frames[k - 1],
-            tracks,
-            frame_no=k,
-            truth=seq.truth,
-            title=f"{exp.overlay_tracker} on {seq.name}, frame {k} (rings: truth)",
-        )
-        out.save_figure("tracks_overlay.png", fig)
-        # The frame itself is stored so that the report can redraw the overlay from stored results.
-        write_stack(out.path("overlay_frame.tif"), seq.frames[k - 1][None])
+
+
+def _overlay_choice(exp: Any, sequences: list[str], trackers: list[str]) -> tuple[str, str] | None:
+    """(sequence, tracker) of ``tracks_overlay.png``: the configured ones when they run, else the first.
+
+    A recorded sequence has its own name, and ``experiment.only`` may leave out the
+    configured tracker; the overlay then shows the first that runs rather than none.
+    """
+    if not sequences or not trackers:
+        return None
+    seq = exp.overlay_sequence if exp.overlay_sequence in sequences else sequences[0]
+    tracker = exp.overlay_tracker if exp.overlay_tracker in trackers else trackers[0]
+    return seq, tracker
 
 
 def _track_counts(tracks: pd.DataFrame) -> dict[str, float]:

@@ -16,7 +16,8 @@ background and acts as fixed-pattern noise); only the beads move.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import math
+from dataclasses import dataclass, fields
 
 import numpy as np
 import pandas as pd
@@ -94,6 +95,15 @@ class SequenceSpec:
     tips_z_um: float = 20.0
 
     def __post_init__(self) -> None:
+        for f in fields(self):
+            value = getattr(self, f.name)
+            if isinstance(value, float) and not math.isfinite(value):
+                raise ConfigError(f"sequence {f.name} = {value} must be a finite number")
+        lo, hi = self.diameter_um
+        if not (math.isfinite(lo) and math.isfinite(hi) and 0.0 < lo <= hi):
+            raise ConfigError(
+                f"bead diameter_um {tuple(self.diameter_um)} must be (low, high) with 0 < low <= high"
+            )
         if self.n_frames < 1:
             raise ConfigError(f"a sequence needs at least 1 frame; got n_frames={self.n_frames}")
         if self.dt_s <= 0:
