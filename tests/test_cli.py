@@ -162,6 +162,7 @@ def _cli(*args: str) -> subprocess.CompletedProcess:
         (["focus.measures=[smd,sharpness]"], "unknown focus measure 'sharpness'"),
         (["noise.variance=-0.001"], "noise variance -0.001 must be"),
         (["dataset.n_frames=1", "dataset.best_frame=1"], "has 1 frame"),
+        (["dataset.focus_um=nan"], "config value dataset.focus_um = nan is not a finite number"),
     ],
 )
 def test_bad_input_is_one_line_exit_2_and_no_output(tmp_path, overrides, message):
@@ -306,4 +307,18 @@ def test_a_region_outside_the_frame_is_refused_before_any_output(tmp_path, roi, 
 
     with pytest.raises(ConfigError, match=message):
         run_experiment(_compose([f"experiment.roi_px={roi}"]), tmp_path / "run")
+    assert not (tmp_path / "run").exists()
+
+
+def test_any_non_finite_config_value_is_refused_by_its_key(tmp_path):
+    from workbench.config import non_finite_value
+    from workbench.errors import ConfigError
+
+    assert non_finite_value(_compose([])) is None  # the defaults hold none
+    cfg = _compose(
+        ["experiment=tracking_compare", "experiment.sequences.rotation.rotation_deg_per_frame=inf"]
+    )
+    assert non_finite_value(cfg) == "experiment.sequences.rotation.rotation_deg_per_frame = inf"
+    with pytest.raises(ConfigError, match=r"config value dataset.optics.na = nan is not a finite number"):
+        run_experiment(_compose(["dataset.optics.na=nan"]), tmp_path / "run")
     assert not (tmp_path / "run").exists()

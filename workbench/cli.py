@@ -19,8 +19,8 @@ from hydra.core.hydra_config import HydraConfig
 from omegaconf import DictConfig, OmegaConf
 
 from workbench import __version__
-from workbench.config import register_configs
-from workbench.errors import WorkbenchError
+from workbench.config import non_finite_value, register_configs
+from workbench.errors import ConfigError, WorkbenchError
 from workbench.experiments import get_experiment
 from workbench.io.results import STAGING, RunOutput
 from workbench.runinfo import PROJECT_ROOT, git_commit, versions
@@ -52,6 +52,9 @@ def run_experiment(cfg: DictConfig, run_dir: Path) -> dict[str, Any]:
     start = time.perf_counter()
     out = RunOutput(run_dir)
     try:
+        bad = non_finite_value(cfg)
+        if bad:
+            raise ConfigError(f"config value {bad} is not a finite number")
         run = get_experiment(cfg.experiment.name)
         extra = run(cfg, out)
         (out.path("config.yaml")).write_text(OmegaConf.to_yaml(cfg, resolve=True), encoding="utf-8")

@@ -8,6 +8,7 @@ start with Hydra's own message. Physical units are in the field names.
 from __future__ import annotations
 
 import importlib
+import math
 import warnings
 from dataclasses import dataclass, field
 from importlib.metadata import entry_points
@@ -186,3 +187,25 @@ def register_configs() -> None:
     cs.store(group="focus", name="focus_schema", node=FocusConfig)
     cs.store(group="experiment", name="focus_compare_schema", node=FocusCompareConfig)
     cs.store(group="experiment", name="paper_schema", node=PaperConfig)
+
+
+def non_finite_value(cfg: Any) -> str | None:
+    """The first ``key = value`` of the resolved config whose value is a NaN or infinite float, else None.
+
+    No option of the workbench takes NaN or infinity (an unset value is ``null``), and a
+    NaN that reaches the simulation or the scores ends in a traceback or a NaN figure,
+    so the command line refuses one by its key.
+    """
+    from omegaconf import OmegaConf
+
+    def walk(node: Any, path: str) -> str | None:
+        if isinstance(node, float) and not math.isfinite(node):
+            return f"{path} = {node}"
+        items = node.items() if isinstance(node, dict) else enumerate(node) if isinstance(node, list) else ()
+        for key, value in items:
+            found = walk(value, f"{path}.{key}" if path else str(key))
+            if found:
+                return found
+        return None
+
+    return walk(OmegaConf.to_container(cfg, resolve=True), "")

@@ -114,3 +114,15 @@ def test_the_floor_texture_correlation_length_reaches_the_scene_from_the_config(
     # a Gaussian of sigma s correlates neighbours by exp(-1 / (4 s^2)): 0.78 at 1 px, 0.98 at 4 px
     assert lag1(fine) == pytest.approx(math.exp(-1 / 4), abs=0.03)
     assert lag1(coarse) == pytest.approx(math.exp(-1 / 64), abs=0.03)
+
+
+def test_a_non_finite_defocus_or_focal_plane_is_refused():
+    from workbench.errors import ConfigError
+    from workbench.synth.stack import focal_planes_um
+
+    with pytest.raises(ConfigError, match=r"defocus nan um is not a finite number"):
+        Optics().psf(float("nan"))
+    with pytest.raises(ConfigError, match=r"focus step inf um must be a finite number > 0"):
+        focal_planes_um(29, float("inf"), 12, 10.0)
+    with pytest.raises(ConfigError, match=r"focus height nan um must be a finite number"):
+        focal_planes_um(29, 22.2, 12, float("nan"))

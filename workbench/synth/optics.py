@@ -66,7 +66,17 @@ class Optics:
         return abs(dz_um) * math.tan(math.asin(self.na))
 
     def psf(self, dz_um: float) -> np.ndarray:
-        """Normalised 2-D PSF kernel (odd size, sums to 1) at defocus ``dz_um``."""
+        """Normalised 2-D PSF kernel (odd size, sums to 1) at defocus ``dz_um``.
+
+        Raises
+        ------
+        ConfigError
+            A defocus that is not a finite number (a height or plane given as NaN).
+        """
+        if not math.isfinite(dz_um):
+            raise ConfigError(
+                f"defocus {dz_um} um is not a finite number: a height or focal plane is NaN or inf"
+            )
         sigma_px = (
             self.diffraction_sigma_um / self.pixel_um_x,
             self.diffraction_sigma_um / self.pixel_um_y,

@@ -7,6 +7,8 @@ already in the beads' focal plane (Section 3.2).
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from workbench.datatypes import FocusStack
@@ -24,8 +26,10 @@ def focal_planes_um(n_frames: int, step_um: float, best_frame: int, focus_um: fl
     """Focal-plane heights of frames 1..n: ``focus_um + (k - best_frame) * step_um``."""
     if n_frames < 1:
         raise ConfigError(f"a focus stack needs at least 1 frame; got {n_frames}")
-    if step_um <= 0:
-        raise ConfigError(f"focus step {step_um} um must be positive")
+    if not (math.isfinite(step_um) and step_um > 0):
+        raise ConfigError(f"focus step {step_um} um must be a finite number > 0")
+    if not math.isfinite(focus_um):
+        raise ConfigError(f"focus height {focus_um} um must be a finite number")
     return focus_um + (np.arange(1, n_frames + 1) - best_frame) * step_um
 
 
