@@ -96,11 +96,14 @@ def _sim_world_spec(rig_cfg: DictConfig) -> Any:
     )
 
 
-def rig_factory(rig_cfg: DictConfig, conditions: Sequence[Condition] = ()) -> tuple[Any, str]:
+def rig_factory(
+    rig_cfg: DictConfig, conditions: Sequence[Condition] = (), grasp: GraspSpec | None = None
+) -> tuple[Any, str]:
     """``make_rig(condition, seed_sequence) -> (rig, truth)`` for the configured backend, and its name.
 
     ``conditions`` are checked against the backend's own limits first (the simulated
-    world's 3 mm/s), so a bad one fails before any trial is logged.
+    world's 3 mm/s), and ``grasp``'s pixel positions against its camera's frame, so a
+    bad one fails before any trial is logged.
     """
     kind = str(rig_cfg.kind)
     if kind == "sim":
@@ -109,6 +112,8 @@ def rig_factory(rig_cfg: DictConfig, conditions: Sequence[Condition] = ()) -> tu
         base = _sim_world_spec(rig_cfg)
         for cond in conditions:
             with_condition(base, cond)
+        if grasp is not None:
+            grasp.check_frame(base.shape)
 
         def make_sim(cond: Condition, ss: np.random.SeedSequence) -> tuple[Any, Any]:
             return make_sim_rig(with_condition(base, cond), seed=ss)
@@ -120,6 +125,8 @@ def rig_factory(rig_cfg: DictConfig, conditions: Sequence[Condition] = ()) -> tu
         c = OmegaConf.to_container(rig_cfg)
         spec = mmcore_spec(rig_cfg)
         core = load_core(spec)
+        if grasp is not None:
+            grasp.check_frame((int(core.getImageHeight()), int(core.getImageWidth())))
         start_z, start_focus = c["start_z_um"], c["start_focus_um"]
 
         def make_mm(cond: Condition, ss: np.random.SeedSequence) -> tuple[Any, Any]:
@@ -180,7 +187,7 @@ def run(cfg: DictConfig, out: Any) -> dict[str, Any]:
     if empty:
         raise ConfigError(f"experiment.{empty[0]} is empty: no trial condition to run")
     grasp = grasp_spec(e)  # checked before the rig is built and before the log is opened
-    make_rig, backend = rig_factory(rig_cfg, conds)
+    make_rig, backend = rig_factory(rig_cfg, conds, grasp)
     stop = OperatorStop(e.stop_file)
     if stop.stop_file is not None and stop.stop_file.exists():
         raise ConfigError(f"the stop file {stop.stop_file} exists; remove it to run trials")

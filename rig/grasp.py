@@ -153,6 +153,24 @@ class GraspSpec:
         if self.search_positions < 2 or self.fine_max_steps < 1 or self.track_frames < 1:
             raise ConfigError("search_positions must be >= 2, fine_max_steps and track_frames >= 1")
 
+    def check_frame(self, shape: tuple[int, int]) -> None:
+        """Refuse a tips position (and, for the ``pixel`` rule, a target) outside a frame of ``shape``.
+
+        Called with the camera's (rows, columns) before any trial is logged: a tips
+        template cut outside the frame is empty, and every trial would be logged as a
+        device error of the rig.
+        """
+        rows, cols = shape
+        points = [("tips_px", self.tips_px)] + (
+            [("target_px", self.target_px)] if self.target == "pixel" else []
+        )
+        for name, (x, y) in points:
+            if not (0.0 <= x <= cols - 1 and 0.0 <= y <= rows - 1):
+                raise ConfigError(
+                    f"{name} [{x:g}, {y:g}] lies outside the camera's {cols} x {rows} px frame "
+                    f"(x in 0..{cols - 1}, y in 0..{rows - 1})"
+                )
+
 
 @dataclass
 class GraspOutcome:

@@ -157,6 +157,9 @@ class WorldSpec:
     faults: FaultSpec = field(default_factory=FaultSpec)
 
     def __post_init__(self) -> None:
+        lo, hi = self.diameter_um
+        if not (math.isfinite(lo) and math.isfinite(hi) and 0.0 < lo <= hi):
+            raise ConfigError(f"bead diameter range {tuple(self.diameter_um)} um must be 0 < low <= high")
         if not 0.0 <= self.speed_mm_s <= 3.0:
             raise ConfigError(f"platform speed {self.speed_mm_s} mm/s must lie in [0, 3] mm/s")
         if self.concentration_per_mm2 < 0:

@@ -75,6 +75,16 @@ def test_grasp_trials_on_the_demo_devices_from_the_configs(tmp_path):
     assert info["backend"] == "mmcore"
 
 
+@pytest.mark.skipif(not HAVE_MMCORE, reason=NO_MMCORE)
+def test_tips_outside_the_micro_manager_camera_s_frame_are_refused_before_any_trial(tmp_path):
+    from workbench.errors import ConfigError
+
+    # the demo camera's frame is 512 x 512 px: the paper's tips row 150 fits, x 600 does not
+    with pytest.raises(ConfigError, match=r"tips_px \[600, 150\] lies outside the camera's 512 x 512 px"):
+        _run(tmp_path, ["rig=mmcore_demo", "experiment.n_trials=1", "experiment.tips_px=[600,150]"])
+    assert not (tmp_path / "trials.sqlite").exists()
+
+
 def test_an_existing_stop_file_refuses_to_start_and_leaves_no_run(tmp_path):
     from workbench.errors import ConfigError
 
@@ -125,6 +135,12 @@ def test_the_machine_s_micro_manager_file_can_come_from_the_environment(monkeypa
         (["experiment.tracker=kalman"], "unknown tracker 'kalman'"),
         (["experiment.target_px=[1]"], r"experiment.target_px \[1.0\] must be \[x, y\]"),
         (["experiment.seeds=[]"], "experiment.seeds is empty: no trial condition to run"),
+        (["rig.diameter_um=[50,30]"], r"bead diameter range \(50.0, 30.0\) um must be 0 < low <= high"),
+        (
+            ["experiment.tips_px=[700,150]"],
+            r"tips_px \[700, 150\] lies outside the camera's 640 x 480 px frame",
+        ),
+        (["experiment.target=pixel", "experiment.target_px=[320,-5]"], r"target_px \[320, -5\] lies outside"),
     ],
 )
 def test_bad_trial_conditions_fail_before_any_trial_is_logged(tmp_path, overrides, message):
