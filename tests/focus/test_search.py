@@ -146,3 +146,16 @@ def test_no_strategy_ever_commands_outside_the_travel(
     assert np.all(steps * SPEC.um_per_step >= lo - SPEC.um_per_step)
     assert np.all(steps * SPEC.um_per_step <= hi + SPEC.um_per_step)
     assert lo - SPEC.um_per_step <= res.z_um <= hi + SPEC.um_per_step
+
+
+@pytest.mark.parametrize(
+    ("kw", "message"),
+    [
+        ({"gear_ratio": 0.0}, "gear ratio 0.0 must be positive"),
+        ({"um_per_rev": -22.2}, "um per revolution"),
+        ({"travel_min_um": 10.0, "travel_max_um": 10.0}, r"travel \[10.0, 10.0\] um is empty"),
+    ],
+)
+def test_a_drive_that_cannot_move_is_refused(kw, message):
+    with pytest.raises(ConfigError, match=message):
+        DriveSpec(**kw)

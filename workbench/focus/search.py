@@ -83,6 +83,8 @@ class DriveSpec:
     def __post_init__(self) -> None:
         if not (self.step_angle_deg > 0 and self.um_per_rev > 0 and self.speed_steps_s > 0):
             raise ConfigError("step angle, um per revolution and speed must be positive")
+        if not self.gear_ratio > 0:
+            raise ConfigError(f"gear ratio {self.gear_ratio} must be positive")
         if not self.travel_max_um > self.travel_min_um:
             raise ConfigError(f"travel [{self.travel_min_um}, {self.travel_max_um}] um is empty")
         if self.settle_s < 0 or self.frame_s < 0:
