@@ -120,6 +120,11 @@ def test_a_dataset_the_experiment_cannot_use_is_refused_before_any_frame(tmp_pat
     [
         (["experiment=focus_noise_sweep", "experiment.snr_levels=[]"], ConfigError, "snr_levels is empty"),
         (["experiment=focus_noise_sweep", "experiment.scenes=[]"], ConfigError, "scenes is empty"),
+        (
+            ["experiment=focus_noise_sweep", "experiment.crop_px=[5000,5000]"],
+            ConfigError,
+            r"crop_px \[5000, 5000\] is larger than the camera's frame \[480, 640\] px",
+        ),
         (["experiment=focus_search", "experiment.strategies=[]"], ConfigError, "strategies is empty"),
         (["experiment=focus_search", "experiment.found_within_um=0"], ConfigError, "found_within_um 0.0"),
         (

@@ -48,6 +48,11 @@ def scene_stack(cfg: Any, scene_name: str) -> FocusStack:
     if exp.crop_px is not None:
         if len(exp.crop_px) != 2 or min(exp.crop_px) < 16:
             raise ConfigError(f"crop_px {list(exp.crop_px)} must be [height, width], each at least 16 px")
+        if exp.crop_px[0] > cam["height_px"] or exp.crop_px[1] > cam["width_px"]:
+            raise ConfigError(
+                f"crop_px {list(exp.crop_px)} is larger than the camera's frame "
+                f"[{cam['height_px']}, {cam['width_px']}] px ([height, width]); a crop cuts it smaller"
+            )
         cam["height_px"], cam["width_px"] = int(exp.crop_px[0]), int(exp.crop_px[1])
     camera = Camera(**cam)
     area = camera.width_px * camera.height_px / (640 * 480)  # keep the bead density of a full frame
