@@ -121,6 +121,11 @@ def test_a_dataset_the_experiment_cannot_use_is_refused_before_any_frame(tmp_pat
         (["experiment=focus_noise_sweep", "experiment.snr_levels=[]"], ConfigError, "snr_levels is empty"),
         (["experiment=focus_noise_sweep", "experiment.scenes=[]"], ConfigError, "scenes is empty"),
         (
+            ["experiment=focus_noise_sweep", "experiment.snr_levels=[26,{db:20}]"],
+            ConfigError,
+            r"snr_levels entry {.db.: 20} must be a target SNR in dB, or null \(no noise\)",
+        ),
+        (
             ["experiment=focus_noise_sweep", "experiment.crop_px=[5000,5000]"],
             ConfigError,
             r"crop_px \[5000, 5000\] is larger than the camera's frame \[480, 640\] px",

@@ -73,10 +73,14 @@ def _levels(cfg: Any) -> list[NoiseSpec]:
     if exp.snr_levels is None:
         n = cfg.noise
         return [NoiseSpec(kind=n.kind, variance=n.variance, snr_db=n.snr_db, clip=n.clip)]
-    return [
-        NoiseSpec(kind="none") if s is None else NoiseSpec(kind="snr", snr_db=float(s))
-        for s in exp.snr_levels
-    ]
+    levels = []
+    for s in exp.snr_levels:
+        if s is not None and (isinstance(s, bool) or not isinstance(s, int | float)):
+            raise ConfigError(
+                f"experiment.snr_levels entry {s} must be a target SNR in dB, or null (no noise)"
+            )
+        levels.append(NoiseSpec(kind="none") if s is None else NoiseSpec(kind="snr", snr_db=float(s)))
+    return levels
 
 
 def _target(spec: NoiseSpec) -> float:
