@@ -408,7 +408,8 @@ def tracking_section(run: Run, folder: Path, rel: str) -> Section:
             Figure(f"{rel}/tracks_overlay.png", f"Tracks of {overlay['tracker']} drawn over one frame")
         )
     if scored.empty and {"n_tracks", "mean_track_frames"} <= set(metrics.columns):  # no truth to score
-        shown = metrics[["sequence", "tracker", "n_tracks", "mean_track_frames", "ms_per_frame"]]
+        speed = ["median_speed_mm_s"] if "median_speed_mm_s" in metrics.columns else []  # newer runs
+        shown = metrics[["sequence", "tracker", "n_tracks", "mean_track_frames", *speed, "ms_per_frame"]]
         caption = "Tracks per sequence and tracker (no truth to score them against)"
     else:
         cols = ["sequence", "tracker", "alpha", "jsc", "rmse_px", "id_switches", "target_followed"]

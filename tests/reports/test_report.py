@@ -144,7 +144,9 @@ def test_tracking_runs_on_recorded_sequences_get_a_section(tmp_path):
     scored = pd.read_csv(tmp_path / "out" / "tracking_compare-scored" / "tracking_metrics.csv")
     assert scored["alpha"].iloc[0] > 0.85
     untruthed = pd.read_csv(tmp_path / "out" / "tracking_compare-untruthed" / "tracking_metrics.csv")
-    assert list(untruthed.columns) == ["sequence", "tracker", "n_tracks", "mean_track_frames", "ms_per_frame"]
+    assert list(untruthed.columns) == [
+        "sequence", "tracker", "n_tracks", "mean_track_frames", "median_speed_mm_s", "ms_per_frame"
+    ]  # fmt: skip
     assert untruthed["n_tracks"].iloc[0] > 0
     assert [f.file.rsplit("/", 1)[1] for f in sections[0].figures] == [
         "alpha_jsc_bars.png",

@@ -4,10 +4,17 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 import pandas as pd
 import pytest
 
-from workbench.tracking.scores import chenouard_scores, id_switches, score_tracks, target_followed
+from workbench.tracking.scores import (
+    chenouard_scores,
+    id_switches,
+    score_tracks,
+    target_followed,
+    track_statistics,
+)
 
 
 def _tracks(rows: list[tuple[int, int, float, float]]) -> pd.DataFrame:
@@ -80,3 +87,29 @@ def test_id_switch_and_target_followed():
     assert target_followed(TRUTH, ESTIMATE, 0) is True
     assert target_followed(TRUTH, split, 0) is False
     assert target_followed(TRUTH, ESTIMATE, 1) is False  # not located in its first frame
+
+
+def test_track_statistics_counts_and_times_the_steps_of_each_track():
+    tracks = pd.DataFrame(
+        {
+            "frame": [1, 2, 4, 1, 2],  # particle 0 is missed in frame 3: 20 px over two frames
+            "particle": [0, 0, 0, 1, 1],
+            "x": [0.0, 10.0, 30.0, 50.0, 50.0],
+            "y": [5.0, 5.0, 5.0, 9.0, 9.0],
+        }
+    )
+    stats = track_statistics(tracks, (2.494, 2.491), 0.1)
+    assert stats["n_tracks"] == 2 and stats["mean_track_frames"] == 2.5
+    # steps of 0.2494, 0.2494 and 0 mm/s (10 px x 2.494 um/px in 0.1 s = 249.4 um/s)
+    assert stats["median_speed_mm_s"] == pytest.approx(0.2494)
+    empty = track_statistics(tracks.iloc[0:0], (2.494, 2.491), 0.1)
+    assert empty["n_tracks"] == 0 and math.isnan(empty["median_speed_mm_s"])
+
+
+@pytest.mark.parametrize("drift_mm_s", [0.2, 0.6, 1.0])
+def test_the_true_tracks_of_a_drifting_sequence_move_at_the_platform_speed(drift_mm_s):
+    from workbench.synth.sequence import SequenceSpec, synth_sequence
+
+    seq = synth_sequence(SequenceSpec(n_frames=10, drift_mm_s=drift_mm_s), rng=np.random.default_rng(9))
+    stats = track_statistics(seq.truth, seq.pixel_um, seq.dt_s)
+    assert stats["median_speed_mm_s"] == pytest.approx(drift_mm_s, abs=0.01)  # 0.5 px of jitter aside

@@ -59,7 +59,7 @@ def test_writes_the_contracted_tables_and_figures(two_runs):
     assert list(metrics.columns) == [
         "sequence", "tracker", "alpha", "beta", "jsc", "jsc_theta",
         "rmse_px", "id_switches", "target_followed", "ms_per_frame",  # DESIGN.md's columns, in order
-        "n_tracks", "mean_track_frames",  # then the truth-free ones
+        "n_tracks", "mean_track_frames", "median_speed_mm_s",  # then the truth-free ones
     ]  # fmt: skip
     assert len(metrics) == 5 * 4
     tracks = pd.read_csv(run_dir / "tracks_enhanced_pcss.csv")
@@ -70,6 +70,8 @@ def test_writes_the_contracted_tables_and_figures(two_runs):
     counted = tracks[tracks["sequence"] == "paper_drift"].groupby("particle").size()
     assert enh.loc["paper_drift", "n_tracks"] == counted.size
     assert enh.loc["paper_drift", "mean_track_frames"] == pytest.approx(counted.mean())
+    assert enh.loc["paper_drift", "median_speed_mm_s"] == pytest.approx(0.6, abs=0.02)  # the platform's
+    assert enh.loc["drift_0p2", "median_speed_mm_s"] == pytest.approx(0.2, abs=0.02)
     assert bool(enh.loc["paper_drift", "target_followed"]) is True
     # A detector missing 10% of the beads: the template fallback (Figure 10) keeps the tracks.
     missed = metrics[metrics["sequence"] == "missed_10pct"].set_index("tracker")["alpha"]

@@ -12,7 +12,8 @@ its length. Writes:
 * ``tracks_<tracker>.csv``: sequence, frame, particle, x, y (px, frames from 1);
 * ``tracking_metrics.csv``: sequence, tracker, alpha, beta, jsc, jsc_theta,
   rmse_px, id_switches, target_followed (empty without truth), ms_per_frame
-  (detection + linking), n_tracks and mean_track_frames (truth-free);
+  (detection + linking), then n_tracks, mean_track_frames and median_speed_mm_s
+  (truth-free: :func:`~workbench.tracking.scores.track_statistics`);
 * ``truth.csv`` (synthetic or given truth), ``sequences.csv`` (the parameters
   of each sequence and its measured SNR, Eq. 8);
 * ``detection_metrics.csv``: sequence, detector, rmse_px, recall, precision,
@@ -52,7 +53,7 @@ from workbench.tracking.config import detector_spec, sequence_spec, tracker_spec
 from workbench.tracking.detect import DetectorSpec, bead_template, detect, radius_mismatch
 from workbench.tracking.figures import alpha_against_figure, metrics_bar_figure, tracks_overlay_figure
 from workbench.tracking.linking import TrackerFailedError, link, reach_warning
-from workbench.tracking.scores import score_tracks
+from workbench.tracking.scores import score_tracks, track_statistics
 
 METRIC_COLUMNS = [
     "sequence",
@@ -67,6 +68,7 @@ METRIC_COLUMNS = [
     "ms_per_frame",
     "n_tracks",
     "mean_track_frames",
+    "median_speed_mm_s",
 ]
 
 
@@ -321,7 +323,7 @@ def run(cfg: Any, out: RunOutput) -> dict[str, Any]:
                     target_followed=sc.target_followed,
                 )
             row["ms_per_frame"] = 1000.0 * (det_s + link_s) / seq.n_frames
-            row.update(_track_counts(tracks))
+            row.update(track_statistics(tracks, seq.pixel_um, seq.dt_s))
             metric_rows.append(row)
             if (seq.name, tname) == overlay_choice:
                 overlay = (seq, tname, tracks)
@@ -411,16 +413,13 @@ def _overlay_choice(exp: Any, sequences: list[str], trackers: list[str]) -> tupl
     return seq, tracker
 
 
-def _track_counts(tracks: pd.DataFrame) -> dict[str, float]:
-    """Truth-free description of a tracker's result: its tracks and their mean length (frames)."""
-    lengths = tracks.groupby("particle")["frame"].size()
-    mean = float(lengths.mean()) if lengths.size else 0.0
-    return {"n_tracks": int(lengths.size), "mean_track_frames": mean}
-
-
 def _print_table(metrics: pd.DataFrame) -> None:
     scored = metrics["alpha"].notna().any()
     cols = ["sequence", "tracker"]
-    cols += ["alpha", "jsc", "rmse_px", "id_switches"] if scored else ["n_tracks", "mean_track_frames"]
+    cols += (
+        ["alpha", "jsc", "rmse_px", "id_switches"]
+        if scored
+        else ["n_tracks", "mean_track_frames", "median_speed_mm_s"]
+    )
     table = metrics[[*cols, "ms_per_frame"]]
     print(table.to_string(index=False, float_format=lambda v: f"{v:.3f}", na_rep="-"))

@@ -32,7 +32,14 @@ from scipy.optimize import linear_sum_assignment
 
 from workbench.errors import ConfigError
 
-__all__ = ["TrackScores", "chenouard_scores", "id_switches", "score_tracks", "target_followed"]
+__all__ = [
+    "TrackScores",
+    "chenouard_scores",
+    "id_switches",
+    "score_tracks",
+    "target_followed",
+    "track_statistics",
+]
 
 
 @dataclass(frozen=True)
@@ -210,3 +217,36 @@ def score_tracks(
         id_switches=id_switches(truth, estimate, eps_px=eps_px),
         target_followed=None if target is None else target_followed(truth, estimate, target, eps_px=eps_px),
     )
+
+
+def track_statistics(tracks: pd.DataFrame, pixel_um: tuple[float, float], dt_s: float) -> dict[str, float]:
+    """Truth-free description of a tracks table: how many tracks, how long, how fast.
+
+    Parameters
+    ----------
+    tracks : DataFrame
+        ``frame, particle, x, y`` (px).
+    pixel_um : (float, float)
+        Calibration (x, y) in um per px.
+    dt_s : float
+        Sampling interval (s).
+
+    Returns
+    -------
+    dict
+        ``n_tracks``; ``mean_track_frames`` (points per track); ``median_speed_mm_s``, the
+        median over every step of every track (consecutive points of one particle, divided
+        by the frames between them) of its displacement in um over its time: on a platform
+        drifting at 0.6 mm/s, tracks that follow their beads give about 0.6, and links
+        between wrong beads scatter it (NaN without a step).
+    """
+    lengths = tracks.groupby("particle")["frame"].size()
+    mean = float(lengths.mean()) if lengths.size else 0.0
+    ordered = tracks.sort_values(["particle", "frame"], kind="stable")
+    same = ordered["particle"].to_numpy()[1:] == ordered["particle"].to_numpy()[:-1]
+    frames = np.diff(ordered["frame"].to_numpy())[same]
+    dx_um = np.diff(ordered["x"].to_numpy())[same] * pixel_um[0]
+    dy_um = np.diff(ordered["y"].to_numpy())[same] * pixel_um[1]
+    speeds_mm_s = np.hypot(dx_um, dy_um) / (frames * dt_s) / 1000.0
+    median = float(np.median(speeds_mm_s)) if speeds_mm_s.size else math.nan
+    return {"n_tracks": int(lengths.size), "mean_track_frames": mean, "median_speed_mm_s": median}
