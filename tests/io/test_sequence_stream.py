@@ -125,6 +125,9 @@ def test_a_level_above_the_full_scale_late_in_the_file_is_refused_when_read(tmp_
     assert np.array_equal(seq.frames[2], frames[2] / np.float32(4095))
     with pytest.raises(InvalidStackError, match="frame 4"):
         seq.frames[3]
+    with pytest.raises(InvalidStackError, match="frame 4"):  # again, not a StopIteration of a spent pass
+        seq.frames[4]
+    assert np.array_equal(seq.frames[1], frames[1] / np.float32(4095))
 
 
 def test_a_frame_of_another_size_in_a_folder_is_refused_when_read(tmp_path):

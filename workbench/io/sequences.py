@@ -122,9 +122,13 @@ class SequenceFrames:
             return self._last
         if self._pass is None or k < self._next:
             self._pass, self._next = iter(self), 0
-        while self._next <= k:
-            self._last = next(self._pass)
-            self._next += 1
+        try:
+            while self._next <= k:
+                self._last = next(self._pass)
+                self._next += 1
+        except BaseException:  # a frame refused: the pass is over, the next index starts a new one
+            self._pass, self._next, self._last = None, 0, None
+            raise
         assert self._last is not None
         return self._last
 
