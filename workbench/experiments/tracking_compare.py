@@ -12,7 +12,8 @@ its length. Writes:
 * ``tracks_<tracker>.csv``: sequence, frame, particle, x, y (px, frames from 1);
 * ``tracking_metrics.csv``: sequence, tracker, alpha, beta, jsc, jsc_theta,
   rmse_px, id_switches, target_followed (empty without truth), ms_per_frame
-  (detection + linking), then n_tracks, mean_track_frames and median_speed_mm_s
+  (detection + linking; for a recording also the reading of its frames, about
+  0.1 ms a frame from a TIFF), then n_tracks, mean_track_frames and median_speed_mm_s
   (truth-free: :func:`~workbench.tracking.scores.track_statistics`);
 * ``truth.csv`` (synthetic or given truth), ``sequences.csv`` (the parameters
   of each sequence and its measured SNR, Eq. 8);
