@@ -168,3 +168,12 @@ def test_an_interval_or_calibration_that_is_not_positive_is_refused(tmp_path, kw
     path, _ = _uint8_tiff(tmp_path)
     with pytest.raises(ConfigError, match=message):
         open_sequence(path, **kw)
+
+
+def test_a_streamed_recording_writes_back_frame_by_frame_to_the_same_file(tmp_path):
+    path, kw = _twelve_bit_tiff(tmp_path)
+    seq = open_sequence(path, **kw)
+    write_sequence(tmp_path / "copy.tif", seq)
+    back = read_sequence(tmp_path / "copy.tif")
+    assert back.frames.dtype == np.float32
+    assert np.array_equal(back.frames, read_sequence(path, **kw).frames)

@@ -31,7 +31,7 @@ import tifffile
 
 from workbench.errors import ConfigError, DataReadError, InvalidStackError
 from workbench.io.bit_depth import full_scale, scaled
-from workbench.io.stacks import open_frames
+from workbench.io.stacks import open_frames, write_stack_frames
 from workbench.io.tiff_axes import refuse_select
 
 __all__ = [
@@ -435,20 +435,30 @@ def read_sequence(
 
 
 def write_sequence(
-    path: str | Path, sequence: ImageSequence | np.ndarray, *, truth_path: str | Path | None = None
+    path: str | Path,
+    sequence: ImageSequence | np.ndarray | SequenceFrames,
+    *,
+    truth_path: str | Path | None = None,
 ) -> Path:
     """Write frames as a multi-page TIFF (dtype kept) and, optionally, the truth as CSV.
 
-    Both files are written through a temporary name and a rename.
+    Both files are written through a temporary name and a rename. Streamed frames
+    (:class:`SequenceFrames`) are written a frame at a time, as they are read.
     """
     p = Path(path)
-    frames = sequence.frames if isinstance(sequence, ImageSequence) else np.asarray(sequence)
-    if frames.ndim != 3:
-        raise InvalidStackError(f"cannot write frames of shape {frames.shape}; expected (frame, y, x)")
-    p.parent.mkdir(parents=True, exist_ok=True)
-    tmp = p.with_name(p.name + ".partial")
-    tifffile.imwrite(tmp, frames, photometric="minisblack", metadata=None)
-    tmp.replace(p)
+    frames = sequence.frames if isinstance(sequence, ImageSequence) else sequence
+    if isinstance(frames, SequenceFrames):
+        write_stack_frames(
+            p, frames, n_frames=frames.n_frames, frame_shape=frames.frame_shape, dtype=frames.dtype
+        )
+    else:
+        frames = np.asarray(frames)
+        if frames.ndim != 3:
+            raise InvalidStackError(f"cannot write frames of shape {frames.shape}; expected (frame, y, x)")
+        p.parent.mkdir(parents=True, exist_ok=True)
+        tmp = p.with_name(p.name + ".partial")
+        tifffile.imwrite(tmp, frames, photometric="minisblack", metadata=None)
+        tmp.replace(p)
     if truth_path is not None:
         if not isinstance(sequence, ImageSequence) or sequence.truth is None:
             raise InvalidStackError("truth_path given but the sequence carries no truth table")
