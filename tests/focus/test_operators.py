@@ -13,7 +13,13 @@ import pytest
 import pywt
 
 import workbench.focus as focus
-from workbench.focus.registry import ALL_MEASURES, PAPER_MEASURES, PERTUZ_MEASURES, ROYER_MEASURES
+from workbench.focus.registry import (
+    ABLATION_MEASURES,
+    ALL_MEASURES,
+    PAPER_MEASURES,
+    PERTUZ_MEASURES,
+    ROYER_MEASURES,
+)
 from workbench.synth import Optics, default_scene
 from workbench.synth.render import render
 
@@ -51,7 +57,7 @@ def _gauss_derivative_kernels(sigma: float, truncate: float) -> tuple[np.ndarray
 
 def test_the_library_has_all_41_names_once():
     assert len(PERTUZ_MEASURES) == 28 and len(set(PERTUZ_MEASURES)) == 28
-    assert sorted(ALL_MEASURES) == sorted(focus.available_measures())
+    assert sorted(ALL_MEASURES + ABLATION_MEASURES) == sorted(focus.available_measures())
     assert set(PAPER_MEASURES).isdisjoint(NEW)
     for name in NEW:
         entry = focus.get_measure(name)

@@ -230,5 +230,10 @@ PERTUZ_MEASURES = (
 #: Royer et al. 2016's normalised DCT and Haar Shannon entropies.
 ROYER_MEASURES = ("dcts", "haar_entropy")
 
-#: Every measure of the library in the order of ``focus=all``: the paper's, Pertuz's, Royer's.
+#: Every measure of the literature in the order of ``focus=all``: the paper's, Pertuz's, Royer's.
 ALL_MEASURES = PAPER_MEASURES + PERTUZ_MEASURES + ROYER_MEASURES
+
+#: Ablations of the paper's two entropies (``focus=ablation``): the same subbands summed as
+#: energy, without the entropy's ``-ln c^2`` weight. Not in ``focus=all``: they are not
+#: measures of the literature, they show what the entropy does to a curve.
+ABLATION_MEASURES = ("thf1_energy", "phf2_energy")

@@ -414,6 +414,40 @@ def _e_phf2_uint8(frame: np.ndarray, *, wavelet: str = "haar", method: str = "au
     return uint8_band_entropy(_integer_packet_level2(crop_to_levels(frame, 2)), level=2)
 
 
+# --- ablations of the paper's entropies ---------------------------------------------
+
+
+@focus_measure(
+    "thf1_energy",
+    label="THF1 energy",
+    family="wavelet",
+    source="ablation of Chang & Chien 2018, Eq. 6 (sum of c^2, not of -c^2 ln c^2)",
+)
+def thf1_energy(g: FloatImage, *, wavelet: str = "haar", method: str = "auto") -> float:
+    """Energy of the level-1 detail bands, ``sum c^2`` over HL1, LH1 and HH1.
+
+    E_THF1 (Eq. 6) without the entropy's weight: each ``c^2`` counts as itself rather
+    than as ``-c^2 ln c^2``. Scored beside E_THF1 (``focus=ablation``) it shows what the
+    entropy does to the focus curve. Flat image: 0.
+    """
+    return float(sum(np.vdot(b, b) for b in level1_details(g, wavelet=wavelet, method=method)))
+
+
+@focus_measure(
+    "phf2_energy",
+    label="PHF2 energy",
+    family="wavelet",
+    source="ablation of Chang & Chien 2018, Eq. 7 (sum of c^2, not of -c^2 ln c^2)",
+)
+def phf2_energy(g: FloatImage, *, wavelet: str = "haar", method: str = "auto") -> float:
+    """Energy of the wavelet-packet level-2 nodes of E_PHF2, ``sum c^2`` over HLHL, LHLH and HHHH.
+
+    E_PHF2 (Eq. 7) without the entropy's weight (see :func:`thf1_energy`). Flat image: 0.
+    """
+    bands = packet_level2_same_orientation(g, wavelet=wavelet, method=method)
+    return float(sum(np.vdot(b, b) for b in bands))
+
+
 @focus_measure(
     "m_w",
     label="M_w",

@@ -1,0 +1,61 @@
+"""The ablations of the paper's entropies: the energy of the same subbands (focus=ablation)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+import pytest
+import pywt
+from hydra import compose, initialize_config_dir
+
+import workbench.focus as focus
+from workbench.cli import CONFIG_DIR, run_experiment
+from workbench.synth import Optics, default_scene
+from workbench.synth.render import render
+
+
+@pytest.fixture(scope="module")
+def frame():
+    return np.clip(render(default_scene(np.random.default_rng([1, 0])), Optics(), 30.0), 0.0, 1.0)
+
+
+def test_thf1_energy_is_the_sum_of_squares_of_pywt_s_level_1_details(frame):
+    expected = sum(float((b.astype(np.float64) ** 2).sum()) for b in pywt.dwt2(frame, "haar")[1])
+    assert focus.score("thf1_energy", frame) == pytest.approx(expected, rel=1e-12)
+
+
+def test_phf2_energy_is_the_sum_of_squares_of_the_packet_nodes_of_e_phf2(frame):
+    packet = pywt.WaveletPacket2D(frame, "haar", mode="periodization", maxlevel=2)
+    expected = sum(float((packet[node].data ** 2).sum()) for node in ("hh", "vv", "dd"))
+    assert focus.score("phf2_energy", frame) == pytest.approx(expected, rel=1e-12)
+
+
+@pytest.mark.parametrize("name", ["thf1_energy", "phf2_energy"])
+def test_the_fast_and_reference_paths_agree_and_a_flat_image_scores_0(name, frame):
+    assert focus.score(name, frame, method="fast") == pytest.approx(
+        focus.score(name, frame, method="reference"), rel=1e-9
+    )
+    assert focus.score(name, np.full((32, 48), 0.4)) == 0.0
+
+
+@pytest.mark.parametrize("name", ["thf1_energy", "phf2_energy"])
+def test_more_blur_never_scores_higher(name):
+    scene = default_scene(np.random.default_rng([3, 0]))
+    values = [focus.score(name, np.clip(render(scene, Optics(), 10.0 + dz), 0.0, 1.0))
+              for dz in (0.0, 11.1, 22.2, 44.4, 88.8, 177.6, 300.0)]  # fmt: skip
+    assert np.all(np.diff(values) < 0), values
+
+
+def test_the_entropy_widens_the_curve_of_the_same_subbands_on_the_default_stack(tmp_path):
+    """The README's measured reason E_PHF2 is not the sharpest: its -ln c^2 weight."""
+    with initialize_config_dir(config_dir=CONFIG_DIR, version_base="1.3"):
+        cfg = compose(config_name="config", overrides=["focus=ablation", "experiment.print_table=false"])
+    run_experiment(cfg, tmp_path / "run")
+    summary = pd.read_csv(tmp_path / "run" / "focus_summary.csv").set_index("measure")
+    width = summary["width50_steps"]
+    assert (summary["peak_frame"] == 12).all()
+    assert width["e_phf2"] == pytest.approx(3.12, abs=0.01) and width["e_thf1"] == pytest.approx(
+        3.64, abs=0.01
+    )
+    assert width["phf2_energy"] == pytest.approx(2.67, abs=0.01)
+    assert width["thf1_energy"] == pytest.approx(3.14, abs=0.01)
