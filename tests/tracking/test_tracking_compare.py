@@ -111,6 +111,25 @@ def test_recorded_sequence_with_truth(tmp_path):
     assert (metrics["alpha"] > 0.85).all()
 
 
+def test_detector_variants_choose_the_detection_comparison_of_a_recording(tmp_path):
+    seq = synth_sequence(SequenceSpec(n_frames=3), rng=np.random.default_rng(9))
+    write_sequence(tmp_path / "rec.tif", seq, truth_path=tmp_path / "truth.csv")
+    common = ["experiment=tracking_compare", "dataset=tiff_sequence", f"dataset.path={tmp_path / 'rec.tif'}",
+              f"dataset.truth={tmp_path / 'truth.csv'}", "experiment.only=[pcss]",
+              "experiment.print_table=false"]  # fmt: skip
+    run_experiment(
+        _compose([*common, "experiment.detector_variants=[hough_raw,hough_edges]"]), tmp_path / "a"
+    )
+    detection = pd.read_csv(tmp_path / "a" / "detection_metrics.csv")
+    assert detection["detector"].tolist() == ["hough_raw", "hough_edges"]
+    assert detection.set_index("detector").loc["hough_edges", "recall"] > 0.9
+    run_experiment(_compose([*common, "experiment.detector_variants=[]"]), tmp_path / "b")  # a long recording
+    assert not (tmp_path / "b" / "detection_metrics.csv").exists()
+    assert pd.read_csv(tmp_path / "b" / "tracking_metrics.csv")["alpha"].iloc[0] > 0.85
+    with pytest.raises(ConfigError, match=r"detector_variants names unknown detector\(s\) \['sift'\]"):
+        run_experiment(_compose([*common, "experiment.detector_variants=[sift]"]), tmp_path / "c")
+
+
 def test_recorded_sequence_without_truth_reports_its_tracks(tmp_path, capsys):
     seq = synth_sequence(SequenceSpec(n_frames=4), rng=np.random.default_rng(9))
     write_sequence(tmp_path / "rec.tif", seq)

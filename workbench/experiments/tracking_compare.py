@@ -17,9 +17,11 @@ its length. Writes:
   (truth-free: :func:`~workbench.tracking.scores.track_statistics`);
 * ``truth.csv`` (synthetic or given truth), ``sequences.csv`` (the parameters
   of each sequence and its measured SNR, Eq. 8);
-* ``detection_metrics.csv``: sequence, detector, rmse_px, recall, precision,
-  ms_per_frame of the Hough (integer, centroid- and edge-refined), edge and
-  ZNCC-template (template learnt from frame 1) detectors;
+* ``detection_metrics.csv`` (with truth): sequence, detector, rmse_px, recall,
+  precision, ms_per_frame of the Hough (integer, centroid- and edge-refined), edge
+  and ZNCC-template (template learnt from frame 1) detectors, those of
+  ``experiment.detector_variants`` (each one more pass over the frames; ``[]``
+  skips the comparison, for a long recording);
 * ``alpha_vs_drift.png``, ``alpha_vs_density.png`` and ``alpha_jsc_bars.png`` (with truth);
 * ``tracks_overlay.png``, the tracks of ``experiment.overlay_tracker`` on frame
   ``experiment.overlay_frame`` (the last frame when the sequence is shorter) of
@@ -71,6 +73,17 @@ METRIC_COLUMNS = [
     "mean_track_frames",
     "median_speed_mm_s",
 ]
+
+
+#: The detectors ``detection_metrics.csv`` compares (``experiment.detector_variants``), as
+#: changes to the configured detector.
+DETECTOR_VARIANTS: dict[str, dict[str, str]] = {
+    "hough_raw": {"kind": "hough", "refine": "none"},
+    "hough_centroid": {"kind": "hough", "refine": "centroid"},
+    "hough_edges": {"kind": "hough", "refine": "edges"},
+    "edges": {"kind": "edges", "refine": "none"},
+    "zncc": {"kind": "zncc", "refine": "edges"},
+}
 
 
 def _synth_variants(cfg: Any) -> list[tuple[str, Any, list[str], float | None, float]]:
@@ -178,6 +191,11 @@ def run(cfg: Any, out: RunOutput) -> dict[str, Any]:
         raise ConfigError("no trackers selected; expected at least one in experiment.trackers")
     det_spec = detector_spec(exp.detector)
     eps = float(exp.eps_px)
+    variants = list(exp.detector_variants)
+    unknown = [v for v in variants if v not in DETECTOR_VARIANTS]
+    if unknown:
+        known = ", ".join(DETECTOR_VARIANTS)
+        raise ConfigError(f"experiment.detector_variants names unknown detector(s) {unknown}; known: {known}")
     if int(exp.overlay_frame) < 1:
         raise ConfigError(
             f"experiment.overlay_frame {exp.overlay_frame} must be >= 1 (frames are numbered from 1)"
@@ -276,13 +294,8 @@ def run(cfg: Any, out: RunOutput) -> dict[str, Any]:
             out.write_csv(f"truth_{seq.name}.csv", seq.truth)
         if seq.truth is not None:
             truth_tables.append(seq.truth.assign(sequence=seq.name))
-            for label, spec in (
-                ("hough_raw", replace(det_spec, kind="hough", refine="none")),
-                ("hough_centroid", replace(det_spec, kind="hough", refine="centroid")),
-                ("hough_edges", replace(det_spec, kind="hough", refine="edges")),
-                ("edges", replace(det_spec, kind="edges", refine="none")),
-                ("zncc", replace(det_spec, kind="zncc", refine="edges")),
-            ):
+            for label in variants:
+                spec = replace(det_spec, **DETECTOR_VARIANTS[label])
                 try:
                     d, s = (det_all, det_s) if spec == det_spec else _detect_all(seq.frames, spec)
                 except InvalidImageError:  # no bead in frame 1 to learn the zncc template from

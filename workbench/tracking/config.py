@@ -142,6 +142,10 @@ class TrackingCompareConfig:
     only_sequences: list[str] = field(default_factory=list)
     detector: DetectorConfig = field(default_factory=DetectorConfig)
     eps_px: float = 5.0
+    #: detectors compared in detection_metrics.csv (with truth); [] skips the comparison
+    detector_variants: list[str] = field(
+        default_factory=lambda: ["hough_raw", "hough_centroid", "hough_edges", "edges", "zncc"]
+    )
     overlay_sequence: str = "paper_drift"
     overlay_tracker: str = "enhanced_pcss"
     overlay_frame: int = 10
