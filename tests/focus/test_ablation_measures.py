@@ -59,3 +59,26 @@ def test_the_entropy_widens_the_curve_of_the_same_subbands_on_the_default_stack(
     )
     assert width["phf2_energy"] == pytest.approx(2.67, abs=0.01)
     assert width["thf1_energy"] == pytest.approx(3.14, abs=0.01)
+
+
+@pytest.mark.parametrize(
+    ("override", "peak", "span_bits", "lowest"),
+    [
+        (None, 11, 0.062, 4),
+        ("noise=none", 11, 0.510, 20),
+        ("dataset.scene.floor_texture=0", 29, 0.091, 12),
+        ("dataset.scene.with_tips=false", 11, 0.171, 29),
+        ("dataset.scene.n_beads=0", 29, 0.118, 15),
+    ],
+)
+def test_the_histogram_entropy_taken_apart_as_the_readme_reports(tmp_path, override, peak, span_bits, lowest):
+    """The README's table of where histogram entropy's peak at frame 11 comes from."""
+    overrides = ["focus=histogram_entropy", "experiment.print_table=false", *([override] if override else [])]
+    with initialize_config_dir(config_dir=CONFIG_DIR, version_base="1.3"):
+        cfg = compose(config_name="config", overrides=overrides)
+    run_experiment(cfg, tmp_path / "run")
+    curve = pd.read_csv(tmp_path / "run" / "focus_curves.csv")
+    values = curve["value"].to_numpy()
+    assert int(curve["frame"].iloc[int(np.argmax(values))]) == peak
+    assert values.max() - values.min() == pytest.approx(span_bits, abs=0.0005)
+    assert int(curve["frame"].iloc[int(np.argmin(values))]) == lowest
