@@ -259,14 +259,18 @@ def test_paper_set_stops_at_a_failing_step(tmp_path):
     assert not (tmp_path / "paper" / "steps.csv").exists()
 
 
-def test_a_note_says_which_crop_the_wavelet_measures_score():
-    from workbench.experiments.focus_compare import crop_notes
+def test_a_note_says_which_crop_each_measure_scores():
+    from workbench.focus.crops import crop_notes
 
-    assert crop_notes((480, 640), ["e_phf2", "m_w"]) == []
-    assert crop_notes((241, 323), ["tenenbaum", "smd"]) == []  # no wavelet measure: nothing cropped
-    assert crop_notes((241, 323), ["e_thf1", "tenenbaum"]) == [
-        "wavelet measures score the top-left 240 x 322, 240 x 320, 240 x 320 px of the 241 x 323 frames "
-        "(1, 2, 3 levels)"
+    assert crop_notes((480, 640), {"e_phf2": {}, "m_w": {}, "dcte": {}}) == []  # multiples of 8
+    assert crop_notes((241, 323), {"tenenbaum": {}, "smd": {}}) == []  # nothing cropped
+    assert crop_notes((241, 323), {"e_thf1": {}, "tenenbaum": {}}) == [
+        "cropped at the bottom/right, e_thf1: 240 x 322 px of the 241 x 323 frames are scored"
+    ]
+    every = {"e_thf1": {}, "m1": {}, "e_phf2": {}, "m_w": {}, "dcte": {}, "haar_entropy": {"levels": 1}}
+    assert crop_notes((245, 326), every) == [  # multiples of 2, of 4, of 8
+        "cropped at the bottom/right, e_thf1, m1, haar_entropy: 244 x 326 px; "
+        "e_phf2: 244 x 324 px; m_w, dcte: 240 x 320 px of the 245 x 326 frames are scored"
     ]
 
 

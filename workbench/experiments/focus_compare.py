@@ -32,6 +32,7 @@ from workbench.errors import ConfigError
 from workbench.experiments.datasets import noise_spec, open_focus_stack, rng_for
 from workbench.figures import focus_curves_figure
 from workbench.focus import StackScorer, get_measure, summarise_curves
+from workbench.focus.crops import crop_notes
 from workbench.focus.wavelet import boundary_notes
 from workbench.io import StackReader, stack_metadata, write_stack_frames
 from workbench.io.results import RunOutput
@@ -50,22 +51,6 @@ def measure_options(focus: Any) -> dict[str, dict[str, object]]:
             opts["threshold"] = float(focus.tenenbaum_threshold)
         options[name] = opts
     return options
-
-
-def crop_notes(frame_shape: tuple[int, int], measures: list[str]) -> list[str]:
-    """A note when the wavelet measures drop edge rows or columns of frames of ``frame_shape`` (px).
-
-    A Haar level halves each side, so a ``levels``-level measure scores the largest
-    top-left crop whose sides are multiples of ``2**levels`` (REFERENCE.md section 3:
-    crop odd sizes and say so). Levels: 1 for E_THF1, M1, M2; 2 for E_PHF2, M3; 3 for
-    M_w and the Pertuz wavelet operators.
-    """
-    wavelet = [m for m in measures if get_measure(m).family == "wavelet"]
-    rows, cols = frame_shape
-    if not wavelet or (rows % 8 == 0 and cols % 8 == 0):
-        return []
-    crops = ", ".join(f"{(rows // b) * b} x {(cols // b) * b}" for b in (2, 4, 8))
-    return [f"wavelet measures score the top-left {crops} px of the {rows} x {cols} frames (1, 2, 3 levels)"]
 
 
 def _snr_stats(snr: np.ndarray) -> tuple[float, float]:
@@ -105,7 +90,7 @@ def run(cfg: Any, out: RunOutput) -> dict[str, Any]:
     _figures(out, scores.curves, measures, stack)
     snr_mean, snr_sd = _snr_stats(np.asarray(snr))
     roi_note = [] if roi is None else [f"scored the region x={roi[0]}, y={roi[1]}, {roi[2]} x {roi[3]} px"]
-    notes = (*stack.notes, *roi_note, *crop_notes(shape, measures), *boundary_notes(shape, options))
+    notes = (*stack.notes, *roi_note, *crop_notes(shape, options), *boundary_notes(shape, options))
     if cfg.experiment.print_table:
         _print_table(summary, snr_mean, snr_sd, notes)
     return {
