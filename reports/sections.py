@@ -18,6 +18,7 @@ from reports.runs import ReportInputError, Run
 from reports.tables import write_table
 from workbench.figures import focus_curves_figure
 from workbench.focus import SUMMARY_COLUMNS, get_measure
+from workbench.focus.registry import ABLATION_MEASURES
 
 
 @dataclass
@@ -153,15 +154,22 @@ def focus_compare_section(run: Run, folder: Path, rel: str) -> Section:
             else "off: " + ", ".join(f"{m} at {p}" for m, p in off.items()),
         )
     )
-    widths = summary.dropna(subset=["width50_steps"]).sort_values("width50_steps")
+    width = summary.set_index("measure")["width50_steps"]
+    # the ablations are not measures of the literature: they do not compete for the sharpest
+    widths = summary[~summary["measure"].isin(ABLATION_MEASURES)].dropna(subset=["width50_steps"])
+    widths = widths.sort_values("width50_steps")
     if not widths.empty:
         sharpest = widths.iloc[0]
-        e_phf2 = summary.set_index("measure")["width50_steps"].get("e_phf2")
+        text = f"{sharpest['measure']} ({sharpest['width50_steps']:.2f} steps)"
+        if "e_phf2" in width.index and sharpest["measure"] != "e_phf2":
+            text += f"; E_PHF2 {width['e_phf2']:.2f}"
+        section.claims.append(("sharpest curve (width at 50%)", "E_PHF2", text))
+    if {"e_phf2", "phf2_energy"} <= set(width.index):
         section.claims.append(
             (
-                "sharpest curve (width at 50%)",
-                "E_PHF2",
-                f"{sharpest['measure']} ({sharpest['width50_steps']:.2f} steps); E_PHF2 {e_phf2:.2f}",
+                "width of E_PHF2's subbands summed as energy (ablation)",
+                "",
+                f"{width['phf2_energy']:.2f} steps; as the entropy (Eq. 7) {width['e_phf2']:.2f}",
             )
         )
     if isinstance(snr, int | float):

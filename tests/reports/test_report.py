@@ -160,6 +160,26 @@ def test_tracking_runs_on_recorded_sequences_get_a_section(tmp_path):
     assert page.count("<li>warning: rec: tracker pcss follows drifts up to 0.37 mm/s") == 1
 
 
+def test_focus_runs_without_e_phf2_or_with_the_ablations_get_their_claims(tmp_path):
+    root = tmp_path / "results"
+    for name, focus in (("tenenbaum", "focus=tenenbaum"), ("ablation", "focus=ablation")):
+        with initialize_config_dir(config_dir=CONFIG_DIR, version_base="1.3"):
+            cfg = compose(config_name="config", overrides=[*SMALL, focus])
+        run_experiment(cfg, root / "focus_compare" / name)
+    sections, skipped = build_report(root, tmp_path / "out")  # a run without E_PHF2 used to crash it
+    assert skipped == []
+    claims = {s.anchor: {q: o for q, _, o in s.claims} for s in sections}
+    assert re.fullmatch(
+        r"tenenbaum \([0-9.]+ steps\)", claims["focus_compare-tenenbaum"]["sharpest curve (width at 50%)"]
+    )
+    ablation = claims["focus_compare-ablation"]
+    assert ablation["sharpest curve (width at 50%)"].startswith(("e_phf2 ", "e_thf1 "))  # not an ablation
+    assert re.fullmatch(
+        r"[0-9.]+ steps; as the entropy \(Eq\. 7\) [0-9.]+",
+        ablation["width of E_PHF2's subbands summed as energy (ablation)"],
+    )
+
+
 def _chromium() -> str | None:
     """Debian's chromium, installed on first use where it is missing."""
     found = shutil.which("chromium")
