@@ -1,11 +1,12 @@
 """What the readers see in a recording, before a run: ``python -m workbench.describe PATH``.
 
 For a TIFF: its image series, each one's axes, shape, pixel type, the camera's
-bits (OME ``SignificantBits``) and Z step (OME ``PhysicalSizeZ``, ImageJ
-``spacing``), which axis the frames run along or the ``dataset.select`` it needs,
-and the grey levels of its first frame. For a folder of images: how many, in which
-order, of which size and type. For a video: OpenCV's frame count and size. Every
-line says which ``dataset.*`` option would change what is read::
+bits (OME ``SignificantBits``), Z step (OME ``PhysicalSizeZ``, ImageJ
+``spacing``), calibration (``PhysicalSizeX/Y``, ImageJ resolution) and frame
+interval (``TimeIncrement``, ImageJ ``finterval``), which axis the frames run along
+or the ``dataset.select`` it needs, and the grey levels of its first frame. For a
+folder of images: how many, in which order, of which size and type. For a video:
+OpenCV's frame count and size. Every line says which ``dataset.*`` option would change what is read::
 
     python -m workbench.describe /data/positions.ome.tif
 
@@ -89,6 +90,19 @@ def _series(p: Path, series: int | None, k: int) -> list[str]:
     else:
         step = f"{layout.z_step_um:g} um (the file's calibration)" if layout.z_step_um else "not recorded"
         lines.append(f"    Z step: {step}; dataset.z_step_um overrides it")
+    if layout.pixel_um is not None:
+        x_um, y_um = layout.pixel_um
+        lines.append(
+            f"    calibration: {x_um:g} x {y_um:g} um/px (the file's; tracking: dataset.pixel_um_x/y)"
+        )
+    else:
+        lines.append(
+            "    calibration: not recorded (tracking takes 2.494 x 2.491 um/px; dataset.pixel_um_x/y)"
+        )
+    if layout.frame_interval_s is not None:
+        lines.append(
+            f"    frame interval: {layout.frame_interval_s:g} s (the file's; tracking: dataset.dt_s)"
+        )
     lines.append(f"    frame 1: {_levels(first)}")
     return lines
 

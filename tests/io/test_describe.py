@@ -46,3 +46,16 @@ def test_a_stack_the_workbench_wrote_shows_its_own_z_and_truth(tmp_path):
     frames = np.zeros((3, 8, 8), np.uint8)
     path = write_stack(tmp_path / "s.tif", FocusStack(frames, np.array([0.0, 22.2, 44.4]), "s", "test", 2.0))
     assert "    Z: the workbench's own z_um of 3 frames, true frame 2" in describe(path)
+
+
+def test_a_time_series_shows_its_calibration_and_frame_interval(tmp_path):
+    path = tmp_path / "rec.ome.tif"
+    meta = {"axes": "TYX", "PhysicalSizeX": 1.25, "PhysicalSizeY": 1.25, "TimeIncrement": 0.05}
+    tifffile.imwrite(path, np.zeros((3, 16, 16), np.uint8), ome=True, metadata=meta)
+    lines = describe(path)
+    assert "    calibration: 1.25 x 1.25 um/px (the file's; tracking: dataset.pixel_um_x/y)" in lines
+    assert "    frame interval: 0.05 s (the file's; tracking: dataset.dt_s)" in lines
+    tifffile.imwrite(tmp_path / "plain.tif", np.zeros((3, 16, 16), np.uint8), photometric="minisblack")
+    plain = describe(tmp_path / "plain.tif")
+    assert "    calibration: not recorded (tracking takes 2.494 x 2.491 um/px; dataset.pixel_um_x/y)" in plain
+    assert not any("frame interval" in line for line in plain)

@@ -177,3 +177,33 @@ def test_a_streamed_recording_writes_back_frame_by_frame_to_the_same_file(tmp_pa
     back = read_sequence(tmp_path / "copy.tif")
     assert back.frames.dtype == np.float32
     assert np.array_equal(back.frames, read_sequence(path, **kw).frames)
+
+
+def test_an_ome_recording_s_calibration_and_interval_come_from_its_metadata(tmp_path):
+    path = tmp_path / "rec.ome.tif"
+    meta = {"axes": "TYX", "PhysicalSizeX": 1.25, "PhysicalSizeY": 1.3, "TimeIncrement": 50.0,
+            "TimeIncrementUnit": "ms"}  # fmt: skip
+    tifffile.imwrite(path, _frames(), ome=True, metadata=meta)
+    seq = open_sequence(path)
+    assert seq.pixel_um == pytest.approx((1.25, 1.3)) and seq.dt_s == pytest.approx(0.05)
+    assert "calibration 1.25 x 1.3 um/px from the file's metadata" in seq.notes
+    assert "frame interval 0.05 s from the file's metadata" in seq.notes
+    given = open_sequence(path, pixel_um=(2.494, 2.491), dt_s=0.1)  # what the user says wins, noted
+    assert given.pixel_um == (2.494, 2.491) and given.dt_s == 0.1
+    assert "calibration 2.494 x 2.491 um/px as given; the file says 1.25 x 1.3" in given.notes
+    assert "frame interval 0.1 s as given; the file says 0.05 s" in given.notes
+
+
+def test_an_imagej_recording_s_resolution_and_frame_interval_are_read(tmp_path):
+    path = tmp_path / "rec.tif"
+    tifffile.imwrite(path, _frames(), imagej=True, resolution=(1 / 0.8, 1 / 0.8),
+                     metadata={"axes": "TYX", "unit": "um", "finterval": 0.2})  # fmt: skip
+    seq = open_sequence(path)
+    assert seq.pixel_um == pytest.approx((0.8, 0.8)) and seq.dt_s == pytest.approx(0.2)
+
+
+def test_without_metadata_a_recording_takes_the_paper_s_camera_and_rate(tmp_path):
+    path, _ = _uint8_tiff(tmp_path)
+    seq = open_sequence(path)
+    assert seq.pixel_um == (2.494, 2.491) and seq.dt_s == 0.1
+    assert not any("calibration" in n or "interval" in n for n in seq.notes)

@@ -206,6 +206,22 @@ def test_a_recording_at_another_magnification_gets_a_warning_naming_the_detector
         run_experiment(_compose([*common, "dataset.bead_diameter_um=[50,30]"]), tmp_path / "c")
 
 
+def test_a_recording_s_own_calibration_and_interval_reach_the_checks_and_the_speeds(tmp_path, capsys):
+    import tifffile
+
+    seq = synth_sequence(SequenceSpec(n_frames=4), rng=np.random.default_rng(9))  # 0.6 mm/s at 2.49 um/px
+    meta = {"axes": "TYX", "PhysicalSizeX": 1.25, "PhysicalSizeY": 1.25, "TimeIncrement": 0.1}
+    tifffile.imwrite(tmp_path / "rec.ome.tif", seq.frames, ome=True, metadata=meta)
+    cfg = _compose(["experiment=tracking_compare", "dataset=tiff_sequence",
+                    f"dataset.path={tmp_path / 'rec.ome.tif'}", "experiment.only=[pcss]"])  # fmt: skip
+    run_experiment(cfg, tmp_path / "run")
+    printed = capsys.readouterr().out
+    assert "sequence rec.ome: calibration 1.25 x 1.25 um/px from the file's metadata" in printed
+    assert "the beads' radii 12.0-20.0 px lie outside the detector's 5-11 px" in printed
+    speed = pd.read_csv(tmp_path / "run" / "tracking_metrics.csv")["median_speed_mm_s"].iloc[0]
+    assert speed == pytest.approx(0.6 * 1.25 / 2.4925, rel=0.05)  # 24 px a frame, at the file's 1.25 um/px
+
+
 def test_a_tracker_whose_radius_misses_the_paper_s_drift_in_a_recording_gets_a_warning(tmp_path, capsys):
     seq = synth_sequence(SequenceSpec(n_frames=3), rng=np.random.default_rng(9))
     write_sequence(tmp_path / "rec.tif", seq)

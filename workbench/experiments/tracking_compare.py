@@ -133,6 +133,16 @@ def _generate(name: str, ds: Any, seed: int, noise: NoiseSpec) -> ImageSequence:
     )
 
 
+def _given_calibration(ds: Any) -> tuple[float, float] | None:
+    """``(dataset.pixel_um_x, dataset.pixel_um_y)``, or None when neither is given (the file's)."""
+    x, y = ds.pixel_um_x, ds.pixel_um_y
+    if x is None and y is None:
+        return None
+    if x is None or y is None:
+        raise ConfigError("give both dataset.pixel_um_x and dataset.pixel_um_y (um/px), or neither")
+    return float(x), float(y)
+
+
 def _default_target(seq: ImageSequence, target: int | None) -> int | None:
     truth = seq.truth
     if truth is None or truth.empty:
@@ -232,7 +242,7 @@ def run(cfg: Any, out: RunOutput) -> dict[str, Any]:
             truth=ds.truth,
             name=ds.name,
             dt_s=ds.dt_s,
-            pixel_um=(ds.pixel_um_x, ds.pixel_um_y),
+            pixel_um=_given_calibration(ds),
             select=select_option(ds.select),
             bit_depth=ds.bit_depth,
             series=ds.series,
@@ -241,7 +251,7 @@ def run(cfg: Any, out: RunOutput) -> dict[str, Any]:
             d_um = [float(d) for d in ds.bead_diameter_um]
             if len(d_um) != 2 or not 0 < d_um[0] <= d_um[1]:
                 raise ConfigError(f"dataset.bead_diameter_um {d_um} must be [low, high] with 0 < low <= high")
-            px = 0.5 * (float(ds.pixel_um_x) + float(ds.pixel_um_y))
+            px = 0.5 * (seq.pixel_um[0] + seq.pixel_um[1])  # given, the file's, or the paper's
             seq = replace(seq, bead_diameter_px=(d_um[0] / px, d_um[1] / px))
         seqs.append((seq, [], {"n_frames": seq.n_frames}, _default_target(seq, ds.target)))
     else:

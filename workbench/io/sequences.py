@@ -47,6 +47,12 @@ __all__ = [
 
 VIDEO_SUFFIXES = (".avi", ".mp4", ".mov", ".mkv", ".m4v", ".wmv", ".mpg", ".mpeg")
 
+#: What a recording's calibration and interval default to when neither the caller nor the
+#: file gives them: the paper's camera (REFERENCE.md section 1) at 10 Hz.
+DEFAULT_PIXEL_UM = (2.494, 2.491)
+DEFAULT_DT_S = 0.1
+
+
 #: Columns a truth CSV must have (more are kept); px, frames from 1.
 TRUTH_COLUMNS = ("frame", "particle", "x", "y")
 
@@ -295,8 +301,8 @@ def open_sequence(
     *,
     truth: str | Path | None = None,
     name: str | None = None,
-    dt_s: float = 0.1,
-    pixel_um: tuple[float, float] = (2.494, 2.491),
+    dt_s: float | None = None,
+    pixel_um: tuple[float, float] | None = None,
     min_frames: int = 1,
     select: Mapping[str, int] | None = None,
     bit_depth: int | None = None,
@@ -313,10 +319,13 @@ def open_sequence(
         CSV of true tracks (see :func:`read_truth_csv`).
     name : str, optional
         Sequence name; default the file or folder name without suffix.
-    dt_s : float
-        Sampling interval (s).
-    pixel_um : (float, float)
-        Calibration (x, y) in um per px.
+    dt_s : float, optional
+        Sampling interval (s). Default: the file's (OME ``TimeIncrement``, ImageJ
+        ``finterval``), else the paper's 0.1 s.
+    pixel_um : (float, float), optional
+        Calibration (x, y) in um per px. Default: the file's (OME ``PhysicalSizeX/Y``,
+        ImageJ resolution and unit), else the paper's 2.494 x 2.491. A value given that
+        differs from the file's is used, and the difference noted.
     min_frames : int
         Fewest frames accepted (one frame is a valid, if trivial, sequence).
     select : mapping of str to int, optional
@@ -353,9 +362,11 @@ def open_sequence(
         A ``select`` outside the file's axes, a ``bit_depth`` that cannot apply, an interval
         or a calibration that is not a positive number.
     """
-    if not (math.isfinite(dt_s) and dt_s > 0.0):
+    if dt_s is not None and not (math.isfinite(dt_s) and dt_s > 0.0):
         raise ConfigError(f"sampling interval dt_s {dt_s} s must be a finite number > 0")
-    if len(pixel_um) != 2 or not all(math.isfinite(v) and v > 0.0 for v in pixel_um):
+    if pixel_um is not None and (
+        len(pixel_um) != 2 or not all(math.isfinite(v) and v > 0.0 for v in pixel_um)
+    ):
         raise ConfigError(
             f"calibration pixel_um {tuple(pixel_um)} must be two finite um/px values > 0 (x, y)"
         )
@@ -377,6 +388,9 @@ def open_sequence(
             scaled_dtype=np.float32,
         )
         notes = list(reader.notes)
+        layout = reader.layout
+        file_pixel_um = layout.pixel_um if layout is not None else None
+        file_dt_s = layout.frame_interval_s if layout is not None else None
         open_pass, n, frame_shape, dtype = (
             reader.iter_frames,
             reader.n_frames,
@@ -386,21 +400,53 @@ def open_sequence(
     elif p.suffix.lower() in VIDEO_SUFFIXES:
         refuse_select(select, p, series)
         notes = []
+        file_pixel_um, file_dt_s = None, None
         open_pass, n, frame_shape, dtype = _open_video(p, bit_depth, notes, np.float32)
     else:
         raise DataReadError(f"{p} is neither a folder, a TIFF file nor a video ({', '.join(VIDEO_SUFFIXES)})")
     if n < min_frames:
         raise InvalidStackError(f"{p} has {n} frame(s); expected at least {min_frames}")
     table = read_truth_csv(truth, n_frames=n) if truth is not None else None
+    pixel_um, dt_s = _calibration(pixel_um, file_pixel_um, dt_s, file_dt_s, notes)
     return ImageSequence(
         frames=SequenceFrames(open_pass, n, frame_shape, dtype, str(p)),
         name=name or p.stem,
         source=str(p.resolve()),
         truth=table,
-        dt_s=float(dt_s),
-        pixel_um=(float(pixel_um[0]), float(pixel_um[1])),
+        dt_s=dt_s,
+        pixel_um=pixel_um,
         notes=tuple(notes),
     )
+
+
+def _calibration(
+    pixel_um: tuple[float, float] | None,
+    file_pixel_um: tuple[float, float] | None,
+    dt_s: float | None,
+    file_dt_s: float | None,
+    notes: list[str],
+) -> tuple[tuple[float, float], float]:
+    """The calibration (um/px) and interval (s): given, else the file's, else the paper's; noted."""
+    if pixel_um is not None:
+        px = (float(pixel_um[0]), float(pixel_um[1]))
+        if file_pixel_um is not None and not np.allclose(px, file_pixel_um, rtol=1e-3):
+            notes.append(f"calibration {px[0]:g} x {px[1]:g} um/px as given; the file says "
+                         f"{file_pixel_um[0]:g} x {file_pixel_um[1]:g}")  # fmt: skip
+    elif file_pixel_um is not None:
+        px = file_pixel_um
+        notes.append(f"calibration {px[0]:g} x {px[1]:g} um/px from the file's metadata")
+    else:
+        px = DEFAULT_PIXEL_UM
+    if dt_s is not None:
+        dt = float(dt_s)
+        if file_dt_s is not None and not math.isclose(dt, file_dt_s, rel_tol=1e-3):
+            notes.append(f"frame interval {dt:g} s as given; the file says {file_dt_s:g} s")
+    elif file_dt_s is not None:
+        dt = file_dt_s
+        notes.append(f"frame interval {dt:g} s from the file's metadata")
+    else:
+        dt = DEFAULT_DT_S
+    return px, dt
 
 
 def read_sequence(
@@ -408,8 +454,8 @@ def read_sequence(
     *,
     truth: str | Path | None = None,
     name: str | None = None,
-    dt_s: float = 0.1,
-    pixel_um: tuple[float, float] = (2.494, 2.491),
+    dt_s: float | None = None,
+    pixel_um: tuple[float, float] | None = None,
     min_frames: int = 1,
     select: Mapping[str, int] | None = None,
     bit_depth: int | None = None,

@@ -31,6 +31,9 @@ from workbench.errors import ConfigError, DataReadError, InvalidStackError
 #: Length units of OME ``PhysicalSizeZUnit`` and ImageJ ``unit``, in um.
 UM_PER_UNIT = {"µm": 1.0, "um": 1.0, "micron": 1.0, "microns": 1.0, "nm": 1e-3, "mm": 1e3, "m": 1e6}
 
+#: Time units of OME ``TimeIncrementUnit``, in s.
+S_PER_UNIT = {"s": 1.0, "ms": 1e-3, "µs": 1e-6, "us": 1e-6, "min": 60.0, "h": 3600.0}
+
 
 @dataclass(frozen=True)
 class TiffLayout:
@@ -60,6 +63,12 @@ class TiffLayout:
         OME ``SignificantBits``: the bits per pixel the camera digitised.
     series : int
         Which of the file's image series (0 for a file with one).
+    pixel_um : (float, float) or None
+        Calibration (x, y) in um per px from OME ``PhysicalSizeX``/``PhysicalSizeY`` or
+        ImageJ's resolution and ``unit``.
+    frame_interval_s : float or None
+        Time between frames (s) from OME ``TimeIncrement`` or ImageJ ``finterval``, when
+        the frames run along ``T``.
     """
 
     axes: str
@@ -72,6 +81,8 @@ class TiffLayout:
     notes: tuple[str, ...]
     significant_bits: int | None = None
     series: int = 0
+    pixel_um: tuple[float, float] | None = None
+    frame_interval_s: float | None = None
 
     @property
     def n_frames(self) -> int:
@@ -110,6 +121,7 @@ def tiff_layout(path: Path, select: Mapping[str, int] | None = None, series: int
             pixels = _ome_pixels(tif, k)  # the OME XML parsed once, for the step and the bits
             calibration = _z_calibration(tif, pixels)
             significant_bits = _significant_bits(pixels)
+            pixel_um, interval_s = _xy_calibration(tif, pixels), _time_increment(tif, pixels)
     except (DataReadError, InvalidStackError, ConfigError):
         raise
     except Exception as exc:  # tifffile raises several types for corrupt files
@@ -136,6 +148,8 @@ def tiff_layout(path: Path, select: Mapping[str, int] | None = None, series: int
         notes=tuple([f"series {k} of {n_series}", *notes] if n_series > 1 else notes),
         significant_bits=significant_bits,
         series=k,
+        pixel_um=pixel_um,
+        frame_interval_s=interval_s if frame_axis == "T" else None,
     )
 
 
@@ -233,6 +247,53 @@ def _z_calibration(tif: tifffile.TiffFile, pixels: ET.Element | None) -> float |
     if meta and "spacing" in meta:
         return _in_um(meta["spacing"], str(meta.get("unit", "")).replace("\\u00B5", "µ"))
     return None
+
+
+def _xy_calibration(tif: tifffile.TiffFile, pixels: ET.Element | None) -> tuple[float, float] | None:
+    """(x, y) um per px from OME ``PhysicalSizeX/Y`` or ImageJ's resolution and ``unit``; None if absent."""
+    if tif.is_ome and tif.ome_metadata:
+        if pixels is None:
+            return None
+        x, y = (
+            _in_um(pixels.attrib.get(f"PhysicalSize{a}", ""), pixels.attrib.get(f"PhysicalSize{a}Unit", "µm"))
+            for a in "XY"
+        )
+        return (x, y) if x is not None and y is not None else None
+    meta = tif.imagej_metadata if tif.is_imagej else None
+    unit = str(meta.get("unit", "")).replace("\\u00B5", "µ") if meta else ""
+    if unit.strip() not in UM_PER_UNIT:
+        return None
+    tags = tif.pages.first.tags
+    per_unit = []
+    for name in ("XResolution", "YResolution"):
+        tag = tags.get(name)
+        value = tag.value if tag is not None else None
+        per_unit.append(
+            value[0] / value[1] if isinstance(value, tuple) and len(value) == 2 and value[1] else None
+        )
+    if not all(v is not None and v > 0 for v in per_unit):
+        return None
+    x, y = (_in_um(1.0 / v, unit) for v in per_unit if v is not None)
+    return (x, y) if x is not None and y is not None else None
+
+
+def _time_increment(tif: tifffile.TiffFile, pixels: ET.Element | None) -> float | None:
+    """Seconds between time points from OME ``TimeIncrement`` or ImageJ ``finterval``; None if absent."""
+    if tif.is_ome and tif.ome_metadata:
+        if pixels is None or "TimeIncrement" not in pixels.attrib:
+            return None
+        scale = S_PER_UNIT.get(pixels.attrib.get("TimeIncrementUnit", "s").strip())
+        value = pixels.attrib["TimeIncrement"]
+    else:
+        meta = tif.imagej_metadata if tif.is_imagej else None
+        if not meta or "finterval" not in meta:
+            return None
+        scale, value = 1.0, meta["finterval"]
+    try:
+        dt = float(value) * scale if scale is not None else None
+    except (TypeError, ValueError):
+        return None
+    return dt if dt is not None and np.isfinite(dt) and dt > 0 else None
 
 
 def _significant_bits(pixels: ET.Element | None) -> int | None:

@@ -61,9 +61,11 @@ class TiffSequenceConfig:
     path: str = MISSING
     truth: str | None = None
     name: str | None = None
-    dt_s: float = 0.1
-    pixel_um_x: float = 2.494
-    pixel_um_y: float = 2.491
+    #: frame interval (s) and calibration (um/px); null: the file's metadata (OME TimeIncrement,
+    #: PhysicalSizeX/Y; ImageJ finterval, resolution), else the paper's 0.1 s and 2.494 x 2.491
+    dt_s: float | None = None
+    pixel_um_x: float | None = None
+    pixel_um_y: float | None = None
     target: int | None = None
     #: plane of each axis other than the frames' (OME-TIFF, ImageJ hyperstack), e.g. {C: 0}; Any,
     #: so that ``dataset.select={C:1}`` replaces it (Hydra merges an override into a typed dict)
