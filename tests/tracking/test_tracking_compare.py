@@ -218,6 +218,8 @@ def test_a_recording_s_own_calibration_and_interval_reach_the_checks_and_the_spe
     printed = capsys.readouterr().out
     assert "sequence rec.ome: calibration 1.25 x 1.25 um/px from the file's metadata" in printed
     assert "the beads' radii 12.0-20.0 px lie outside the detector's 5-11 px" in printed
+    used = pd.read_csv(tmp_path / "run" / "sequences.csv").iloc[0]
+    assert (used["pixel_um_x"], used["pixel_um_y"], used["dt_s"]) == (1.25, 1.25, 0.1)
     speed = pd.read_csv(tmp_path / "run" / "tracking_metrics.csv")["median_speed_mm_s"].iloc[0]
     assert speed == pytest.approx(0.6 * 1.25 / 2.4925, rel=0.05)  # 24 px a frame, at the file's 1.25 um/px
 

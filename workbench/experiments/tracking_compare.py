@@ -253,7 +253,14 @@ def run(cfg: Any, out: RunOutput) -> dict[str, Any]:
                 raise ConfigError(f"dataset.bead_diameter_um {d_um} must be [low, high] with 0 < low <= high")
             px = 0.5 * (seq.pixel_um[0] + seq.pixel_um[1])  # given, the file's, or the paper's
             seq = replace(seq, bead_diameter_px=(d_um[0] / px, d_um[1] / px))
-        seqs.append((seq, [], {"n_frames": seq.n_frames}, _default_target(seq, ds.target)))
+        # the calibration and interval used (given, the file's or the paper's), for the record
+        used = {
+            "n_frames": seq.n_frames,
+            "dt_s": seq.dt_s,
+            "pixel_um_x": seq.pixel_um[0],
+            "pixel_um_y": seq.pixel_um[1],
+        }
+        seqs.append((seq, [], used, _default_target(seq, ds.target)))
     else:
         raise ConfigError(
             f"dataset kind {kind!r} is not a sequence; expected synth_sequence or tiff_sequence"
