@@ -16,7 +16,8 @@ its length. Writes:
   0.1 ms a frame from a TIFF), then n_tracks, mean_track_frames and median_speed_mm_s
   (truth-free: :func:`~workbench.tracking.scores.track_statistics`);
 * ``truth.csv`` (synthetic or given truth), ``sequences.csv`` (the parameters
-  of each sequence and its measured SNR, Eq. 8);
+  of each sequence and its measured SNR, Eq. 8; for a recording, its frames and the
+  calibration and interval it was tracked with);
 * ``detection_metrics.csv`` (with truth): sequence, detector, rmse_px, recall,
   precision, ms_per_frame of the Hough (integer, centroid- and edge-refined), edge
   and ZNCC-template (template learnt from frame 1) detectors, those of
