@@ -5,7 +5,8 @@
 # 12-bit data in 16-bit files: dataset.bit_depth=12 (default: the file's OME SignificantBits, else the
 # type's own range); the detector's Canny thresholds are 8-bit levels of that scale.
 # Calibration and frame interval: the file's (OME PhysicalSizeX/Y, TimeIncrement; ImageJ resolution,
-# finterval), else 2.494 x 2.491 um/px and 0.1 s; dataset.pixel_um_x/y and dataset.dt_s override them.
+# finterval; a video's frame rate), else 2.494 x 2.491 um/px and 0.1 s; dataset.pixel_um_x/y and
+# dataset.dt_s override them.
 defaults:
   - tiff_sequence_schema
   - _self_

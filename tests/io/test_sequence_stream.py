@@ -207,3 +207,15 @@ def test_without_metadata_a_recording_takes_the_paper_s_camera_and_rate(tmp_path
     seq = open_sequence(path)
     assert seq.pixel_um == (2.494, 2.491) and seq.dt_s == 0.1
     assert not any("calibration" in n or "interval" in n for n in seq.notes)
+
+
+def test_a_video_s_frame_interval_comes_from_its_frame_rate(tmp_path):
+    path = tmp_path / "v20.avi"
+    writer = cv2.VideoWriter(str(path), cv2.VideoWriter_fourcc(*"MJPG"), 20.0, (40, 24))
+    if not writer.isOpened():
+        pytest.skip("this OpenCV build cannot write MJPG video")
+    for f in _frames():
+        writer.write(cv2.cvtColor(f, cv2.COLOR_GRAY2BGR))
+    writer.release()
+    seq = open_sequence(path)
+    assert seq.dt_s == pytest.approx(0.05) and "frame interval 0.05 s from the file's metadata" in seq.notes

@@ -267,6 +267,16 @@ def _video_pass(p: Path) -> Iterator[np.ndarray]:
         cap.release()
 
 
+def video_frame_interval_s(p: Path) -> float | None:
+    """Seconds between a video's frames, from its container's frame rate (OpenCV); None if unknown."""
+    cap = cv2.VideoCapture(str(p))
+    try:
+        fps = float(cap.get(cv2.CAP_PROP_FPS)) if cap.isOpened() else 0.0
+    finally:
+        cap.release()
+    return 1.0 / fps if math.isfinite(fps) and fps > 0.0 else None
+
+
 def _open_video(
     p: Path, bit_depth: int | None, notes: list[str], scaled_dtype: type
 ) -> tuple[Callable[[], Iterator[np.ndarray]], int, tuple[int, int], np.dtype]:
@@ -321,7 +331,7 @@ def open_sequence(
         Sequence name; default the file or folder name without suffix.
     dt_s : float, optional
         Sampling interval (s). Default: the file's (OME ``TimeIncrement``, ImageJ
-        ``finterval``), else the paper's 0.1 s.
+        ``finterval``, a video's frame rate), else the paper's 0.1 s.
     pixel_um : (float, float), optional
         Calibration (x, y) in um per px. Default: the file's (OME ``PhysicalSizeX/Y``,
         ImageJ resolution and unit), else the paper's 2.494 x 2.491. A value given that
@@ -400,8 +410,8 @@ def open_sequence(
     elif p.suffix.lower() in VIDEO_SUFFIXES:
         refuse_select(select, p, series)
         notes = []
-        file_pixel_um, file_dt_s = None, None
         open_pass, n, frame_shape, dtype = _open_video(p, bit_depth, notes, np.float32)
+        file_pixel_um, file_dt_s = None, video_frame_interval_s(p)
     else:
         raise DataReadError(f"{p} is neither a folder, a TIFF file nor a video ({', '.join(VIDEO_SUFFIXES)})")
     if n < min_frames:
