@@ -263,7 +263,7 @@ def _xy_calibration(tif: tifffile.TiffFile, pixels: ET.Element | None) -> tuple[
     unit = str(meta.get("unit", "")).replace("\\u00B5", "µ") if meta else ""
     if unit.strip() not in UM_PER_UNIT:
         return None
-    tags = tif.pages.first.tags
+    tags = tif.pages[0].tags
     per_unit = []
     for name in ("XResolution", "YResolution"):
         tag = tags.get(name)
