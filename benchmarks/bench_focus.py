@@ -45,7 +45,7 @@ from workbench.synth import Camera, Optics, default_scene, synth_focus_stack
 from workbench.synth.render import render
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from harness import Entry, entry, time_call
+from harness import Entry, entry, time_call, time_experiment
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -154,28 +154,19 @@ def _write_long_tiff(path: Path, n_frames: int) -> None:
 
 def stream_entries(quick: bool) -> list[Entry]:
     """Peak memory and time of focus_compare on recorded stacks of two lengths."""
-    from hydra import compose, initialize_config_dir
-
-    from workbench.cli import run_experiment
-
     lengths = (40, 160) if quick else (500, 2000)
     entries = []
     with tempfile.TemporaryDirectory(prefix="bench-stream-") as tmp:
         for n in lengths:
             path = Path(tmp) / f"long_{n}.tif"
             _write_long_tiff(path, n)
-            with initialize_config_dir(config_dir=str(ROOT / "configs"), version_base="1.3"):
-                cfg = compose(
-                    "config",
-                    overrides=[
-                        "dataset=tiff_stack",
-                        f"dataset.path={path}",
-                        "focus=e_phf2",
-                        "experiment.print_table=false",
-                    ],
-                )
-            run = Path(tmp) / f"run_{n}"
-            t = time_call(lambda cfg=cfg, run=run: run_experiment(cfg, run), warmup=0, repeats=1)
+            overrides = [
+                "dataset=tiff_stack",
+                f"dataset.path={path}",
+                "focus=e_phf2",
+                "experiment.print_table=false",
+            ]
+            t = time_experiment(overrides, Path(tmp) / f"run_{n}")
             entries.append(
                 entry(
                     f"stream {n} frames: focus_compare e_phf2 26 dB",

@@ -49,7 +49,7 @@ from workbench.tracking.pcss import PatternSpec
 from workbench.tracking.scores import score_tracks
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from harness import Entry, Timing, entry, time_call
+from harness import Entry, Timing, entry, time_call, time_experiment
 
 ROOT = Path(__file__).resolve().parents[1]
 DENSITIES = (40, 150)
@@ -286,29 +286,15 @@ def stream_entries(quick: bool) -> list[Entry]:
     """
     import tempfile
 
-    from hydra import compose, initialize_config_dir
-
-    from workbench.cli import run_experiment
-
     lengths = (40, 160) if quick else (500, 2000)
     entries = []
     with tempfile.TemporaryDirectory(prefix="bench-track-stream-") as tmp:
         for n in lengths:
             path = Path(tmp) / f"long_{n}.tif"
             _write_long_recording(path, n)
-            with initialize_config_dir(config_dir=str(ROOT / "configs"), version_base="1.3"):
-                cfg = compose(
-                    "config",
-                    overrides=[
-                        "experiment=tracking_compare",
-                        "dataset=tiff_sequence",
-                        f"dataset.path={path}",
-                        "experiment.only=[enhanced_pcss]",
-                        "experiment.print_table=false",
-                    ],
-                )
-            run = Path(tmp) / f"run_{n}"
-            t = time_call(lambda cfg=cfg, run=run: run_experiment(cfg, run), warmup=0, repeats=1)
+            overrides = ["experiment=tracking_compare", "dataset=tiff_sequence", f"dataset.path={path}",
+                         "experiment.only=[enhanced_pcss]", "experiment.print_table=false"]  # fmt: skip
+            t = time_experiment(overrides, Path(tmp) / f"run_{n}")
             entries.append(
                 entry(
                     f"stream {n} frames: tracking_compare enhanced_pcss, 40 beads",
