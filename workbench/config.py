@@ -15,7 +15,7 @@ from importlib.metadata import entry_points
 from typing import Any
 
 from hydra.core.config_store import ConfigStore
-from omegaconf import MISSING
+from omegaconf import MISSING, OmegaConf
 
 from workbench.focus.registry import PAPER_MEASURES
 
@@ -196,7 +196,6 @@ def non_finite_value(cfg: Any) -> str | None:
     NaN that reaches the simulation or the scores ends in a traceback or a NaN figure,
     so the command line refuses one by its key.
     """
-    from omegaconf import OmegaConf
 
     def walk(node: Any, path: str) -> str | None:
         if isinstance(node, float) and not math.isfinite(node):

@@ -19,3 +19,10 @@ def test_a_decomposition_deeper_than_the_frame_is_noted_once_not_warned_per_fram
         "its coefficients mix in the periodised border"
     ]
     assert boundary_notes((480, 640), {"wavr": {}, "m_w": {"wavelet": "db2"}, "m3": {"wavelet": "db2"}}) == []
+
+
+def test_every_wavelet_measure_has_its_levels_for_the_crop_note():
+    import workbench.focus as focus
+    from workbench.focus.wavelet import LEVELS
+
+    assert set(focus.available_measures(family="wavelet")) == set(LEVELS)

@@ -11,24 +11,9 @@ from __future__ import annotations
 from collections.abc import Mapping
 
 from workbench.focus.dct import BLOCK_PX
+from workbench.focus.wavelet import LEVELS
 
 __all__ = ["crop_block_px", "crop_notes"]
-
-#: Decomposition levels of the measures that crop to them (E_THF1, M1, M2 and the Pertuz
-#: level-1 operators: 1; E_PHF2 and M3: 2; M_w and WAVR: 3).
-_LEVELS = {
-    "e_thf1": 1,
-    "thf1_energy": 1,
-    "m1": 1,
-    "m2": 1,
-    "wavs": 1,
-    "wavv": 1,
-    "e_phf2": 2,
-    "phf2_energy": 2,
-    "m3": 2,
-    "m_w": 3,
-    "wavr": 3,
-}
 
 
 def crop_block_px(name: str, options: Mapping[str, object] | None = None) -> int:
@@ -38,8 +23,8 @@ def crop_block_px(name: str, options: Mapping[str, object] | None = None) -> int
     ``block_px`` of ``dcte`` and ``dctr``.
     """
     options = options or {}
-    if name in _LEVELS:
-        return 2 ** _LEVELS[name]
+    if name in LEVELS:
+        return 2 ** LEVELS[name]
     if name == "haar_entropy":
         return 2 ** int(options.get("levels", 3))
     if name in ("dcte", "dctr"):

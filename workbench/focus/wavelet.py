@@ -495,10 +495,27 @@ def _wavedec2(g: FloatImage, wavelet: str, levels: int) -> list:
 
 
 #: Multi-level decompositions through PyWavelets: measure -> (its wavelet option, default, levels).
+#: Decomposition levels of every wavelet measure; each crops a frame's sides to multiples of
+#: ``2**levels`` (:func:`crop_to_levels`; :mod:`workbench.focus.crops` says so in a note).
+LEVELS = {
+    "e_thf1": 1,
+    "thf1_energy": 1,
+    "m1": 1,
+    "m2": 1,
+    "wavs": 1,
+    "wavv": 1,
+    "e_phf2": 2,
+    "phf2_energy": 2,
+    "m3": 2,
+    "m_w": 3,
+    "wavr": 3,
+}
+
+#: The multi-level measures whose wavelet is an option: (option, default wavelet).
 _MULTILEVEL = {
-    "m_w": ("wavelet", "haar", 3),
-    "m3": ("wavelet", "haar", 2),
-    "wavr": ("mother_wavelet", "db6", 3),
+    "m_w": ("wavelet", "haar"),
+    "m3": ("wavelet", "haar"),
+    "wavr": ("mother_wavelet", "db6"),
 }
 
 
@@ -512,7 +529,7 @@ def boundary_notes(frame_shape: tuple[int, int], options: dict[str, dict[str, ob
     for name, opts in options.items():
         if name not in _MULTILEVEL:
             continue
-        key, default, levels = _MULTILEVEL[name]
+        (key, default), levels = _MULTILEVEL[name], LEVELS[name]
         wavelet = pywt.Wavelet(_wavelet_name(str(opts.get(key, default))))
         deepest = pywt.dwt_max_level(min(frame_shape), wavelet.dec_len)
         if deepest < levels:
