@@ -45,9 +45,9 @@ def _png_folder(tmp_path):
     return folder, {}
 
 
-def _video(tmp_path):
+def _video(tmp_path, fps: float = 10.0):
     path = tmp_path / "v.avi"
-    writer = cv2.VideoWriter(str(path), cv2.VideoWriter_fourcc(*"MJPG"), 10.0, (40, 24))
+    writer = cv2.VideoWriter(str(path), cv2.VideoWriter_fourcc(*"MJPG"), fps, (40, 24))
     if not writer.isOpened():
         pytest.skip("this OpenCV build cannot write MJPG video")
     for f in _frames():
@@ -210,12 +210,6 @@ def test_without_metadata_a_recording_takes_the_paper_s_camera_and_rate(tmp_path
 
 
 def test_a_video_s_frame_interval_comes_from_its_frame_rate(tmp_path):
-    path = tmp_path / "v20.avi"
-    writer = cv2.VideoWriter(str(path), cv2.VideoWriter_fourcc(*"MJPG"), 20.0, (40, 24))
-    if not writer.isOpened():
-        pytest.skip("this OpenCV build cannot write MJPG video")
-    for f in _frames():
-        writer.write(cv2.cvtColor(f, cv2.COLOR_GRAY2BGR))
-    writer.release()
+    path, _ = _video(tmp_path, fps=20.0)
     seq = open_sequence(path)
     assert seq.dt_s == pytest.approx(0.05) and "frame interval 0.05 s from the file's metadata" in seq.notes
