@@ -54,21 +54,21 @@ def test_the_entropy_widens_the_curve_of_the_same_subbands_on_the_default_stack(
     summary = pd.read_csv(tmp_path / "run" / "focus_summary.csv").set_index("measure")
     width = summary["width50_steps"]
     assert (summary["peak_frame"] == 12).all()
-    assert width["e_phf2"] == pytest.approx(3.12, abs=0.01) and width["e_thf1"] == pytest.approx(
-        3.64, abs=0.01
+    assert width["e_phf2"] == pytest.approx(3.29, abs=0.01) and width["e_thf1"] == pytest.approx(
+        3.90, abs=0.01
     )
-    assert width["phf2_energy"] == pytest.approx(2.67, abs=0.01)
-    assert width["thf1_energy"] == pytest.approx(3.14, abs=0.01)
+    assert width["phf2_energy"] == pytest.approx(2.87, abs=0.01)
+    assert width["thf1_energy"] == pytest.approx(3.36, abs=0.01)
 
 
 @pytest.mark.parametrize(
     ("override", "peak", "span_bits", "lowest"),
     [
-        (None, 11, 0.062, 4),
-        ("noise=none", 11, 0.510, 20),
-        ("dataset.scene.floor_texture=0", 29, 0.091, 12),
-        ("dataset.scene.with_tips=false", 11, 0.171, 29),
-        ("dataset.scene.n_beads=0", 29, 0.118, 15),
+        (None, 11, 0.056, 4),
+        ("noise=none", 11, 0.478, 20),
+        ("dataset.scene.floor_texture=0", 29, 0.089, 12),
+        ("dataset.scene.with_tips=false", 11, 0.164, 29),
+        ("dataset.scene.n_beads=0", 29, 0.117, 15),
     ],
 )
 def test_the_histogram_entropy_taken_apart_as_the_readme_reports(tmp_path, override, peak, span_bits, lowest):

@@ -25,6 +25,47 @@ def test_psf_is_normalised_symmetric_in_dz_and_widens(model):
     assert widths[0] < widths[1] < widths[2]
 
 
+def _axis_variance_um2(kernel: np.ndarray, pixel_um: float, axis: int) -> float:
+    u = (np.arange(kernel.shape[axis]) - kernel.shape[axis] // 2) * pixel_um
+    return float(np.sum(kernel.sum(axis=1 - axis) * u**2))
+
+
+def test_the_pillbox_psf_is_the_blurred_disk_sampled_at_pixel_centres():
+    """Against a direct sum: Gaussians centred on points filling the disk, read at pixel centres."""
+    optics = Optics()
+    dz = 40.0
+    radius_um, sigma_um = optics.blur_radius_um(dz), optics.diffraction_sigma_um
+    k = optics.psf(dz)
+    half = k.shape[0] // 2
+    t = np.linspace(-radius_um, radius_um, 401)
+    px, py = np.meshgrid(t, t)
+    inside = px**2 + py**2 <= radius_um**2
+    px, py = px[inside], py[inside]
+    rows = (np.arange(-half, half + 1) * optics.pixel_um_y)[:, None, None]
+    cols = (np.arange(-half, half + 1) * optics.pixel_um_x)[None, :, None]
+    direct = np.exp(-((rows - py) ** 2 + (cols - px) ** 2) / (2 * sigma_um**2)).sum(axis=2)
+    np.testing.assert_allclose(k, direct / direct.sum(), atol=2e-3 * k.max())
+
+
+@pytest.mark.parametrize("dz", [88.8, 377.0])
+def test_the_pillbox_psf_variance_is_the_diffraction_plus_the_disk(dz):
+    optics = Optics()
+    k = optics.psf(dz)
+    expected = optics.diffraction_sigma_um**2 + optics.blur_radius_um(dz) ** 2 / 4
+    assert _axis_variance_um2(k, optics.pixel_um_x, axis=1) == pytest.approx(expected, rel=0.01)
+    assert _axis_variance_um2(k, optics.pixel_um_y, axis=0) == pytest.approx(expected, rel=0.01)
+
+
+@pytest.mark.parametrize("model", ["pillbox", "gaussian"])
+def test_the_psf_widens_from_the_first_micrometre_of_defocus(model):
+    """No dead zone: a blur disk narrower than a pixel still widens the kernel."""
+    optics = Optics(defocus_model=model)
+    variances = [
+        _axis_variance_um2(optics.psf(dz), optics.pixel_um_x, axis=1) for dz in (0, 1, 2, 5, 10, 14, 22.2)
+    ]
+    assert np.all(np.diff(variances) > 0), variances
+
+
 def test_blur_radius_is_about_one_pixel_per_step():
     optics = Optics()
     radius_px = optics.blur_radius_um(22.2) / optics.pixel_um_x

@@ -5,9 +5,11 @@ from the focal plane is imaged as a disk of radius ``r = |dz| tan(asin(NA))``
 (REFERENCE.md section 1: about 1 px per 22.2 um step for NA 0.1 at 2.49 um/px),
 convolved with the in-focus diffraction PSF, a Gaussian of standard deviation
 ``0.21 lambda / NA`` (the Gaussian approximation of the Airy core; Zhang et al.
-2007, Appl. Opt. 46:1819). The ``gaussian`` model replaces the disk by a Gaussian
-of the same second moment (``sigma = r / 2`` per axis). All parameters are in um;
-pixels enter only through the camera's calibration.
+2007, Appl. Opt. 46:1819). The pillbox PSF is this continuous blurred disk
+sampled at the pixel centres, so it widens from the first micrometre of defocus
+(see ``_blurred_disk_kernel``). The ``gaussian`` model replaces the disk by a
+Gaussian of the same second moment (``sigma = r / 2`` per axis). All parameters
+are in um; pixels enter only through the camera's calibration.
 """
 
 from __future__ import annotations
@@ -17,7 +19,7 @@ from dataclasses import dataclass
 
 import cv2
 import numpy as np
-from scipy.signal import convolve2d
+from scipy.special import chndtr
 
 from workbench.errors import ConfigError
 
@@ -87,9 +89,7 @@ class Optics:
                 math.hypot(sp, radius_um / 2.0 / pu) for sp, pu in zip(sigma_px, self._pixels(), strict=True)
             ]
             return _gaussian_kernel(s[0], s[1])
-        disk = _disk_kernel(radius_um / self.pixel_um_x, radius_um / self.pixel_um_y)
-        out = convolve2d(disk, _gaussian_kernel(*sigma_px), mode="full")
-        return out / out.sum()
+        return _blurred_disk_kernel(radius_um, self.diffraction_sigma_um, self.pixel_um_x, self.pixel_um_y)
 
     def _pixels(self) -> tuple[float, float]:
         return self.pixel_um_x, self.pixel_um_y
@@ -104,18 +104,34 @@ def _gaussian_kernel(sigma_x_px: float, sigma_y_px: float) -> np.ndarray:
     return k / k.sum()
 
 
-def _disk_kernel(radius_x_px: float, radius_y_px: float, supersample: int = 8) -> np.ndarray:
-    """Uniform elliptical disk, anti-aliased by supersampling each pixel ``supersample**2`` times."""
-    half = math.ceil(max(radius_x_px, radius_y_px)) + 1
-    n = 2 * half + 1
-    offsets = (np.arange(supersample) + 0.5) / supersample - 0.5
-    u = (np.arange(n) - half)[:, None] + offsets[None, :]  # (n, s)
-    ux = u.reshape(-1) / max(radius_x_px, 1e-9)
-    uy = u.reshape(-1) / max(radius_y_px, 1e-9)
-    inside = (uy[:, None] ** 2 + ux[None, :] ** 2) <= 1.0
-    k = inside.reshape(n, supersample, n, supersample).mean(axis=(1, 3))
-    if k.sum() == 0.0:  # radius below the supersampling grid: a point
-        k[half, half] = 1.0
+def _blurred_disk_kernel(
+    radius_um: float, sigma_um: float, pixel_um_x: float, pixel_um_y: float
+) -> np.ndarray:
+    """The geometric disk convolved with the diffraction Gaussian, sampled at pixel centres.
+
+    At a distance ``rho`` from the centre, a disk of radius ``R`` blurred by an
+    isotropic Gaussian of standard deviation ``sigma`` has the value
+    ``P(|Z + rho| <= R) / (pi R^2)`` with ``Z ~ N(0, sigma^2 I)``: the CDF of a
+    non-central chi-square with 2 degrees of freedom, ``chndtr((R / sigma)^2, 2,
+    (rho / sigma)^2)`` (the Marcum Q-function). The PSF is isotropic in um; the
+    calibration enters only through the pixel centres. It tends to the Gaussian as
+    ``R -> 0``, so the kernel changes continuously with defocus, and its variance
+    per axis is ``sigma^2 + R^2 / 4``.
+
+    This departs from the common recipe of box-sampling the disk and convolving it
+    with the sampled Gaussian: a disk narrower than one pixel falls inside its
+    central pixel, so every defocus within about 14 um of the plane (radius below
+    half a pixel at NA 0.1, 2.49 um/px) would be imaged exactly alike and focus
+    curves would be flat on top over more than half a 22.2 um step.
+    """
+    half = max(1, math.ceil((radius_um + 3.5 * sigma_um) / min(pixel_um_x, pixel_um_y)))
+    ys = np.arange(half + 1) * (pixel_um_y / sigma_um)
+    xs = np.arange(half + 1) * (pixel_um_x / sigma_um)
+    rho2 = ys[:, None] ** 2 + xs[None, :] ** 2  # one quadrant, (rho / sigma)^2
+    a = radius_um / sigma_um
+    quadrant = np.exp(-0.5 * rho2) if a < 1e-3 else chndtr(a * a, 2.0, rho2)
+    quadrant = np.concatenate([quadrant[:0:-1], quadrant], axis=0)
+    k = np.concatenate([quadrant[:, :0:-1], quadrant], axis=1)
     return k / k.sum()
 
 
