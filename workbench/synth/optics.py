@@ -120,9 +120,9 @@ def _blurred_disk_kernel(
 
     This departs from the common recipe of box-sampling the disk and convolving it
     with the sampled Gaussian: a disk narrower than one pixel falls inside its
-    central pixel, so every defocus within about 14 um of the plane (radius below
-    half a pixel at NA 0.1, 2.49 um/px) would be imaged exactly alike and focus
-    curves would be flat on top over more than half a 22.2 um step.
+    central pixel, so every defocus within 12.4 um of the plane (a radius below
+    half a pixel at NA 0.1, 2.49 um/px) would be imaged exactly alike, and focus
+    curves would be flat on top over more than a 22.2 um step.
     """
     half = max(1, math.ceil((radius_um + 3.5 * sigma_um) / min(pixel_um_x, pixel_um_y)))
     ys = np.arange(half + 1) * (pixel_um_y / sigma_um)
