@@ -62,6 +62,24 @@ def require_at_least(spec: object, low: float, *names: str) -> None:
             raise ConfigError(f"{name} = {value} must be >= {low:g}")
 
 
+def require_range(value: object, name: str) -> tuple[float, float]:
+    """``(low, high)`` of a two-value range such as a bead diameter in um.
+
+    Raises
+    ------
+    ConfigError
+        Unless ``value`` holds two finite numbers with ``0 < low <= high``; the
+        message names the range by ``name`` (its config key, with its unit).
+    """
+    try:
+        lo, hi = (float(v) for v in value)  # type: ignore[union-attr]
+    except (TypeError, ValueError):
+        raise ConfigError(f"{name} = {value!r} must be [low, high], two numbers") from None
+    if not (math.isfinite(lo) and math.isfinite(hi) and 0.0 < lo <= hi):
+        raise ConfigError(f"{name} = [{lo:g}, {hi:g}] must be [low, high] with 0 < low <= high")
+    return lo, hi
+
+
 def require_positive(spec: object, *names: str) -> None:
     """:class:`ConfigError` unless each named attribute of ``spec`` is finite and ``> 0``."""
     for name in names:

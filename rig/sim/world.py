@@ -70,7 +70,7 @@ import numpy as np
 
 from rig.protocols import JawModel
 from rig.sim.render import HALF_RES_KERNEL_PX, renderer_for
-from workbench.errors import ConfigError, require_at_least, require_positive
+from workbench.errors import ConfigError, require_at_least, require_positive, require_range
 from workbench.synth.motion import place_beads
 from workbench.synth.optics import Optics
 
@@ -157,9 +157,7 @@ class WorldSpec:
     faults: FaultSpec = field(default_factory=FaultSpec)
 
     def __post_init__(self) -> None:
-        lo, hi = self.diameter_um
-        if not (math.isfinite(lo) and math.isfinite(hi) and 0.0 < lo <= hi):
-            raise ConfigError(f"bead diameter range {tuple(self.diameter_um)} um must be 0 < low <= high")
+        require_range(self.diameter_um, "rig.diameter_um")
         if not 0.0 <= self.speed_mm_s <= 3.0:
             raise ConfigError(f"platform speed {self.speed_mm_s} mm/s must lie in [0, 3] mm/s")
         if self.concentration_per_mm2 < 0:

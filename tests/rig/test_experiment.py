@@ -135,7 +135,7 @@ def test_the_machine_s_micro_manager_file_can_come_from_the_environment(monkeypa
         (["experiment.tracker=kalman"], "unknown tracker 'kalman'"),
         (["experiment.target_px=[1]"], r"experiment.target_px \[1.0\] must be \[x, y\]"),
         (["experiment.seeds=[]"], "experiment.seeds is empty: no trial condition to run"),
-        (["rig.diameter_um=[50,30]"], r"bead diameter range \(50.0, 30.0\) um must be 0 < low <= high"),
+        (["rig.diameter_um=[50,30]"], r"rig.diameter_um = \[50, 30\] must be \[low, high\]"),
         (
             ["experiment.tips_px=[700,150]"],
             r"tips_px \[700, 150\] lies outside the camera's 640 x 480 px frame",

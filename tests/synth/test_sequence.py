@@ -128,8 +128,8 @@ def test_one_frame_sequence_and_bad_specs():
     [
         ({"drift_angle_deg": float("nan")}, r"sequence drift_angle_deg = nan must be a finite number"),
         ({"jitter_px": float("inf")}, r"sequence jitter_px = inf must be a finite number"),
-        ({"diameter_um": (50.0, 30.0)}, r"bead diameter_um \(50.0, 30.0\) must be \(low, high\)"),
-        ({"diameter_um": (0.0, 30.0)}, r"bead diameter_um \(0.0, 30.0\)"),
+        ({"diameter_um": (50.0, 30.0)}, r"sequence diameter_um = \[50, 30\] must be \[low, high\]"),
+        ({"diameter_um": (0.0, 30.0)}, r"sequence diameter_um = \[0, 30\] must be"),
     ],
 )
 def test_a_non_finite_or_inverted_sequence_parameter_is_refused(kw, message):

@@ -202,7 +202,7 @@ def test_a_recording_at_another_magnification_gets_a_warning_naming_the_detector
     assert list(notes) == ["rec"] and "radius_px=[11,21]" in notes["rec"]
     run_experiment(_compose(common), tmp_path / "b")  # the paper's 2.49 um/px: the sizes fit
     assert "warning" not in capsys.readouterr().out
-    with pytest.raises(ConfigError, match=r"bead_diameter_um \[50.0, 30.0\] must be \[low, high\]"):
+    with pytest.raises(ConfigError, match=r"dataset.bead_diameter_um = \[50, 30\] must be \[low, high\]"):
         run_experiment(_compose([*common, "dataset.bead_diameter_um=[50,30]"]), tmp_path / "c")
 
 

@@ -45,7 +45,7 @@ import pandas as pd
 from omegaconf import OmegaConf
 from scipy.optimize import linear_sum_assignment
 
-from workbench.errors import ConfigError, InvalidImageError
+from workbench.errors import ConfigError, InvalidImageError, require_range
 from workbench.experiments.datasets import noise_spec, select_option
 from workbench.io import write_stack
 from workbench.io.results import RunOutput
@@ -249,9 +249,7 @@ def run(cfg: Any, out: RunOutput) -> dict[str, Any]:
             series=ds.series,
         )
         if ds.bead_diameter_um is not None:  # the particles' size in px, for the detector check
-            d_um = [float(d) for d in ds.bead_diameter_um]
-            if len(d_um) != 2 or not 0 < d_um[0] <= d_um[1]:
-                raise ConfigError(f"dataset.bead_diameter_um {d_um} must be [low, high] with 0 < low <= high")
+            d_um = require_range(ds.bead_diameter_um, "dataset.bead_diameter_um")
             px = 0.5 * (seq.pixel_um[0] + seq.pixel_um[1])  # given, the file's, or the paper's
             seq = replace(seq, bead_diameter_px=(d_um[0] / px, d_um[1] / px))
         # the calibration and interval used (given, the file's or the paper's), for the record

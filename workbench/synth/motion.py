@@ -23,7 +23,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from workbench.errors import ConfigError
+from workbench.errors import ConfigError, require_range
 
 __all__ = ["BeadLayout", "MotionSpec", "drift_px_per_frame", "place_beads", "trajectories"]
 
@@ -124,9 +124,7 @@ def place_beads(
     """
     if min(n_singles, n_pairs, n_clusters) < 0 or cluster_size < 2:
         raise ConfigError("bead, pair and cluster counts must be >= 0 and cluster_size >= 2")
-    lo, hi = diameter_um
-    if not 0 < lo <= hi:
-        raise ConfigError(f"bead diameter range {diameter_um} must be 0 < low <= high (um)")
+    lo, hi = require_range(diameter_um, "bead diameter_um")
     x0, y0, x1, y1 = region_px
     sizes = [cluster_size] * n_clusters + [2] * n_pairs + [1] * n_singles
     gap_px = min_gap_um / pixel_um

@@ -23,7 +23,7 @@ from dataclasses import dataclass, field
 import cv2
 import numpy as np
 
-from workbench.errors import ConfigError
+from workbench.errors import ConfigError, require_range
 
 #: Default camera frame (rows, columns) of REFERENCE.md section 1.
 FRAME_SHAPE = (480, 640)
@@ -297,9 +297,7 @@ def random_beads(
     """
     if n_beads < 0:
         raise ConfigError(f"number of beads {n_beads} must be >= 0")
-    lo, hi = diameter_um
-    if not 0 < lo <= hi:
-        raise ConfigError(f"bead diameter range {diameter_um} must be 0 < low <= high (um)")
+    lo, hi = require_range(diameter_um, "bead diameter_um")
     rows, cols = shape
     beads: list[Bead] = []
     tries = 0

@@ -23,7 +23,7 @@ import numpy as np
 import pandas as pd
 from matplotlib.path import Path as MplPath
 
-from workbench.errors import ConfigError
+from workbench.errors import ConfigError, require_range
 from workbench.io.sequences import ImageSequence
 from workbench.synth.camera import Camera
 from workbench.synth.motion import (
@@ -99,11 +99,7 @@ class SequenceSpec:
             value = getattr(self, f.name)
             if isinstance(value, float) and not math.isfinite(value):
                 raise ConfigError(f"sequence {f.name} = {value} must be a finite number")
-        lo, hi = self.diameter_um
-        if not (math.isfinite(lo) and math.isfinite(hi) and 0.0 < lo <= hi):
-            raise ConfigError(
-                f"bead diameter_um {tuple(self.diameter_um)} must be (low, high) with 0 < low <= high"
-            )
+        require_range(self.diameter_um, "sequence diameter_um")
         if self.n_frames < 1:
             raise ConfigError(f"a sequence needs at least 1 frame; got n_frames={self.n_frames}")
         if self.dt_s <= 0:

@@ -14,7 +14,7 @@ from hydra.core.config_store import ConfigStore
 from omegaconf import MISSING
 
 from workbench.config import CameraConfig, OpticsConfig
-from workbench.errors import ConfigError
+from workbench.errors import ConfigError, require_range
 from workbench.synth.sequence import SequenceSpec
 from workbench.tracking.detect import DetectorSpec
 from workbench.tracking.linking import TrackerSpec
@@ -165,8 +165,7 @@ def register(cs: ConfigStore) -> None:
 
 def sequence_spec(cfg: Any) -> SequenceSpec:
     """A :class:`SequenceSpec` from a ``synth_sequence`` config node."""
-    if len(cfg.diameter_um) != 2:
-        raise ConfigError(f"diameter_um must be [low, high] (um); got {list(cfg.diameter_um)}")
+    require_range(cfg.diameter_um, "dataset.diameter_um")
     return SequenceSpec(
         n_frames=int(cfg.n_frames),
         n_beads=int(cfg.n_beads),
