@@ -98,11 +98,13 @@ def test_sigint_during_a_step_aborts_through_the_signal_handler():
         if phase == "track" and kind == "phase_start":
             os.kill(os.getpid(), signal.SIGINT)
 
+    # Python's default handler, or SIG_IGN when the suite runs as a background job of a shell
+    before = signal.getsignal(signal.SIGINT)
     with stop.signals():
         outcome, _, rig, _, _ = _trial(stop=stop, sink=press)
     assert (outcome.status, outcome.reason) == ("aborted", "aborted")
     assert "track" in outcome.message and rig.is_safe()
-    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler  # handler restored
+    assert signal.getsignal(signal.SIGINT) is before  # handler restored
 
 
 @pytest.mark.parametrize(
