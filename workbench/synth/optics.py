@@ -79,20 +79,11 @@ class Optics:
             raise ConfigError(
                 f"defocus {dz_um} um is not a finite number: a height or focal plane is NaN or inf"
             )
-        sigma_px = (
-            self.diffraction_sigma_um / self.pixel_um_x,
-            self.diffraction_sigma_um / self.pixel_um_y,
-        )
         radius_um = self.blur_radius_um(dz_um)
         if self.defocus_model == "gaussian":
-            s = [
-                math.hypot(sp, radius_um / 2.0 / pu) for sp, pu in zip(sigma_px, self._pixels(), strict=True)
-            ]
-            return _gaussian_kernel(s[0], s[1])
+            sigma_um = math.hypot(self.diffraction_sigma_um, radius_um / 2.0)  # in um, isotropic
+            return _gaussian_kernel(sigma_um / self.pixel_um_x, sigma_um / self.pixel_um_y)
         return _blurred_disk_kernel(radius_um, self.diffraction_sigma_um, self.pixel_um_x, self.pixel_um_y)
-
-    def _pixels(self) -> tuple[float, float]:
-        return self.pixel_um_x, self.pixel_um_y
 
 
 def _gaussian_kernel(sigma_x_px: float, sigma_y_px: float) -> np.ndarray:
