@@ -12,7 +12,7 @@ import pandas as pd
 import pytest
 from hydra import compose, initialize_config_dir
 
-from workbench.cli import CONFIG_DIR, run_experiment
+from workbench.cli import CONFIG_DIR, config_error_line, run_experiment
 from workbench.datatypes import FocusStack
 from workbench.experiments.datasets import noise_spec, rng_for
 from workbench.focus import score_stack
@@ -171,6 +171,45 @@ def test_bad_input_is_one_line_exit_2_and_no_output(tmp_path, overrides, message
     assert result.returncode == 2, result.stderr
     error_lines = [line for line in result.stderr.splitlines() if line.startswith("workbench: error:")]
     assert len(error_lines) == 1 and message in error_lines[0]
+    assert not run_dir.exists()
+
+
+@pytest.mark.parametrize(
+    ("overrides", "message"),
+    [
+        (
+            ["focus=nosuch"],
+            "Could not find 'focus/nosuch'; Available options in 'focus': ablation, all, e_phf2,",
+        ),
+        (["dataset.n_frame=3"], "Could not override 'dataset.n_frame'. To append to your config use"),
+        (["dataset.focus_um=abc"], "dataset.focus_um: Value 'abc' of type 'str' could not be converted"),
+        (["dataset.focus_um=[1"], "override 'dataset.focus_um=[1' does not parse: no viable alternative"),
+    ],
+)
+def test_a_hydra_composition_error_folds_into_one_line(overrides, message):
+    from hydra.errors import HydraException
+
+    with pytest.raises(HydraException) as caught:
+        _compose(overrides)
+    line = config_error_line(caught.value)
+    assert message in line
+    assert "\n" not in line and "_schema" not in line and "provider=" not in line
+
+
+@pytest.mark.parametrize(
+    ("overrides", "message"),
+    [
+        (["experiment=bogus"], "Could not find 'experiment/bogus'; Available options in 'experiment': depth"),
+        (["dataset=tiff_stack"], "Missing mandatory value: dataset.path"),
+    ],
+)
+def test_cli_hydra_error_is_one_line_exit_2_and_no_output(tmp_path, overrides, message):
+    run_dir = tmp_path / "run"
+    result = _cli(*overrides, f"hydra.run.dir={run_dir}")
+    assert result.returncode == 2, result.stderr
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("workbench: error: ")
+    assert message in lines[0]
     assert not run_dir.exists()
 
 

@@ -3,11 +3,16 @@
 A run writes into its Hydra run directory: ``config.yaml`` as resolved, the
 experiment's tables and figures, and ``run.json`` (commit, versions, seed, wall
 time, measured SNR). On bad input it prints one line ``workbench: error: ...``
-to stderr, exits with status 2 and leaves no output of the failed run.
+to stderr, exits with status 2 and leaves no output of the failed run. That
+holds for Hydra's and OmegaConf's own errors too (an unknown config option, a
+mistyped key, a value of the wrong type, a missing mandatory value, an override
+that does not parse): their several-line reports are folded into one line.
+With ``HYDRA_FULL_ERROR=1`` set, Hydra's full report and traceback are kept.
 """
 
 from __future__ import annotations
 
+import os
 import shutil
 import sys
 import time
@@ -16,7 +21,9 @@ from typing import Any
 
 import hydra
 from hydra.core.hydra_config import HydraConfig
+from hydra.errors import HydraException, OverrideParseException
 from omegaconf import DictConfig, OmegaConf
+from omegaconf.errors import OmegaConfBaseException
 
 from workbench import __version__
 from workbench.config import non_finite_value, register_configs
@@ -86,12 +93,70 @@ def _hydra_main(cfg: DictConfig) -> None:
     except WorkbenchError as exc:
         print(f"workbench: error: {exc}", file=sys.stderr)
         sys.exit(EXIT_BAD_INPUT)
+    except (HydraException, OmegaConfBaseException) as exc:  # e.g. a mandatory value left missing
+        print(f"workbench: error: {config_error_line(exc)}", file=sys.stderr)
+        sys.exit(EXIT_BAD_INPUT)
     print(f"outputs in {run_dir}")
 
 
+def config_error_line(exc: BaseException) -> str:
+    """Hydra's or OmegaConf's several-line error report as one line.
+
+    ``full_key: K`` becomes a ``K: `` prefix, a list of available options is joined
+    by commas (without the structured-config ``*_schema`` nodes, which are not
+    options to choose), and the config search path and ``object_type`` lines,
+    which say nothing about what was wrong, are dropped.
+    """
+    parts = [str(exc)]
+    cause = exc.__cause__
+    if isinstance(cause, OmegaConfBaseException) and str(cause) not in parts[0]:
+        parts.append(str(cause))
+    pieces: list[str] = []
+    for text in parts:
+        key, lines, options = None, [], None
+        for raw in text.splitlines():
+            line = raw.strip()
+            if not line or line.startswith(("object_type=", "See https://hydra.cc")):
+                continue
+            if line.startswith("Config search path:"):
+                break
+            if line.startswith("full_key:"):
+                key = line.removeprefix("full_key:").strip()
+            elif line.startswith("Available options in"):
+                options = []
+                lines.append(line.rstrip(":") + ":")
+            elif options is not None:
+                if not line.endswith("_schema"):
+                    options.append(line)
+            else:
+                lines.append(line)
+        line = lines[0] if lines else ""
+        for more in lines[1:]:
+            line += (" " if line.endswith(".") else "; ") + more
+        if options is not None:
+            line = f"{line} {', '.join(options)}"
+        if key and key not in line:
+            line = f"{key}: {line}"
+        pieces.append(line)
+    if isinstance(exc, OverrideParseException) and exc.override not in pieces[0]:
+        pieces[0] = f"override {exc.override!r} does not parse: {pieces[0]}"
+    return " (".join(pieces) + ")" * (len(pieces) - 1)
+
+
 def main() -> None:
-    """Console entry point."""
-    _hydra_main()
+    """Console entry point: Hydra's own errors, like the workbench's, as one line and exit 2."""
+    if os.environ.get("HYDRA_FULL_ERROR"):
+        _hydra_main()  # the user asked for Hydra's full report
+        return
+    # With HYDRA_FULL_ERROR set, Hydra re-raises instead of printing its report and exiting 1.
+    os.environ["HYDRA_FULL_ERROR"] = "1"
+    try:
+        _hydra_main()
+    except (HydraException, OmegaConfBaseException) as exc:
+        print(f"workbench: error: {config_error_line(exc)}", file=sys.stderr)
+        sys.exit(EXIT_BAD_INPUT)
+    finally:
+        del os.environ["HYDRA_FULL_ERROR"]
 
 
 if __name__ == "__main__":
