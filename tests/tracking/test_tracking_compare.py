@@ -63,7 +63,7 @@ def test_writes_the_contracted_tables_and_figures(two_runs):
     ]  # fmt: skip
     assert len(metrics) == 5 * 4
     tracks = pd.read_csv(run_dir / "tracks_enhanced_pcss.csv")
-    assert list(tracks.columns) == ["sequence", "frame", "particle", "x", "y"]
+    assert list(tracks.columns) == ["frame", "particle", "x", "y", "sequence"]
     assert tracks["frame"].min() == 1 and tracks["frame"].max() == 6
     enh = metrics[metrics["tracker"] == "enhanced_pcss"].set_index("sequence")
     assert enh.loc["paper_drift", "alpha"] > 0.9

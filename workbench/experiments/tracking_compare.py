@@ -9,7 +9,8 @@ detections and frames, and score each result by Chenouard et al. 2014
 linker read it once through, a frame at a time, so memory does not grow with
 its length. Writes:
 
-* ``tracks_<tracker>.csv``: sequence, frame, particle, x, y (px, frames from 1);
+* ``tracks_<tracker>.csv``: frame, particle, x, y (px, frames from 1), then the
+  sequence the track belongs to (last, so the first four columns are DESIGN.md's);
 * ``tracking_metrics.csv``: sequence, tracker, alpha, beta, jsc, jsc_theta,
   rmse_px, id_switches, target_followed (empty without truth), ms_per_frame
   (detection + linking; for a recording also the reading of its frames, about
@@ -361,7 +362,7 @@ def run(cfg: Any, out: RunOutput) -> dict[str, Any]:
     metrics = pd.DataFrame(metric_rows, columns=METRIC_COLUMNS)
     sequences = pd.DataFrame(seq_rows)
     for tname, parts in track_tables.items():
-        cols = ["sequence", "frame", "particle", "x", "y"]
+        cols = ["frame", "particle", "x", "y", "sequence"]
         table = pd.concat(parts, ignore_index=True)[cols] if parts else pd.DataFrame(columns=cols)
         out.write_csv(f"tracks_{tname}.csv", table)
     out.write_csv("tracking_metrics.csv", metrics)
