@@ -6,7 +6,8 @@
 # type's own range); the detector's Canny thresholds are 8-bit levels of that scale.
 # Calibration and frame interval: the file's (OME PhysicalSizeX/Y, TimeIncrement; ImageJ resolution,
 # finterval; a video's frame rate), else 2.494 x 2.491 um/px and 0.1 s; dataset.pixel_um_x/y and
-# dataset.dt_s override them.
+# dataset.dt_s override them. dataset.drift_mm_s (default the paper's 0.6) is the fastest drift the
+# recording may hold: a tracker whose search radius (px per frame) cannot follow it gets a warning.
 defaults:
   - tiff_sequence_schema
   - _self_

@@ -164,6 +164,24 @@ def test_an_overlay_frame_below_1_is_refused_at_start(tmp_path):
     assert not (tmp_path / "run").exists() or not any((tmp_path / "run").iterdir())
 
 
+def test_a_negative_drift_of_a_recording_is_refused_at_start(tmp_path):
+    write_sequence(
+        tmp_path / "rec.tif", synth_sequence(SequenceSpec(n_frames=3), rng=np.random.default_rng(9))
+    )
+    path = tmp_path / "rec.tif"
+    cfg = _compose(
+        [
+            "experiment=tracking_compare",
+            "dataset=tiff_sequence",
+            f"dataset.path={path}",
+            "dataset.drift_mm_s=-0.6",
+        ]
+    )
+    with pytest.raises(ConfigError, match=r"dataset.drift_mm_s = -0.6 must be a speed >= 0"):
+        run_experiment(cfg, tmp_path / "run")
+    assert not (tmp_path / "run").exists() or not any((tmp_path / "run").iterdir())
+
+
 def test_a_12_bit_recording_tracks_as_its_8_bit_twin_with_its_bit_depth(tmp_path, capsys):
     seq = synth_sequence(SequenceSpec(n_frames=4), rng=np.random.default_rng(9))
     write_sequence(tmp_path / "rec8.tif", seq, truth_path=tmp_path / "truth.csv")
@@ -241,7 +259,8 @@ def test_a_tracker_whose_radius_misses_the_paper_s_drift_in_a_recording_gets_a_w
     printed = capsys.readouterr().out
     assert (
         "warning: sequence rec: tracker pcss follows drifts up to 0.38 mm/s "
-        "(search radius 30 px at 1.25 um/px, 0.1 s a frame), below the paper's 0.6 mm/s" in printed
+        "(search radius 30 px at 1.25 um/px, 0.1 s a frame), below the 0.6 mm/s the recording may drift by"
+        in printed
     )
     assert "search_radius_px to at least 58" in printed  # 48 px a frame, and a fifth more
     notes = json.loads((tmp_path / "b" / "run.json").read_text())["tracker_notes"]
@@ -250,6 +269,16 @@ def test_a_tracker_whose_radius_misses_the_paper_s_drift_in_a_recording_gets_a_w
     run_experiment(_compose([*common, "dataset.dt_s=0.2", "experiment.trackers.pcss.search_radius_px=30"]),
                    tmp_path / "c")  # fmt: skip
     assert "tracker pcss follows drifts up to 0.37 mm/s" in capsys.readouterr().out
+    # a platform known to move slower needs no more reach: 0.3 mm/s is 12 px a frame at 1.25 um/px
+    slow = [*fine, "experiment.trackers.pcss.search_radius_px=30", "dataset.drift_mm_s=0.3"]
+    run_experiment(_compose(slow), tmp_path / "d")
+    assert "warning" not in capsys.readouterr().out
+    # a faster one needs more: at 1.5 mm/s the default 70 px (0.875 mm/s here) falls short; 1.2 x 120 px
+    run_experiment(_compose([*fine, "dataset.drift_mm_s=1.5"]), tmp_path / "e")
+    assert (
+        "below the 1.5 mm/s the recording may drift by (dataset.drift_mm_s): set "
+        "experiment.trackers.pcss.search_radius_px to at least 144" in capsys.readouterr().out
+    )
 
 
 def test_recorded_sequence_takes_one_channel_of_an_ome_tiff(tmp_path):

@@ -249,6 +249,10 @@ def run(cfg: Any, out: RunOutput) -> dict[str, Any]:
             bit_depth=ds.bit_depth,
             series=ds.series,
         )
+        if not ds.drift_mm_s >= 0.0:
+            raise ConfigError(
+                f"dataset.drift_mm_s = {ds.drift_mm_s} must be a speed >= 0 (mm/s; 0 checks nothing)"
+            )
         if ds.bead_diameter_um is not None:  # the particles' size in px, for the detector check
             d_um = require_range(ds.bead_diameter_um, "dataset.bead_diameter_um")
             px = 0.5 * (seq.pixel_um[0] + seq.pixel_um[1])  # given, the file's, or the paper's
@@ -274,12 +278,12 @@ def run(cfg: Any, out: RunOutput) -> dict[str, Any]:
         if warning:
             detector_notes[seq.name] = warning
             print(f"warning: sequence {seq.name}: {warning}")
-    # the trackers' radii are px per frame: say which cannot follow the paper's drift in a recording
+    # the trackers' radii are px per frame: say which cannot follow the recording's expected drift
     tracker_notes: dict[str, list[str]] = {}
     if kind == "tiff_sequence":
         for seq, *_ in seqs:
             for tname, spec in trackers.items():
-                warning = reach_warning(tname, spec, seq.pixel_um, seq.dt_s)
+                warning = reach_warning(tname, spec, seq.pixel_um, seq.dt_s, cfg.dataset.drift_mm_s)
                 if warning:
                     tracker_notes.setdefault(seq.name, []).append(warning)
                     print(f"warning: sequence {seq.name}: {warning}")

@@ -77,6 +77,9 @@ class TiffSequenceConfig:
     series: int | None = None
     #: the particles' diameters [low, high] (um), to check the detector's sizes (px) against; null: unknown
     bead_diameter_um: list[float] | None = field(default_factory=lambda: [30.0, 50.0])
+    #: the fastest drift the recording may hold (mm/s), to check the trackers' search radii (px per
+    #: frame) against; default the paper's platform speed; 0 checks nothing
+    drift_mm_s: float = 0.6
 
 
 @dataclass

@@ -183,7 +183,8 @@ def reach_warning(
 
     The radii are px per frame, set for 2.49 um/px at 10 Hz; at a finer calibration or a
     longer interval the same platform speed is more px per frame, and a track whose
-    particle moved past the radius ends without an error.
+    particle moved past the radius ends without an error. ``drift_mm_s`` defaults to the
+    paper's platform speed (``dataset.drift_mm_s`` of a recording).
     """
     reach = reach_mm_s(spec, pixel_um, dt_s)
     if reach >= drift_mm_s:
@@ -191,8 +192,9 @@ def reach_warning(
     need_px = math.ceil(1.2 * drift_mm_s * 1000.0 * dt_s / min(pixel_um))  # 20% margin for jitter
     return (
         f"tracker {name} follows drifts up to {reach:.2f} mm/s (search radius {spec.search_radius_px:g} px "
-        f"at {min(pixel_um):g} um/px, {dt_s:g} s a frame), below the paper's {drift_mm_s:g} mm/s: if the "
-        f"platform moved so, set experiment.trackers.{name}.search_radius_px to at least {need_px}"
+        f"at {min(pixel_um):g} um/px, {dt_s:g} s a frame), below the {drift_mm_s:g} mm/s the recording "
+        f"may drift by (dataset.drift_mm_s): set experiment.trackers.{name}.search_radius_px to at least "
+        f"{need_px}"
     )
 
 
