@@ -79,6 +79,25 @@ def test_joblib_jobs_each_write_only_their_own_directory(joblib_sweep):
     assert seen == {("0.0004", "0"), ("0.0004", "1"), ("0.0008", "0"), ("0.0008", "1")}
 
 
+@pytest.mark.parametrize("launcher", ["basic", "joblib"])
+def test_a_failing_job_leaves_the_other_jobs_of_its_sweep_whole(tmp_path, launcher):
+    # Job 0 fails at once; job 1 runs to its end (joblib: at the same time, in the other worker).
+    sweep = tmp_path / "sweep"
+    cmd = [sys.executable, "-m", "workbench", "-m", *SMALL, "noise.variance=-0.001,0.0008",
+           f"hydra/launcher={launcher}", f"hydra.sweep.dir={sweep}"]  # fmt: skip
+    if launcher == "joblib":
+        cmd.append("hydra.launcher.n_jobs=2")
+    result = subprocess.run(cmd, cwd=PROJECT_ROOT, capture_output=True, text=True, timeout=900)
+    assert result.returncode == 2, result.stderr[-2000:]
+    which, error = result.stderr.strip().splitlines()[-2:]  # Hydra's line naming the job, then ours
+    assert which.startswith("Error executing job with overrides: [") and "'noise.variance=-0.001']" in which
+    assert error == "workbench: error: noise variance -0.001 must be a finite number >= 0"
+    assert sorted(p.name for p in sweep.iterdir() if p.is_dir()) == ["1"]  # the failed job left nothing
+    info = json.loads((sweep / "1" / "run.json").read_text())
+    assert "noise.variance=0.0008" in info["overrides"] and "focus_summary.csv" in info["outputs"]
+    assert not (sweep / "1" / ".staging").exists()
+
+
 def test_the_sweep_collects_into_one_table(joblib_sweep, tmp_path):
     table = collect_table(joblib_sweep, "focus_summary.csv")
     assert list(table.columns[:3]) == ["run", "noise.variance", "seed"]

@@ -8,6 +8,8 @@ holds for Hydra's and OmegaConf's own errors too (an unknown config option, a
 mistyped key, a value of the wrong type, a missing mandatory value, an override
 that does not parse): their several-line reports are folded into one line.
 With ``HYDRA_FULL_ERROR=1`` set, Hydra's full report and traceback are kept.
+In a multirun a failed job leaves no directory and the sweep's other jobs run
+to their end; the sweep then exits 2 after Hydra's line naming the failed job.
 """
 
 from __future__ import annotations
@@ -22,6 +24,7 @@ from typing import Any
 import hydra
 from hydra.core.hydra_config import HydraConfig
 from hydra.errors import HydraException, OverrideParseException
+from hydra.types import RunMode
 from omegaconf import DictConfig, OmegaConf
 from omegaconf.errors import OmegaConfBaseException
 
@@ -85,17 +88,33 @@ def run_experiment(cfg: DictConfig, run_dir: Path) -> dict[str, Any]:
     return info
 
 
+class JobFailedError(WorkbenchError):
+    """One job of a multirun met bad input; its message is the one line to print."""
+
+
+def _fail(message: str) -> None:
+    """End the run on bad input: one line and exit 2; in a multirun, raise :class:`JobFailedError`.
+
+    A job of a sweep raises rather than exits: Hydra records an exception as the job's
+    result and runs the sweep's other jobs to their end, then raises the first failure,
+    which :func:`main` prints. An exit from a job would pass through Hydra and make the
+    joblib launcher kill the jobs still running, leaving their directories half made.
+    """
+    if HydraConfig.initialized() and HydraConfig.get().mode == RunMode.MULTIRUN:
+        raise JobFailedError(message)
+    print(f"workbench: error: {message}", file=sys.stderr)
+    sys.exit(EXIT_BAD_INPUT)
+
+
 @hydra.main(config_path=CONFIG_DIR, config_name="config", version_base="1.3")
 def _hydra_main(cfg: DictConfig) -> None:
     run_dir = Path(HydraConfig.get().runtime.output_dir)
     try:
         run_experiment(cfg, run_dir)
     except WorkbenchError as exc:
-        print(f"workbench: error: {exc}", file=sys.stderr)
-        sys.exit(EXIT_BAD_INPUT)
+        _fail(str(exc))
     except (HydraException, OmegaConfBaseException) as exc:  # e.g. a mandatory value left missing
-        print(f"workbench: error: {config_error_line(exc)}", file=sys.stderr)
-        sys.exit(EXIT_BAD_INPUT)
+        _fail(config_error_line(exc))
     print(f"outputs in {run_dir}")
 
 
@@ -152,6 +171,9 @@ def main() -> None:
     os.environ["HYDRA_FULL_ERROR"] = "1"
     try:
         _hydra_main()
+    except JobFailedError as exc:  # a job of a sweep; Hydra has printed which, the others have run
+        print(f"workbench: error: {exc}", file=sys.stderr)
+        sys.exit(EXIT_BAD_INPUT)
     except (HydraException, OmegaConfBaseException) as exc:
         print(f"workbench: error: {config_error_line(exc)}", file=sys.stderr)
         sys.exit(EXIT_BAD_INPUT)
