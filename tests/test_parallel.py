@@ -98,6 +98,16 @@ def test_a_failing_job_leaves_the_other_jobs_of_its_sweep_whole(tmp_path, launch
     assert not (sweep / "1" / ".staging").exists()
 
 
+def test_a_sweep_whose_every_job_fails_leaves_no_directory(tmp_path):
+    sweep = tmp_path / "sweep"
+    cmd = [sys.executable, "-m", "workbench", "-m", *SMALL, "noise.variance=-0.001,-0.002",
+           "hydra/launcher=joblib", "hydra.launcher.n_jobs=2", f"hydra.sweep.dir={sweep}"]  # fmt: skip
+    result = subprocess.run(cmd, cwd=PROJECT_ROOT, capture_output=True, text=True, timeout=900)
+    assert result.returncode == 2, result.stderr[-2000:]
+    assert result.stderr.strip().splitlines()[-1].startswith("workbench: error: noise variance -0.00")
+    assert not sweep.exists()
+
+
 def test_the_sweep_collects_into_one_table(joblib_sweep, tmp_path):
     table = collect_table(joblib_sweep, "focus_summary.csv")
     assert list(table.columns[:3]) == ["run", "noise.variance", "seed"]

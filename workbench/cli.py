@@ -9,7 +9,8 @@ mistyped key, a value of the wrong type, a missing mandatory value, an override
 that does not parse): their several-line reports are folded into one line.
 With ``HYDRA_FULL_ERROR=1`` set, Hydra's full report and traceback are kept.
 In a multirun a failed job leaves no directory and the sweep's other jobs run
-to their end; the sweep then exits 2 after Hydra's line naming the failed job.
+to their end; the sweep then exits 2 after Hydra's line naming the failed job
+(and when every job failed, no sweep directory is left either).
 """
 
 from __future__ import annotations
@@ -89,7 +90,22 @@ def run_experiment(cfg: DictConfig, run_dir: Path) -> dict[str, Any]:
 
 
 class JobFailedError(WorkbenchError):
-    """One job of a multirun met bad input; its message is the one line to print."""
+    """One job of a multirun met bad input: the one line to print, and the sweep's directory."""
+
+    def __init__(self, message: str, sweep_dir: str) -> None:
+        super().__init__(message, sweep_dir)  # both in args, so the error pickles back from a worker
+        self.message, self.sweep_dir = message, sweep_dir
+
+    def __str__(self) -> str:
+        return self.message
+
+
+def _remove_empty_sweep(sweep_dir: str) -> None:
+    """Remove a sweep's directory when all it holds is Hydra's ``multirun.yaml`` (every job failed)."""
+    sweep = Path(sweep_dir)
+    if sweep.is_dir() and [p.name for p in sweep.iterdir()] == ["multirun.yaml"]:
+        (sweep / "multirun.yaml").unlink()
+        sweep.rmdir()
 
 
 def _fail(message: str) -> None:
@@ -101,7 +117,7 @@ def _fail(message: str) -> None:
     joblib launcher kill the jobs still running, leaving their directories half made.
     """
     if HydraConfig.initialized() and HydraConfig.get().mode == RunMode.MULTIRUN:
-        raise JobFailedError(message)
+        raise JobFailedError(message, str(HydraConfig.get().sweep.dir))
     print(f"workbench: error: {message}", file=sys.stderr)
     sys.exit(EXIT_BAD_INPUT)
 
@@ -172,6 +188,7 @@ def main() -> None:
     try:
         _hydra_main()
     except JobFailedError as exc:  # a job of a sweep; Hydra has printed which, the others have run
+        _remove_empty_sweep(exc.sweep_dir)
         print(f"workbench: error: {exc}", file=sys.stderr)
         sys.exit(EXIT_BAD_INPUT)
     except (HydraException, OmegaConfBaseException) as exc:
