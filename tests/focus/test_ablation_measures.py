@@ -61,19 +61,28 @@ def test_the_entropy_widens_the_curve_of_the_same_subbands_on_the_default_stack(
     assert width["thf1_energy"] == pytest.approx(3.36, abs=0.01)
 
 
+NO_FLOOR = "dataset.scene.floor_texture=0"
+NO_TIPS = "dataset.scene.with_tips=false"
+NO_BEADS = "dataset.scene.n_beads=0"
+
+
 @pytest.mark.parametrize(
     ("override", "peak", "span_bits", "lowest"),
     [
-        (None, 11, 0.056, 4),
-        ("noise=none", 11, 0.478, 20),
-        ("dataset.scene.floor_texture=0", 29, 0.089, 12),
-        ("dataset.scene.with_tips=false", 11, 0.164, 29),
-        ("dataset.scene.n_beads=0", 29, 0.117, 15),
+        ([], 11, 0.056, 4),
+        (["noise=none"], 11, 0.478, 20),
+        ([NO_FLOOR], 29, 0.089, 12),
+        ([NO_TIPS], 11, 0.164, 29),
+        ([NO_BEADS], 29, 0.117, 15),
+        ([NO_BEADS, NO_FLOOR], 29, 0.164, 12),  # the tips alone
+        ([NO_TIPS, NO_FLOOR], 10, 0.086, 28),  # the beads alone
+        ([NO_BEADS, NO_TIPS], 12, 0.089, 28),  # the floor alone
+        ([NO_BEADS, NO_TIPS, NO_FLOOR], 6, 0.006, 10),  # illumination and noise
     ],
 )
 def test_the_histogram_entropy_taken_apart_as_the_readme_reports(tmp_path, override, peak, span_bits, lowest):
     """The README's table of where histogram entropy's peak at frame 11 comes from."""
-    overrides = ["focus=histogram_entropy", "experiment.print_table=false", *([override] if override else [])]
+    overrides = ["focus=histogram_entropy", "experiment.print_table=false", *override]
     with initialize_config_dir(config_dir=CONFIG_DIR, version_base="1.3"):
         cfg = compose(config_name="config", overrides=overrides)
     run_experiment(cfg, tmp_path / "run")
