@@ -27,10 +27,12 @@ def _to_float(array: np.ndarray, what: str, check_range: bool = True) -> FloatIm
         return scaled
     if np.issubdtype(array.dtype, np.floating):
         out = array.astype(np.float64, copy=False)
-        if not np.all(np.isfinite(out)):
+        # min and max find non-finite pixels too (a NaN makes both NaN, an inf shows in one):
+        # two passes over the pixels, not a third for np.isfinite
+        lo, hi = float(out.min()), float(out.max())
+        if not (np.isfinite(lo) and np.isfinite(hi)):
             n_bad = int(np.count_nonzero(~np.isfinite(out)))
             raise InvalidImageError(f"{what} has {n_bad} NaN or infinite pixel(s); expected finite values")
-        lo, hi = float(out.min()), float(out.max())
         if check_range and (lo < 0.0 or hi > 1.0):
             raise InvalidImageError(
                 f"{what} is float with values in [{lo:.4g}, {hi:.4g}]; expected [0, 1] "
