@@ -137,45 +137,52 @@ def _hydra_main(cfg: DictConfig) -> None:
 def config_error_line(exc: BaseException) -> str:
     """Hydra's or OmegaConf's several-line error report as one line.
 
+    The report of ``exc`` and, when it adds something, that of the OmegaConf error
+    that caused it (in parentheses), each folded by :func:`_fold_report`; an override
+    that does not parse is named.
+    """
+    pieces = [_fold_report(str(exc))]
+    cause = exc.__cause__
+    if isinstance(cause, OmegaConfBaseException) and str(cause) not in str(exc):
+        pieces.append(_fold_report(str(cause)))
+    if isinstance(exc, OverrideParseException) and exc.override not in pieces[0]:
+        pieces[0] = f"override {exc.override!r} does not parse: {pieces[0]}"
+    return " (".join(pieces) + ")" * (len(pieces) - 1)
+
+
+def _fold_report(text: str) -> str:
+    """One error report as one line.
+
     ``full_key: K`` becomes a ``K: `` prefix, a list of available options is joined
     by commas (without the structured-config ``*_schema`` nodes, which are not
     options to choose), and the config search path and ``object_type`` lines,
     which say nothing about what was wrong, are dropped.
     """
-    parts = [str(exc)]
-    cause = exc.__cause__
-    if isinstance(cause, OmegaConfBaseException) and str(cause) not in parts[0]:
-        parts.append(str(cause))
-    pieces: list[str] = []
-    for text in parts:
-        key, lines, options = None, [], None
-        for raw in text.splitlines():
-            line = raw.strip()
-            if not line or line.startswith(("object_type=", "See https://hydra.cc")):
-                continue
-            if line.startswith("Config search path:"):
-                break
-            if line.startswith("full_key:"):
-                key = line.removeprefix("full_key:").strip()
-            elif line.startswith("Available options in"):
-                options = []
-                lines.append(line.rstrip(":") + ":")
-            elif options is not None:
-                if not line.endswith("_schema"):
-                    options.append(line)
-            else:
-                lines.append(line)
-        line = lines[0] if lines else ""
-        for more in lines[1:]:
-            line += (" " if line.endswith(".") else "; ") + more
-        if options is not None:
-            line = f"{line} {', '.join(options)}"
-        if key and key not in line:
-            line = f"{key}: {line}"
-        pieces.append(line)
-    if isinstance(exc, OverrideParseException) and exc.override not in pieces[0]:
-        pieces[0] = f"override {exc.override!r} does not parse: {pieces[0]}"
-    return " (".join(pieces) + ")" * (len(pieces) - 1)
+    key, lines, options = None, [], None
+    for raw in text.splitlines():
+        line = raw.strip()
+        if not line or line.startswith(("object_type=", "See https://hydra.cc")):
+            continue
+        if line.startswith("Config search path:"):
+            break
+        if line.startswith("full_key:"):
+            key = line.removeprefix("full_key:").strip()
+        elif line.startswith("Available options in"):
+            options = []
+            lines.append(line.rstrip(":") + ":")
+        elif options is not None:
+            if not line.endswith("_schema"):
+                options.append(line)
+        else:
+            lines.append(line)
+    folded = lines[0] if lines else ""
+    for more in lines[1:]:
+        folded += (" " if folded.endswith(".") else "; ") + more
+    if options is not None:
+        folded = f"{folded} {', '.join(options)}"
+    if key and key not in folded:
+        folded = f"{key}: {folded}"
+    return folded
 
 
 def main() -> None:
