@@ -20,7 +20,7 @@ import shutil
 import sys
 import time
 from pathlib import Path
-from typing import Any
+from typing import Any, NoReturn
 
 import hydra
 from hydra.core.hydra_config import HydraConfig
@@ -118,6 +118,11 @@ def _fail(message: str) -> None:
     """
     if HydraConfig.initialized() and HydraConfig.get().mode == RunMode.MULTIRUN:
         raise JobFailedError(message, str(HydraConfig.get().sweep.dir))
+    _exit_bad_input(message)
+
+
+def _exit_bad_input(message: str) -> NoReturn:
+    """Print ``workbench: error: message`` to stderr and exit with status 2."""
     print(f"workbench: error: {message}", file=sys.stderr)
     sys.exit(EXIT_BAD_INPUT)
 
@@ -196,11 +201,9 @@ def main() -> None:
         _hydra_main()
     except JobFailedError as exc:  # a job of a sweep; Hydra has printed which, the others have run
         _remove_empty_sweep(exc.sweep_dir)
-        print(f"workbench: error: {exc}", file=sys.stderr)
-        sys.exit(EXIT_BAD_INPUT)
+        _exit_bad_input(str(exc))
     except (HydraException, OmegaConfBaseException) as exc:
-        print(f"workbench: error: {config_error_line(exc)}", file=sys.stderr)
-        sys.exit(EXIT_BAD_INPUT)
+        _exit_bad_input(config_error_line(exc))
     finally:
         del os.environ["HYDRA_FULL_ERROR"]
 

@@ -239,6 +239,10 @@ def run(cfg: Any, out: RunOutput) -> dict[str, Any]:
             seqs.append((seq, sweeps, params, _default_target(seq, ds.target)))
     elif kind == "tiff_sequence":
         ds = cfg.dataset
+        if not ds.drift_mm_s >= 0.0:
+            raise ConfigError(
+                f"dataset.drift_mm_s = {ds.drift_mm_s} must be a speed >= 0 (mm/s; 0 checks nothing)"
+            )
         seq = open_sequence(  # streamed: a recording of thousands of frames is never loaded whole
             ds.path,
             truth=ds.truth,
@@ -249,10 +253,6 @@ def run(cfg: Any, out: RunOutput) -> dict[str, Any]:
             bit_depth=ds.bit_depth,
             series=ds.series,
         )
-        if not ds.drift_mm_s >= 0.0:
-            raise ConfigError(
-                f"dataset.drift_mm_s = {ds.drift_mm_s} must be a speed >= 0 (mm/s; 0 checks nothing)"
-            )
         if ds.bead_diameter_um is not None:  # the particles' size in px, for the detector check
             d_um = require_range(ds.bead_diameter_um, "dataset.bead_diameter_um")
             px = 0.5 * (seq.pixel_um[0] + seq.pixel_um[1])  # given, the file's, or the paper's

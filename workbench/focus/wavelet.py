@@ -494,7 +494,6 @@ def _wavedec2(g: FloatImage, wavelet: str, levels: int) -> list:
         return pywt.wavedec2(g, wavelet, mode=PYWT_MODE, level=levels)
 
 
-#: Multi-level decompositions through PyWavelets: measure -> (its wavelet option, default, levels).
 #: Decomposition levels of every wavelet measure; each crops a frame's sides to multiples of
 #: ``2**levels`` (:func:`crop_to_levels`; :mod:`workbench.focus.crops` says so in a note).
 LEVELS = {
@@ -511,7 +510,7 @@ LEVELS = {
     "wavr": 3,
 }
 
-#: The multi-level measures whose wavelet is an option: (option, default wavelet).
+#: The multi-level measures through PyWavelets whose wavelet is an option: (option, default wavelet).
 _MULTILEVEL = {
     "m_w": ("wavelet", "haar"),
     "m3": ("wavelet", "haar"),
