@@ -6,7 +6,7 @@
 * ``grasp trial, simulated rig``: the default trial (0.6 mm/s, 13 beads/mm^2,
   ``WorldSpec()`` and ``GraspSpec()`` defaults), one seeded world per trial
   (``SeedSequence([0, k])``, k = 1, 2, ...). ``median_s`` is the median wall time of
-  :meth:`rig.grasp.GraspProcedure.run` (the world is built before the clock starts);
+  :meth:`workbench.rig.grasp.GraspProcedure.run` (the world is built before the clock starts);
   ``extra`` holds the median simulated time ``sim_s``, the median of the per-trial
   ratios ``sim_to_wall`` (target: 20), the median number of ``frames`` and
   ``ms_per_frame`` (wall time over frames: rendering and everything the procedure does
@@ -33,10 +33,10 @@ from typing import Any
 
 import numpy as np
 import pandas as pd
+from workbench.rig.grasp import GraspProcedure, GraspSpec
+from workbench.rig.sim import WorldSpec, make_sim_rig
+from workbench.rig.trials import Judge
 
-from rig.grasp import GraspProcedure, GraspSpec
-from rig.sim import WorldSpec, make_sim_rig
-from rig.trials import Judge
 from workbench.synth import Optics, default_scene
 from workbench.synth.render import render
 

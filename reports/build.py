@@ -17,10 +17,10 @@ import tempfile
 from pathlib import Path
 
 import pandas as pd
+from workbench.reports.page import render_page
+from workbench.reports.runs import Discovery, ReportInputError, Run, Skipped, discover
+from workbench.reports.sections import BUILDERS, GROUP_BUILDERS, Section, add_table
 
-from reports.page import render_page
-from reports.runs import Discovery, ReportInputError, Run, Skipped, discover
-from reports.sections import BUILDERS, GROUP_BUILDERS, Section, add_table
 from workbench.errors import WorkbenchError
 
 

@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import html
 
-from reports.runs import Skipped
-from reports.sections import Section
-from reports.tables import to_html
+from workbench.reports.runs import Skipped
+from workbench.reports.sections import Section
+from workbench.reports.tables import to_html
 
 STYLE = """
 body { font-family: system-ui, sans-serif; max-width: 1100px; margin: 2em auto; padding: 0 1em; color: #222; }

@@ -1,7 +1,7 @@
 """One report section per kind of stored run: figures redrawn from its tables, the paper beside it.
 
-A builder takes a :class:`~reports.runs.Run` and the section's output folder and
-returns a :class:`Section`; it raises :class:`~reports.runs.ReportInputError`
+A builder takes a :class:`~workbench.reports.runs.Run` and the section's output folder and
+returns a :class:`Section`; it raises :class:`~workbench.reports.runs.ReportInputError`
 when the run lacks what it needs, and the run is then listed as skipped.
 """
 
@@ -13,9 +13,9 @@ from pathlib import Path
 
 import matplotlib.pyplot as plt
 import pandas as pd
+from workbench.reports.runs import ReportInputError, Run
+from workbench.reports.tables import write_table
 
-from reports.runs import ReportInputError, Run
-from reports.tables import write_table
 from workbench.figures import focus_curves_figure
 from workbench.focus import SUMMARY_COLUMNS, get_measure
 from workbench.focus.registry import ABLATION_MEASURES
@@ -441,7 +441,7 @@ def tracking_section(run: Run, folder: Path, rel: str) -> Section:
 @builder("grasp_trials")
 def grasp_section(run: Run, folder: Path, rel: str) -> Section:
     """Grasp success against speed and concentration with intervals, and the time to grip."""
-    from rig.figures import success_against_speed_figure, time_to_grip_figure
+    from workbench.rig.figures import success_against_speed_figure, time_to_grip_figure
 
     summary = read_table(
         run,

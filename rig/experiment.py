@@ -18,10 +18,10 @@ from typing import Any
 
 import numpy as np
 from omegaconf import DictConfig, OmegaConf
+from workbench.rig.grasp import GraspSpec, OperatorStop
+from workbench.rig.trial_log import TrialLog
+from workbench.rig.trials import Condition, conditions_grid, run_trials, summarise, with_condition
 
-from rig.grasp import GraspSpec, OperatorStop
-from rig.trial_log import TrialLog
-from rig.trials import Condition, conditions_grid, run_trials, summarise, with_condition
 from workbench.errors import ConfigError
 from workbench.tracking.linking import TrackerSpec
 
@@ -48,8 +48,8 @@ def grasp_spec(e: DictConfig) -> GraspSpec:
 
 
 def mmcore_spec(rig_cfg: DictConfig) -> Any:
-    """The :class:`rig.mmcore.MMCoreSpec` of a ``rig=mmcore`` config node."""
-    from rig.mmcore import MMCoreSpec
+    """The :class:`workbench.rig.mmcore.MMCoreSpec` of a ``rig=mmcore`` config node."""
+    from workbench.rig.mmcore import MMCoreSpec
 
     c = OmegaConf.to_container(rig_cfg)
     return MMCoreSpec(
@@ -79,8 +79,8 @@ def mmcore_spec(rig_cfg: DictConfig) -> Any:
 
 
 def _sim_world_spec(rig_cfg: DictConfig) -> Any:
-    """The :class:`rig.sim.world.WorldSpec` of a ``rig=sim`` config, before any trial condition."""
-    from rig.sim import FaultSpec, WorldSpec
+    """The :class:`workbench.rig.sim.world.WorldSpec` of a ``rig=sim`` config, before any trial condition."""
+    from workbench.rig.sim import FaultSpec, WorldSpec
 
     return WorldSpec(
         pair_fraction=float(rig_cfg.pair_fraction),
@@ -107,7 +107,7 @@ def rig_factory(
     """
     kind = str(rig_cfg.kind)
     if kind == "sim":
-        from rig.sim import make_sim_rig
+        from workbench.rig.sim import make_sim_rig
 
         base = _sim_world_spec(rig_cfg)
         for cond in conditions:
@@ -120,7 +120,7 @@ def rig_factory(
 
         return make_sim, "sim"
     if kind == "mmcore":
-        from rig.mmcore import load_core, make_mmcore_rig
+        from workbench.rig.mmcore import load_core, make_mmcore_rig
 
         c = OmegaConf.to_container(rig_cfg)
         spec = mmcore_spec(rig_cfg)

@@ -12,10 +12,10 @@ visual servo of Eq. 16 with its safe distance; (7) approach until the target
 sits at the centroid of the tips' template; (8) grip, lift, transport 400 um in
 X and in Y, lower, open, flush along -Y; (9) home.
 
-The procedure knows only the protocols of :mod:`rig.protocols` (any backend).
+The procedure knows only the protocols of :mod:`workbench.rig.protocols` (any backend).
 An operator stop (a signal or a stop file, :class:`OperatorStop`) is checked
 at every tick and aborts at any step; whatever ends the procedure, it leaves the
-rig safe (:meth:`rig.protocols.Rig.make_safe`): stages stopped, Z raised, the
+rig safe (:meth:`workbench.rig.protocols.Rig.make_safe`): stages stopped, Z raised, the
 jaws in their defined state.
 
 Choices where the paper is silent (each a :class:`GraspSpec` field):
@@ -45,9 +45,9 @@ from typing import Any
 
 import numpy as np
 import pandas as pd
+from workbench.rig.errors import Aborted, DeviceError, FrameDropped, GraspFailure, LimitReached
+from workbench.rig.protocols import MAX_SPEED_MM_S, Rig
 
-from rig.errors import Aborted, DeviceError, FrameDropped, GraspFailure, LimitReached
-from rig.protocols import MAX_SPEED_MM_S, Rig
 from workbench.errors import ConfigError, WorkbenchError, require_at_least, require_positive
 from workbench.focus import score
 from workbench.focus.depth import estimate_depth, frames_the_rule_reads, template_scores
@@ -181,7 +181,7 @@ class GraspOutcome:
     status : str
         ``"completed"`` (all nine steps ran), ``"failed"`` or ``"aborted"``.
     reason : str
-        ``""`` when completed, else a failure class (see :mod:`rig.trials`).
+        ``""`` when completed, else a failure class (see :mod:`workbench.rig.trials`).
     message : str
         The error's one-line message.
     phases : dict
@@ -224,7 +224,7 @@ class OperatorStop:
         return self._flag.is_set() or (self.stop_file is not None and self.stop_file.exists())
 
     def check(self, where: str) -> None:
-        """Raise :class:`rig.errors.Aborted` if a stop was asked for."""
+        """Raise :class:`workbench.rig.errors.Aborted` if a stop was asked for."""
         if self.requested:
             raise Aborted(f"operator stop during {where}")
 
@@ -716,7 +716,7 @@ class GraspProcedure:
 
 def classify_error(exc: BaseException) -> str:
     """Failure class of a device error: ``move_refused``, ``timeout``, ``not_homed`` or ``device_error``."""
-    from rig.errors import DeviceTimeout, NotHomed
+    from workbench.rig.errors import DeviceTimeout, NotHomed
 
     if isinstance(exc, LimitReached):
         return "move_refused"

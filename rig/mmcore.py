@@ -42,9 +42,8 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
-
-from rig.errors import DeviceError, DeviceTimeout, RigError
-from rig.protocols import (
+from workbench.rig.errors import DeviceError, DeviceTimeout, RigError
+from workbench.rig.protocols import (
     AxisRange,
     Camera,
     Clock,
@@ -55,6 +54,8 @@ from rig.protocols import (
     Rig,
     XYZStage,
 )
+
+from workbench import constants as K
 
 __all__ = ["DEMO_DEVICES", "MMCoreSpec", "make_mmcore_rig"]
 
@@ -83,7 +84,7 @@ class MMCoreSpec:
     amplifier: str = "Amplifier"
     amplifier_property: str = "Voltage"
     amplifier_gain: float = 10.0
-    pixel_um: tuple[float, float] = (2.494, 2.491)
+    pixel_um: tuple[float, float] = K.PIXEL_UM
     stage_travel_um: tuple[float, float, float, float, float, float] = (
         -15_000.0,
         15_000.0,

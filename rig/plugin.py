@@ -19,7 +19,7 @@ __all__ = ["GraspTrialsConfig", "MMCoreRigConfig", "SimRigConfig", "register"]
 
 @dataclass
 class FaultsConfig:
-    """Fault switches of the simulated devices (see :class:`rig.sim.world.FaultSpec`)."""
+    """Fault switches of the simulated devices (see :class:`workbench.rig.sim.world.FaultSpec`)."""
 
     drop_frame_p: float = 0.0
     timeout_p: float = 0.0
@@ -29,7 +29,7 @@ class FaultsConfig:
 
 @dataclass
 class SimRigConfig:
-    """``rig=sim``: the world's physics beyond the trial condition (:class:`rig.sim.world.WorldSpec`)."""
+    """``rig=sim``: the world's physics beyond the trial condition (WorldSpec)."""
 
     kind: str = "sim"
     pair_fraction: float = 0.04
@@ -46,7 +46,7 @@ class SimRigConfig:
 
 @dataclass
 class MMCoreRigConfig:
-    """``rig=mmcore``: Micro-Manager devices (:class:`rig.mmcore.MMCoreSpec`); no file = the demo devices."""
+    """``rig=mmcore``: Micro-Manager devices (MMCoreSpec); no file = the demo devices."""
 
     kind: str = "mmcore"
     config_file: str | None = None
@@ -113,7 +113,7 @@ def register(cs: ConfigStore) -> None:
     cs.store(group="experiment", name="grasp_trials_schema", node=GraspTrialsConfig)
 
     def run(cfg: Any, out: Any) -> dict[str, Any]:
-        from rig.experiment import run as run_grasp_trials
+        from workbench.rig.experiment import run as run_grasp_trials
 
         return run_grasp_trials(cfg, out)
 

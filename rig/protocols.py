@@ -2,7 +2,7 @@
 
 Modelled on python-microscope: each device type is an abstract class whose
 public methods check their arguments against the device's limits and then call
-a private ``_do_*`` hook that a backend (``rig.sim``, ``rig.mmcore``) fills in,
+a private ``_do_*`` hook that a backend (``workbench.rig.sim``, ``workbench.rig.mmcore``) fills in,
 so every backend gets the same checks for free and the limits hold whatever a
 caller commands. Units are in the names (``z_um``, ``speed_mm_s``,
 ``voltage_v``); stage coordinates are in um, Z up-positive.
@@ -21,8 +21,9 @@ from abc import ABC, abstractmethod
 from dataclasses import dataclass
 
 import numpy as np
+from workbench.rig.errors import DeviceError, LimitReached, NotHomed
 
-from rig.errors import DeviceError, LimitReached, NotHomed
+from workbench import constants as K
 
 __all__ = [
     "MAX_SPEED_MM_S",
@@ -104,7 +105,7 @@ class Camera(ABC):
         Calibration in um per px along x (columns) and y (rows) at the sample.
     """
 
-    pixel_um: tuple[float, float] = (2.494, 2.491)
+    pixel_um: tuple[float, float] = K.PIXEL_UM
 
     @property
     @abstractmethod
@@ -345,7 +346,7 @@ class FocusDrive(ABC):
     """
 
     steps_per_rev: int = 200
-    um_per_rev: float = 22.2
+    um_per_rev: float = K.M_OBJECT_LEN_UM
 
     def __init__(self, z: AxisRange) -> None:
         self.travel = z

@@ -5,8 +5,8 @@ a jitter and a seed. Each trial builds a fresh rig (the simulated world is
 drawn from ``SeedSequence([seed, trial])``, so the same trial number meets the
 same random stream under every speed or concentration: common random numbers
 make a sweep's differences those of the condition), starts the platform at the
-condition's speed, runs :class:`rig.grasp.GraspProcedure`, and writes its row,
-events and phase timings to the :class:`rig.trial_log.TrialLog`.
+condition's speed, runs :class:`workbench.rig.grasp.GraspProcedure`, and writes its row,
+events and phase timings to the :class:`workbench.rig.trial_log.TrialLog`.
 
 Outcome classes (``REASONS``): a completed procedure is judged against the
 simulated world's truth:
@@ -39,10 +39,10 @@ from typing import Any
 
 import numpy as np
 import pandas as pd
+from workbench.rig.grasp import GraspOutcome, GraspProcedure, GraspSpec, OperatorStop
+from workbench.rig.protocols import Rig
+from workbench.rig.trial_log import TrialLog
 
-from rig.grasp import GraspOutcome, GraspProcedure, GraspSpec, OperatorStop
-from rig.protocols import Rig
-from rig.trial_log import TrialLog
 from workbench.errors import ConfigError
 
 __all__ = [
@@ -361,7 +361,7 @@ def summarise(trials: pd.DataFrame) -> pd.DataFrame:
     Parameters
     ----------
     trials : DataFrame
-        The trial log's rows (columns of :meth:`rig.trial_log.TrialLog.trials`).
+        The trial log's rows (columns of :meth:`workbench.rig.trial_log.TrialLog.trials`).
     """
     keys = ["speed_mm_s", "concentration_per_mm2", "adhesion", "jitter_px", "seed"]
     rows = []
@@ -386,7 +386,7 @@ def summarise(trials: pd.DataFrame) -> pd.DataFrame:
 
 
 def with_condition(spec: Any, cond: Condition) -> Any:
-    """A :class:`rig.sim.world.WorldSpec` with the condition's speed, concentration, adhesion, jitter."""
+    """The world spec with the condition's speed, concentration, adhesion and jitter."""
     return replace(
         spec,
         speed_mm_s=cond.speed_mm_s,

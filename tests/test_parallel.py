@@ -11,8 +11,8 @@ from pathlib import Path
 import pandas as pd
 import pytest
 from hydra import compose, initialize_config_dir
+from workbench.rig.trial_log import TrialLog
 
-from rig.trial_log import TrialLog
 from workbench.cli import CONFIG_DIR
 from workbench.collect import collect_table
 from workbench.collect import main as collect_main
@@ -133,7 +133,7 @@ def test_collecting_nothing_is_a_clear_error(tmp_path):
 WRITER = textwrap.dedent(
     """
     import sys, time
-    from rig.trial_log import TrialLog
+    from workbench.rig.trial_log import TrialLog
     path, worker, n, start_at = sys.argv[1], int(sys.argv[2]), int(sys.argv[3]), float(sys.argv[4])
     while time.time() < start_at:  # every writer starts at the same moment
         time.sleep(0.005)

@@ -37,7 +37,7 @@ def main() -> int:
     commands = [
         [sys.executable, "-m", "workbench", "experiment=paper", f"hydra.run.dir={RESULTS}"],
         [sys.executable, str(BENCH), "--out", str(RESULTS / "bench")],
-        [sys.executable, "-m", "reports.build", "--results", str(RESULTS), "--out", str(REPORT)],
+        [sys.executable, "-m", "workbench.reports.build", "--results", str(RESULTS), "--out", str(REPORT)],
     ]
     for k, command in enumerate(commands):
         if k == 2:

@@ -1,8 +1,8 @@
-"""Simulated devices: each one a view of the shared :class:`rig.sim.world.World`.
+"""Simulated devices: each one a view of the shared :class:`workbench.rig.sim.world.World`.
 
 The clock is virtual: :meth:`SimClock.sleep_s` advances the world, and waiting
 for a move advances it until the move ends, so a trial runs as fast as frames
-can be rendered. Fault switches (:class:`rig.sim.world.FaultSpec`) make snaps
+can be rendered. Fault switches (:class:`workbench.rig.sim.world.FaultSpec`) make snaps
 drop frames, waits time out and stage commands fail, each with its own
 probability drawn from the world's fault stream.
 """
@@ -12,9 +12,8 @@ from __future__ import annotations
 import math
 
 import numpy as np
-
-from rig.errors import DeviceError, DeviceTimeout, FrameDropped
-from rig.protocols import (
+from workbench.rig.errors import DeviceError, DeviceTimeout, FrameDropped
+from workbench.rig.protocols import (
     AxisRange,
     Camera,
     Clock,
@@ -24,7 +23,7 @@ from rig.protocols import (
     Rig,
     XYZStage,
 )
-from rig.sim.world import World, WorldSpec
+from workbench.rig.sim.world import World, WorldSpec
 
 __all__ = [
     "SimCamera",

@@ -40,7 +40,7 @@ from workbench.synth.optics import Optics, convolve
 from workbench.synth.scene import Bead, BeadAppearance, Scene, Tips, bead_patch, floor_layer, tips_layer
 
 if TYPE_CHECKING:
-    from rig.sim.world import World, WorldSpec
+    from workbench.rig.sim.world import World, WorldSpec
 
 __all__ = ["HALF_RES_KERNEL_PX", "Renderer", "renderer_for"]
 
@@ -135,7 +135,7 @@ def _span(
 
 
 class Renderer:
-    """Frames of worlds that share a :class:`rig.sim.world.WorldSpec`'s optics, camera and gripper geometry.
+    """Frames of worlds that share a :class:`~workbench.rig.sim.world.WorldSpec`'s optics, camera and jaws.
 
     Parameters
     ----------

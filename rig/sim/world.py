@@ -33,7 +33,7 @@ What is modelled (a modelling choice at each point; every number is a
   ends. Beads inside the notch that touch stick together with probability
   ``adhesion`` per new contact (the paper's failures: adhesion after the fine
   adjustment).
-* **Jaws**: the jaw gap follows the amplifier voltage (:class:`rig.protocols.JawModel`).
+* **Jaws**: the jaw gap follows the amplifier voltage (:class:`workbench.rig.protocols.JawModel`).
   A trapped bead cannot pass through a jaw; it may enter the gap when it fits.
   Closing the jaws (the commanded opening falling below a bead's diameter)
   holds the bead centred in the gap (the one nearest the gap's centre, if
@@ -46,7 +46,7 @@ What is modelled (a modelling choice at each point; every number is a
 * **Optics** (:mod:`workbench.synth.optics`): the focus drive sets the focal
   plane; tips, arms, beads and floor are each blurred by the PSF of their own
   defocus. Camera noise is the paper's Gaussian variance (0.0008 on [0, 1]).
-  Frames are drawn by :mod:`rig.sim.render`, which caches what does not move
+  Frames are drawn by :mod:`workbench.rig.sim.render`, which caches what does not move
   (PSFs, the blurred floor, the blurred jaws and arms) for every world of the
   same optics and geometry; beads are blurred on patches; wide PSFs blur at half
   resolution. The well floor's texture is fixed to the camera (as in
@@ -67,9 +67,10 @@ from concurrent.futures import Future, ThreadPoolExecutor
 from dataclasses import dataclass, field
 
 import numpy as np
+from workbench.rig.protocols import JawModel
+from workbench.rig.sim.render import HALF_RES_KERNEL_PX, renderer_for
 
-from rig.protocols import JawModel
-from rig.sim.render import HALF_RES_KERNEL_PX, renderer_for
+from workbench import constants as K
 from workbench.errors import ConfigError, require_at_least, require_positive, require_range
 from workbench.synth.motion import place_beads
 from workbench.synth.optics import Optics
@@ -87,7 +88,7 @@ class FaultSpec:
     Attributes
     ----------
     drop_frame_p : float
-        Probability that a snap delivers no frame (:class:`rig.errors.FrameDropped`).
+        Probability that a snap delivers no frame (:class:`workbench.rig.errors.FrameDropped`).
     timeout_p : float
         Probability that waiting for a stage or focus move times out.
     stage_error_p : float
@@ -118,9 +119,9 @@ class WorldSpec:
     """Everything the simulated world is made of (um, s, mm/s, px where named)."""
 
     # platform and liquid
-    speed_mm_s: float = 0.6
+    speed_mm_s: float = K.PLATFORM_SPEED_MM_S
     concentration_per_mm2: float = 13.0
-    diameter_um: tuple[float, float] = (30.0, 50.0)
+    diameter_um: tuple[float, float] = K.BEAD_DIAMETER_UM
     bead_z_sd_um: float = 4.0
     pair_fraction: float = 0.04
     adhesion: float = 0.2
@@ -128,7 +129,7 @@ class WorldSpec:
     jitter_px_per_mm_s: float = 1.0
     leak: float = 0.1
     platform_travel_um: float = 30_000.0
-    sampling_s: float = 0.1
+    sampling_s: float = K.SAMPLING_S
     # gripper geometry, stage mapping and reference plane
     floor_stage_z_um: float = 5_000.0
     start_height_um: float = 310.0
@@ -149,11 +150,11 @@ class WorldSpec:
     stage_speed_mm_s: float = 1.0
     # optics and camera
     optics: Optics = field(default_factory=Optics)
-    shape: tuple[int, int] = (480, 640)
-    background: float = 0.595
-    vignetting: float = 0.06
-    floor_texture: float = 0.02
-    noise_variance: float = 0.0008
+    shape: tuple[int, int] = K.FRAME_SHAPE
+    background: float = K.BACKGROUND
+    vignetting: float = K.VIGNETTING
+    floor_texture: float = K.FLOOR_TEXTURE
+    noise_variance: float = K.NOISE_VARIANCE
     faults: FaultSpec = field(default_factory=FaultSpec)
 
     def __post_init__(self) -> None:

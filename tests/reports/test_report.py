@@ -11,8 +11,8 @@ from pathlib import Path
 
 import pytest
 from hydra import compose, initialize_config_dir
+from workbench.reports.build import build_report, main
 
-from reports.build import build_report, main
 from workbench.cli import CONFIG_DIR, run_experiment
 
 SMALL = [

@@ -11,7 +11,7 @@ def mm_core():
     """A CMMCorePlus with the demo devices, unloaded at the end of the session."""
     if not HAVE_MMCORE:
         pytest.skip(NO_MMCORE)
-    from rig.mmcore import MMCoreSpec, load_core
+    from workbench.rig.mmcore import MMCoreSpec, load_core
 
     core = load_core(MMCoreSpec(**DEMO))
     yield core

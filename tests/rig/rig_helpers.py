@@ -5,8 +5,7 @@ from __future__ import annotations
 import importlib.util
 
 import numpy as np
-
-from rig.sim import WorldSpec, make_sim_rig
+from workbench.rig.sim import WorldSpec, make_sim_rig
 
 HAVE_MMCORE = importlib.util.find_spec("pymmcore_plus") is not None and (
     importlib.util.find_spec("mm_test_adapters") is not None
@@ -30,7 +29,7 @@ def sim_rig(seed: int = 0, **spec):
 
 def mm_rig(core):
     """A rig on the demo devices, stage and focus back at the origin."""
-    from rig.mmcore import MMCoreSpec, make_mmcore_rig
+    from workbench.rig.mmcore import MMCoreSpec, make_mmcore_rig
 
     rig, _ = make_mmcore_rig(MMCoreSpec(**DEMO), core)
     core.setPosition("ManipZ", 0.0)

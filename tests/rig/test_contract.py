@@ -6,9 +6,8 @@ import math
 
 import numpy as np
 import pytest
-
-from rig.errors import LimitReached, NotHomed
-from rig.protocols import MAX_SPEED_MM_S
+from workbench.rig.errors import LimitReached, NotHomed
+from workbench.rig.protocols import MAX_SPEED_MM_S
 
 
 def test_camera_snaps_frames_of_its_shape(any_rig):

@@ -8,8 +8,8 @@ import pandas as pd
 import pytest
 from hydra import compose, initialize_config_dir
 from rig_helpers import HAVE_MMCORE, NO_MMCORE
+from workbench.rig.trials import SUMMARY_COLUMNS
 
-from rig.trials import SUMMARY_COLUMNS
 from workbench.cli import CONFIG_DIR, run_experiment
 
 

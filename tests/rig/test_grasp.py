@@ -8,11 +8,10 @@ import signal
 
 import numpy as np
 import pytest
-
-from rig.grasp import PHASES, GraspProcedure, GraspSpec, OperatorStop
-from rig.sim import FaultSpec, WorldSpec, make_sim_rig
-from rig.trial_log import TrialLog
-from rig.trials import REASONS, Condition, Judge, run_trials, summarise
+from workbench.rig.grasp import PHASES, GraspProcedure, GraspSpec, OperatorStop
+from workbench.rig.sim import FaultSpec, WorldSpec, make_sim_rig
+from workbench.rig.trial_log import TrialLog
+from workbench.rig.trials import REASONS, Condition, Judge, run_trials, summarise
 
 
 def _make(**spec):

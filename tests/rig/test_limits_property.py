@@ -8,9 +8,8 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from rig_helpers import HAVE_MMCORE, NO_MMCORE, mm_rig, sim_rig
-
-from rig.errors import LimitReached
-from rig.protocols import MAX_SPEED_MM_S
+from workbench.rig.errors import LimitReached
+from workbench.rig.protocols import MAX_SPEED_MM_S
 
 anything = st.floats(allow_nan=True, allow_infinity=True, width=64)
 moderate = st.floats(min_value=-2_000.0, max_value=2_000.0, allow_nan=False)

@@ -6,9 +6,8 @@ import numpy as np
 import pandas as pd
 import pytest
 from rig_helpers import mm_rig
-
-from rig.trial_log import TrialLog
-from rig.trials import REASONS, Condition, run_trials
+from workbench.rig.trial_log import TrialLog
+from workbench.rig.trials import REASONS, Condition, run_trials
 
 
 def test_one_trial_on_the_demo_devices_ends_classified_and_safe(mm_core, tmp_path):
@@ -41,8 +40,7 @@ def test_one_trial_on_the_demo_devices_ends_classified_and_safe(mm_core, tmp_pat
 def test_a_user_configuration_file_names_the_devices(tmp_path, mm_core):
     """A Micro-Manager .cfg with the lab's labels, loaded by MMCore itself (demo adapters stand in)."""
     import mm_test_adapters
-
-    from rig.mmcore import MMCoreSpec, load_core, make_mmcore_rig
+    from workbench.rig.mmcore import MMCoreSpec, load_core, make_mmcore_rig
 
     cfg = tmp_path / "lab.cfg"
     cfg.write_text(
@@ -93,7 +91,7 @@ def test_a_user_configuration_file_names_the_devices(tmp_path, mm_core):
 
 
 def test_a_12_bit_camera_frame_is_shifted_to_the_top_of_uint16(mm_core):
-    from rig.mmcore import MMCamera
+    from workbench.rig.mmcore import MMCamera
 
     camera = mm_core.getCameraDevice()
     before = {p: mm_core.getProperty(camera, p) for p in ("PixelType", "BitDepth")}
@@ -113,7 +111,7 @@ def test_a_12_bit_camera_frame_is_shifted_to_the_top_of_uint16(mm_core):
 
 
 def test_levels_of_a_b_bit_camera_fill_their_type():
-    from rig.mmcore import to_type_full_scale
+    from workbench.rig.mmcore import to_type_full_scale
 
     frame = np.array([[0, 1, 4095]], np.uint16)
     np.testing.assert_array_equal(to_type_full_scale(frame, 12), [[0, 16, 65520]])

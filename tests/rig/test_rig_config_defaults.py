@@ -3,10 +3,9 @@
 from __future__ import annotations
 
 from omegaconf import OmegaConf
-
-from rig.experiment import mmcore_spec
-from rig.mmcore import MMCoreSpec
-from rig.plugin import MMCoreRigConfig
+from workbench.rig.experiment import mmcore_spec
+from workbench.rig.mmcore import MMCoreSpec
+from workbench.rig.plugin import MMCoreRigConfig
 
 
 def test_mmcore_config_defaults_are_the_spec_defaults():

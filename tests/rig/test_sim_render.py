@@ -4,9 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-
-from rig.sim import WorldSpec, make_sim_rig
-from rig.sim.render import PAD_PX, Renderer
+from workbench.rig.sim import WorldSpec, make_sim_rig
+from workbench.rig.sim.render import PAD_PX, Renderer
 
 
 def _direct_gripper(r: Renderer, opening_um: float, dz_tips: float, dz_arms: float, ox: int, oy: int):

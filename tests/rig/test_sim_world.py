@@ -5,9 +5,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from rig_helpers import sim_rig
+from workbench.rig.errors import LimitReached
+from workbench.rig.sim import WorldSpec, make_sim_rig
 
-from rig.errors import LimitReached
-from rig.sim import WorldSpec, make_sim_rig
 from workbench.focus import score
 from workbench.imaging import as_float_image
 

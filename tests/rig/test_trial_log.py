@@ -13,8 +13,7 @@ import time
 from contextlib import closing
 
 import pytest
-
-from rig.trial_log import TrialLog
+from workbench.rig.trial_log import TrialLog
 
 
 def _finish(log, tid, status="success", reason=""):
@@ -100,7 +99,7 @@ def test_a_trial_running_on_another_host_is_left_running(tmp_path):
 def test_the_switch_to_wal_is_retried_while_another_process_holds_the_log(tmp_path):
     import sqlite3
 
-    import rig.trial_log as trial_log
+    import workbench.rig.trial_log as trial_log
 
     calls = []
 
@@ -130,9 +129,9 @@ CHILD = textwrap.dedent(
     """
     import sys
     import numpy as np
-    from rig.sim import WorldSpec, make_sim_rig
-    from rig.trial_log import TrialLog
-    from rig.trials import Condition, run_trials
+    from workbench.rig.sim import WorldSpec, make_sim_rig
+    from workbench.rig.trial_log import TrialLog
+    from workbench.rig.trials import Condition, run_trials
 
     def make(cond, ss):
         return make_sim_rig(WorldSpec(speed_mm_s=cond.speed_mm_s), seed=ss)

@@ -6,9 +6,8 @@ import math
 
 import pandas as pd
 import pytest
-
-from rig.grasp import GraspOutcome
-from rig.trials import SUMMARY_COLUMNS, Judge, conditions_grid, summarise, wilson_interval
+from workbench.rig.grasp import GraspOutcome
+from workbench.rig.trials import SUMMARY_COLUMNS, Judge, conditions_grid, summarise, wilson_interval
 
 
 @pytest.mark.parametrize(

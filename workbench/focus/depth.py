@@ -35,11 +35,12 @@ import numpy as np
 from numpy.typing import ArrayLike
 from scipy.signal import find_peaks
 
+from workbench import constants as K
 from workbench.errors import ConfigError, FocusPeakError, InvalidStackError, TemplateError
 from workbench.focus.stack import normalise_curve
 
 #: Focus travel per motor revolution, um (Section 3.3.2: motor gain x gear ratio x focus).
-M_OBJECT_LEN_UM = 22.20
+M_OBJECT_LEN_UM = K.M_OBJECT_LEN_UM
 
 RULES = ("peaks_by_zncc", "zncc_extrema")
 SUBPEAKS = ("parabolic", "gaussian", "none")

@@ -41,6 +41,7 @@ from typing import Any
 import numpy as np
 from scipy.optimize import minimize_scalar
 
+from workbench import constants as K
 from workbench.errors import ConfigError, TravelLimitError
 
 STRATEGIES = ("global", "coarse_to_fine", "hill_climb", "fibonacci", "golden", "brent")
@@ -71,11 +72,11 @@ class DriveSpec:
         Time to capture one frame (s; 0.1 s at 10 Hz).
     """
 
-    step_angle_deg: float = 1.8
-    gear_ratio: float = 4.54
-    um_per_rev: float = 22.20
-    travel_min_um: float = -300.0
-    travel_max_um: float = 300.0
+    step_angle_deg: float = K.STEP_ANGLE_DEG
+    gear_ratio: float = K.GEAR_RATIO
+    um_per_rev: float = K.M_OBJECT_LEN_UM
+    travel_min_um: float = K.FOCUS_TRAVEL_UM[0]
+    travel_max_um: float = K.FOCUS_TRAVEL_UM[1]
     speed_steps_s: float = 2000.0
     settle_s: float = 0.02
     frame_s: float = 0.1
@@ -283,13 +284,13 @@ def _scan(probe: FocusProbe, lo: float, hi: float, step: float) -> float:
     return float(grid[int(np.argmax(values))])
 
 
-def global_scan(probe: FocusProbe, *, scan_step_um: float = 22.2, **_: Any) -> float:
+def global_scan(probe: FocusProbe, *, scan_step_um: float = K.M_OBJECT_LEN_UM, **_: Any) -> float:
     """Scan the whole range; the best frame's position."""
     return _scan(probe, probe.lo_um, probe.hi_um, scan_step_um)
 
 
 def coarse_to_fine(
-    probe: FocusProbe, *, scan_step_um: float = 22.2, coarse_step_um: float = 88.8, **_: Any
+    probe: FocusProbe, *, scan_step_um: float = K.M_OBJECT_LEN_UM, coarse_step_um: float = 88.8, **_: Any
 ) -> float:
     """Coarse scan, then a scan-step scan and a quarter-step scan around the best."""
     best = _scan(probe, probe.lo_um, probe.hi_um, coarse_step_um)

@@ -29,6 +29,7 @@ import numpy as np
 import pandas as pd
 import tifffile
 
+from workbench import constants as K
 from workbench.errors import ConfigError, DataReadError, InvalidStackError
 from workbench.io.bit_depth import full_scale, scaled
 from workbench.io.stacks import open_frames, write_stack_frames
@@ -49,7 +50,7 @@ VIDEO_SUFFIXES = (".avi", ".mp4", ".mov", ".mkv", ".m4v", ".wmv", ".mpg", ".mpeg
 
 #: What a recording's calibration and interval default to when neither the caller nor the
 #: file gives them: the paper's camera (REFERENCE.md section 1) at 10 Hz.
-DEFAULT_PIXEL_UM = (2.494, 2.491)
+DEFAULT_PIXEL_UM = K.PIXEL_UM
 DEFAULT_DT_S = 0.1
 
 
@@ -180,7 +181,7 @@ class ImageSequence:
     source: str
     truth: pd.DataFrame | None = None
     dt_s: float = 0.1
-    pixel_um: tuple[float, float] = (2.494, 2.491)
+    pixel_um: tuple[float, float] = K.PIXEL_UM
     bead_diameter_px: tuple[float, float] | None = None
     notes: tuple[str, ...] = field(default_factory=tuple)
     snr_db_frames: tuple[float, ...] = field(default_factory=tuple)

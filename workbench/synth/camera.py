@@ -6,6 +6,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from workbench import constants as K
 from workbench.errors import ConfigError
 
 
@@ -21,9 +22,9 @@ class Camera:
         8 (uint8, default) or 16 (uint16).
     """
 
-    width_px: int = 640
-    height_px: int = 480
-    bit_depth: int = 8
+    width_px: int = K.FRAME_WIDTH_PX
+    height_px: int = K.FRAME_HEIGHT_PX
+    bit_depth: int = K.BIT_DEPTH
 
     def __post_init__(self) -> None:
         if self.bit_depth not in (8, 16):

@@ -15,13 +15,14 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike
 
+from workbench import constants as K
 from workbench.errors import InvalidNoiseError
 from workbench.imaging import as_float_image, as_float_stack
 
 NOISE_KINDS = ("none", "variance", "snr")
 
 #: The paper's noise variance on [0, 1] images (Section 3.2).
-PAPER_VARIANCE = 0.0008
+PAPER_VARIANCE = K.NOISE_VARIANCE
 
 
 @dataclass(frozen=True)
@@ -44,7 +45,7 @@ class NoiseSpec:
 
     kind: str = "variance"
     variance: float = PAPER_VARIANCE
-    snr_db: float = 26.0
+    snr_db: float = K.SNR_DB
     clip: bool = True
 
     def __post_init__(self) -> None:

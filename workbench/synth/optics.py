@@ -21,6 +21,7 @@ import cv2
 import numpy as np
 from scipy.special import chndtr
 
+from workbench import constants as K
 from workbench.errors import ConfigError
 
 DEFOCUS_MODELS = ("pillbox", "gaussian")
@@ -42,10 +43,10 @@ class Optics:
         ``"pillbox"`` (default) or ``"gaussian"``.
     """
 
-    na: float = 0.10
-    wavelength_um: float = 0.55
-    pixel_um_x: float = 2.494
-    pixel_um_y: float = 2.491
+    na: float = K.NA
+    wavelength_um: float = K.WAVELENGTH_UM
+    pixel_um_x: float = K.PIXEL_UM_X
+    pixel_um_y: float = K.PIXEL_UM_Y
     defocus_model: str = "pillbox"
 
     def __post_init__(self) -> None:

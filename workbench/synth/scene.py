@@ -23,10 +23,11 @@ from dataclasses import dataclass, field
 import cv2
 import numpy as np
 
+from workbench import constants as K
 from workbench.errors import ConfigError, require_range
 
 #: Default camera frame (rows, columns) of REFERENCE.md section 1.
-FRAME_SHAPE = (480, 640)
+FRAME_SHAPE = K.FRAME_SHAPE
 
 
 @dataclass(frozen=True)
@@ -130,9 +131,9 @@ class Scene:
     beads: tuple[Bead, ...] = ()
     tips: Tips | None = None
     shape: tuple[int, int] = FRAME_SHAPE
-    background: float = 0.595
-    vignetting: float = 0.06
-    floor_texture: float = 0.02
+    background: float = K.BACKGROUND
+    vignetting: float = K.VIGNETTING
+    floor_texture: float = K.FLOOR_TEXTURE
     floor_texture_px: float = 1.0
     texture_seed: int = 7
     appearance: BeadAppearance = field(default_factory=BeadAppearance)
@@ -278,8 +279,8 @@ def random_beads(
     n_beads: int,
     *,
     shape: tuple[int, int] = FRAME_SHAPE,
-    diameter_um: tuple[float, float] = (30.0, 50.0),
-    pixel_um: float = 2.494,
+    diameter_um: tuple[float, float] = K.BEAD_DIAMETER_UM,
+    pixel_um: float = K.PIXEL_UM_X,
     min_gap_um: float = 5.0,
     margin_px: float = 0.0,
     exclude: Tips | None = None,

@@ -23,6 +23,7 @@ import numpy as np
 import pandas as pd
 from matplotlib.path import Path as MplPath
 
+from workbench import constants as K
 from workbench.errors import ConfigError, require_range
 from workbench.io.sequences import ImageSequence
 from workbench.synth.camera import Camera
@@ -81,7 +82,7 @@ class SequenceSpec:
     n_pairs: int = 0
     n_clusters: int = 0
     cluster_size: int = 3
-    diameter_um: tuple[float, float] = (30.0, 50.0)
+    diameter_um: tuple[float, float] = K.BEAD_DIAMETER_UM
     drift_mm_s: float = 0.6
     drift_angle_deg: float = 0.0
     dt_s: float = 0.1
@@ -150,9 +151,9 @@ def synth_sequence(
     optics: Optics | None = None,
     camera: Camera | None = None,
     name: str = "synth",
-    background: float = 0.595,
-    vignetting: float = 0.06,
-    floor_texture: float = 0.02,
+    background: float = K.BACKGROUND,
+    vignetting: float = K.VIGNETTING,
+    floor_texture: float = K.FLOOR_TEXTURE,
 ) -> ImageSequence:
     """Generate a sequence and its true tracks.
 

@@ -11,6 +11,7 @@ import math
 
 import numpy as np
 
+from workbench import constants as K
 from workbench.datatypes import FocusStack
 from workbench.errors import ConfigError
 from workbench.synth.camera import Camera
@@ -19,7 +20,7 @@ from workbench.synth.render import render
 from workbench.synth.scene import Scene, Tips, random_beads
 
 #: Focus travel per motor revolution, um (Section 3.3.2).
-M_OBJECT_LEN_UM = 22.20
+M_OBJECT_LEN_UM = K.M_OBJECT_LEN_UM
 
 
 def focal_planes_um(n_frames: int, step_um: float, best_frame: int, focus_um: float) -> np.ndarray:
@@ -41,10 +42,10 @@ def default_scene(
     tips_z_um: float = 10.0,
     camera: Camera | None = None,
     optics: Optics | None = None,
-    diameter_um: tuple[float, float] = (30.0, 50.0),
-    background: float = 0.595,
-    vignetting: float = 0.06,
-    floor_texture: float = 0.02,
+    diameter_um: tuple[float, float] = K.BEAD_DIAMETER_UM,
+    background: float = K.BACKGROUND,
+    vignetting: float = K.VIGNETTING,
+    floor_texture: float = K.FLOOR_TEXTURE,
     floor_texture_px: float = 1.0,
 ) -> Scene:
     """The default scene: ``n_beads`` beads on the floor and (optionally) the gripper tips.

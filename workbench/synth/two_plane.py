@@ -24,6 +24,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from workbench import constants as K
 from workbench.datatypes import FocusStack
 from workbench.errors import ConfigError
 from workbench.synth.camera import Camera
@@ -106,10 +107,10 @@ def synth_two_plane_stack(
     n_beads: int = 25,
     optics: Optics | None = None,
     camera: Camera | None = None,
-    diameter_um: tuple[float, float] = (30.0, 50.0),
-    background: float = 0.595,
-    vignetting: float = 0.06,
-    floor_texture: float = 0.02,
+    diameter_um: tuple[float, float] = K.BEAD_DIAMETER_UM,
+    background: float = K.BACKGROUND,
+    vignetting: float = K.VIGNETTING,
+    floor_texture: float = K.FLOOR_TEXTURE,
     name: str = "two_plane",
 ) -> TwoPlaneStack:
     """A downward focus scan through the gripper tips and the beads below them (paper geometry by default).
