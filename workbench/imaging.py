@@ -4,18 +4,36 @@ The dtype policy lives here, once: every public function that takes pixels calls
 :func:`as_float_image` or :func:`as_float_stack` at its entry. Integers are scaled by
 their dtype's range (uint8 by 255, uint16 by 65535, signed types from their minimum),
 booleans map to {0, 1}, and floats must already lie in [0, 1]. Focus measures are
-only meaningful on that scale (REFERENCE.md section 3: the wavelet entropies invert
-on a 0-255 scale).
+only meaningful on that scale: the additive entropy ``-c^2 ln c^2`` of the wavelet
+entropies (Chang & Chien 2018, Eqs. 4-7) rises with ``|c|`` only for ``c^2 < 1/e``,
+so on a 0-255 scale their focus curves invert.
+
+References
+----------
+R.-J. Chang and Y.-C. Chien, "Polymer Microgripper with Autofocusing and Visual
+Tracking Operations to Grip Particle Moving in Liquid", Actuators 7(2):27, 2018.
 """
 
 from __future__ import annotations
+
+from typing import TypeAlias
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from workbench.errors import InvalidImageError, InvalidStackError
 
-FloatImage = NDArray[np.float64]
+#: A validated 2-D (or 3-D, for stacks) float64 image with values in [0, 1]: what the
+#: focus measures' cores take after the entry conversion.
+FloatImage: TypeAlias = NDArray[np.float64]
+
+#: A 2-D grey image as the public functions take it: any array-like of uint8, uint16
+#: (or another integer dtype, scaled by its range), bool, or float with values in [0, 1].
+ImageLike: TypeAlias = ArrayLike
+
+#: A focus stack or sequence as the public functions take it: a 3-D (frame, y, x)
+#: array-like, or a sequence of equally sized 2-D frames, of the dtypes of ``ImageLike``.
+StackLike: TypeAlias = ArrayLike
 
 
 def _to_float(array: np.ndarray, what: str, check_range: bool = True) -> FloatImage:
@@ -42,7 +60,7 @@ def _to_float(array: np.ndarray, what: str, check_range: bool = True) -> FloatIm
     raise InvalidImageError(f"{what} has dtype {array.dtype}; expected an integer, bool or float dtype")
 
 
-def as_float_image(image: ArrayLike, *, name: str = "image", check_range: bool = True) -> FloatImage:
+def as_float_image(image: ImageLike, *, name: str = "image", check_range: bool = True) -> FloatImage:
     """Return a 2-D float64 copy-or-view of ``image`` scaled to [0, 1].
 
     Parameters
@@ -55,15 +73,29 @@ def as_float_image(image: ArrayLike, *, name: str = "image", check_range: bool =
         Refuse floats outside [0, 1] (default). False accepts any finite float
         (e.g. an unclipped noisy image).
 
+    Returns
+    -------
+    ndarray of float64, shape (H, W)
+        The image on [0, 1]: integers divided by their dtype's range (uint8 by 255,
+        uint16 by 65535), floats as they are (a view when already float64).
+
     Raises
     ------
     InvalidImageError
         If the image is not 2-D, is empty, has NaN/inf pixels, or floats outside [0, 1].
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> as_float_image(np.array([[0, 51], [204, 255]], dtype=np.uint8)).tolist()
+    [[0.0, 0.2], [0.8, 1.0]]
+    >>> as_float_image(np.array([[0, 65535]], dtype=np.uint16)).tolist()
+    [[0.0, 1.0]]
     """
     return _to_float(checked_image(image, name=name), name, check_range)
 
 
-def checked_image(image: ArrayLike, *, name: str = "image") -> np.ndarray:
+def checked_image(image: ImageLike, *, name: str = "image") -> np.ndarray:
     """Return ``image`` as an array after checking it is a non-empty 2-D image; the dtype is kept.
 
     For integer frames that a measure scores on their own levels (an 8-bit camera frame),
@@ -73,6 +105,12 @@ def checked_image(image: ArrayLike, *, name: str = "image") -> np.ndarray:
     ------
     InvalidImageError
         If the image is not 2-D or is empty.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> checked_image(np.zeros((2, 3), dtype=np.uint8)).dtype
+    dtype('uint8')
     """
     array = np.asarray(image)
     if array.ndim != 2:
@@ -84,7 +122,7 @@ def checked_image(image: ArrayLike, *, name: str = "image") -> np.ndarray:
     return array
 
 
-def as_float_stack(stack: ArrayLike, *, min_frames: int = 2, name: str = "stack") -> FloatImage:
+def as_float_stack(stack: StackLike, *, min_frames: int = 2, name: str = "stack") -> FloatImage:
     """Return a 3-D (frame, y, x) float64 stack scaled to [0, 1].
 
     Accepts a 3-D array or a sequence of equally sized 2-D frames.
@@ -98,17 +136,30 @@ def as_float_stack(stack: ArrayLike, *, min_frames: int = 2, name: str = "stack"
     name : str
         What to call the stack in error messages.
 
+    Returns
+    -------
+    ndarray of float64, shape (n_frames, H, W)
+        The frames on [0, 1], converted as :func:`as_float_image` converts one.
+
     Raises
     ------
     InvalidStackError
         Empty, too few frames, frames of different sizes or not 2-D.
     InvalidImageError
         NaN/inf pixels or floats outside [0, 1].
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> frames = [np.zeros((4, 5), dtype=np.uint8), np.full((4, 5), 255, dtype=np.uint8)]
+    >>> stack = as_float_stack(frames)
+    >>> stack.shape, float(stack[1].max())
+    ((2, 4, 5), 1.0)
     """
     return _to_float(checked_stack(stack, min_frames=min_frames, name=name), name)
 
 
-def checked_stack(stack: ArrayLike, *, min_frames: int = 2, name: str = "stack") -> np.ndarray:
+def checked_stack(stack: StackLike, *, min_frames: int = 2, name: str = "stack") -> np.ndarray:
     """Return ``stack`` as one 3-D (frame, y, x) array after the checks of :func:`as_float_stack`
     that do not depend on pixel values; the dtype is kept.
 

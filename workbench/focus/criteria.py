@@ -1,4 +1,9 @@
-"""Criteria that judge a focus curve (REFERENCE.md section 3, "Judging a focus curve").
+"""Criteria that judge a focus curve (Sun, Duthaler, Nelson 2004, Microsc. Res. Tech. 65:139).
+
+Accuracy, width at 50 %, range, false maxima, noise level (Sun et al. 2004; Groen,
+Young, Ligthart 1985, Cytometry 6:81), monotonicity and peak-to-floor ratio, and Sun
+et al.'s combined score of them, for the curves of the paper's Figures 5 and 6
+(R.-J. Chang and Y.-C. Chien, Actuators 7(2):27, 2018, Section 3.2).
 
 All functions take the raw curve in frame order (frame k at index k - 1) and
 return frames numbered from 1 and distances in steps (one step = one frame).
@@ -140,7 +145,35 @@ def peak_to_floor(values: ArrayLike) -> float:
 
 
 def summarise_curve(values: ArrayLike, *, true_frame: float | None = None) -> dict[str, float]:
-    """Every criterion of one curve, keyed by the ``focus_summary.csv`` column names."""
+    """Every criterion of one curve, keyed by the ``focus_summary.csv`` column names.
+
+    Parameters
+    ----------
+    values : array_like, shape (n_frames,)
+        Raw focus curve in frame order (frame k at index k - 1).
+    true_frame : float, optional
+        Frame (from 1) of best focus, when known.
+
+    Returns
+    -------
+    dict
+        ``peak_frame`` (from 1), ``true_frame``, ``error_steps``, ``subpeak_frame``,
+        ``width50_steps``, ``range_steps``, ``false_maxima``, ``noise_level``,
+        ``spearman``, ``peak_to_floor``; distances in steps (frames), NaN where the
+        truth is needed and not given.
+
+    References
+    ----------
+    .. [1] Y. Sun, S. Duthaler and B. J. Nelson, "Autofocusing in computer microscopy:
+       selecting the optimal focus algorithm", Microsc. Res. Tech. 65:139, 2004.
+
+    Examples
+    --------
+    >>> from workbench.focus import summarise_curve
+    >>> row = summarise_curve([1.0, 2.0, 5.0, 2.0, 1.0], true_frame=3)
+    >>> row["peak_frame"], row["error_steps"], row["false_maxima"]
+    (3, 0.0, 0)
+    """
     v = _curve(values)
     truth = math.nan if true_frame is None else float(true_frame)
     peak = peak_index(v) + 1
@@ -164,7 +197,39 @@ def summarise_curves(
     true_frame: float | None = None,
     ms_per_frame: dict[str, float] | None = None,
 ) -> pd.DataFrame:
-    """One ``focus_summary.csv`` row per (stack, measure) of a tidy curves table."""
+    """One ``focus_summary.csv`` row per (stack, measure) of a tidy curves table.
+
+    Parameters
+    ----------
+    curves : pandas.DataFrame
+        Tidy curves (:func:`workbench.focus.curve`): ``stack``, ``frame``, ``measure``,
+        ``value``.
+    true_frame : float, optional
+        Frame (from 1) of best focus, when known.
+    ms_per_frame : dict, optional
+        Time per frame of each measure (ms), for the ``ms_per_frame`` column.
+
+    Returns
+    -------
+    pandas.DataFrame
+        Columns :data:`SUMMARY_COLUMNS`, one row per stack and measure.
+
+    References
+    ----------
+    .. [1] Y. Sun, S. Duthaler and B. J. Nelson, "Autofocusing in computer microscopy:
+       selecting the optimal focus algorithm", Microsc. Res. Tech. 65:139, 2004.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from scipy import ndimage
+    >>> import workbench as wb
+    >>> sharp = np.random.default_rng(0).random((32, 32))
+    >>> stack = np.stack([ndimage.gaussian_filter(sharp, s) for s in (2.0, 1.0, 0.0, 1.0, 2.0)])
+    >>> summary = wb.focus.summarise_curves(wb.focus.curve(stack, ["e_phf2", "smd"]), true_frame=3)
+    >>> summary[["measure", "peak_frame", "error_steps"]].to_numpy().tolist()
+    [['e_phf2', 3, 0.0], ['smd', 3, 0.0]]
+    """
     rows = []
     for (stack, measure), group in curves.groupby(["stack", "measure"], sort=False):
         row = {"stack": stack, "measure": measure}
@@ -211,6 +276,29 @@ def subpeak_gaussian(values: ArrayLike) -> float:
     parabola of :func:`subpeak_parabolic` on the log of the raw curve. At either end of the
     stack the integer peak is returned; NaN when one of the three values is not positive
     (no logarithm).
+
+    Parameters
+    ----------
+    values : array_like, shape (n_frames,)
+        Raw focus curve in frame order.
+
+    Returns
+    -------
+    float
+        Peak frame (from 1), sub-step.
+
+    References
+    ----------
+    .. [1] Y. Sun, S. Duthaler and B. J. Nelson, "Autofocusing in computer microscopy:
+       selecting the optimal focus algorithm", Microsc. Res. Tech. 65:139, 2004.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from workbench.focus import subpeak_gaussian
+    >>> k = np.arange(1, 8)
+    >>> round(float(subpeak_gaussian(np.exp(-((k - 4.3) ** 2) / 2.0))), 6)
+    4.3
     """
     v = _curve(values)
     i = peak_index(v)
@@ -301,6 +389,21 @@ def combined_score(
     -------
     DataFrame
         ``summary`` with columns ``score`` and ``rank`` (int) set.
+
+    References
+    ----------
+    .. [1] Y. Sun, S. Duthaler and B. J. Nelson, "Autofocusing in computer microscopy:
+       selecting the optimal focus algorithm", Microsc. Res. Tech. 65:139, 2004.
+
+    Examples
+    --------
+    >>> import pandas as pd
+    >>> from workbench.focus import combined_score
+    >>> summary = pd.DataFrame({"stack": "s", "measure": ["a", "b"], "error_steps": [0.0, 2.0],
+    ...                         "range_steps": [8.0, 4.0], "false_maxima": [0, 1],
+    ...                         "width50_steps": [2.0, 5.0], "noise_level": [0.01, 0.02]})
+    >>> combined_score(summary)[["measure", "score", "rank"]].round(3).to_dict("records")
+    [{'measure': 'a', 'score': 0.0, 'rank': 1}, {'measure': 'b', 'score': 2.236, 'rank': 2}]
     """
     criteria = dict(SUN_CRITERIA if criteria is None else criteria)
     missing = [c for c in criteria if c not in summary.columns]
@@ -339,10 +442,45 @@ def summarise_focus(
     step_um: float | None = None,
     criteria: dict[str, bool] | None = None,
 ) -> pd.DataFrame:
-    """``focus_summary.csv`` with every criterion: DESIGN.md's columns, then :data:`EXTRA_COLUMNS`.
+    """``focus_summary.csv`` with every criterion: :data:`SUMMARY_COLUMNS`, then :data:`EXTRA_COLUMNS`.
 
     The first columns are exactly :func:`summarise_curves`'s. ``step_um`` defaults to the
     spacing of the curves' ``z_um``. The combined score and rank are computed per stack.
+
+    Parameters
+    ----------
+    curves : pandas.DataFrame
+        Tidy curves (:func:`workbench.focus.curve`).
+    true_frame : float, optional
+        Frame (from 1) of best focus, when known.
+    ms_per_frame : dict, optional
+        Time per frame of each measure (ms).
+    step_um : float, optional
+        Focus step (um), for ``error_um``; default the median spacing of ``z_um``.
+    criteria : dict, optional
+        Criteria of the combined score (see :func:`combined_score`).
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per stack and measure.
+
+    References
+    ----------
+    .. [1] Y. Sun, S. Duthaler and B. J. Nelson, "Autofocusing in computer microscopy:
+       selecting the optimal focus algorithm", Microsc. Res. Tech. 65:139, 2004.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from scipy import ndimage
+    >>> import workbench as wb
+    >>> sharp = np.random.default_rng(0).random((32, 32))
+    >>> stack = np.stack([ndimage.gaussian_filter(sharp, s) for s in (2.0, 1.0, 0.0, 1.0, 2.0)])
+    >>> curves = wb.focus.curve(stack, ["e_phf2", "tenenbaum"], z_um=np.arange(5) * 22.2)
+    >>> summary = wb.focus.summarise_focus(curves, true_frame=3)
+    >>> summary[["measure", "error_um", "rank"]].shape
+    (2, 3)
     """
     base = summarise_curves(curves, true_frame=true_frame, ms_per_frame=ms_per_frame)
     extra_rows = []

@@ -2,7 +2,8 @@
 
 A Haar level halves each side, so a measure of ``k`` levels scores the largest
 top-left crop whose sides are multiples of ``2**k``; the DCT measures score whole
-8 x 8 tiles (REFERENCE.md section 3: crop odd sizes and say so). Every other
+8 x 8 tiles (Pertuz et al. 2013, Pattern Recognit. 46:1415; Shen & Chen 2006).
+Odd sizes are cropped and a run says so in a note. Every other
 measure scores the whole frame.
 """
 

@@ -35,6 +35,43 @@ def tenenbaum(g: FloatImage, *, threshold: float = 0.0) -> float:
     threshold T, in squared [0, 1] grey units; default 0 keeps every pixel).
     The 1-px border, where the 3x3 kernel would leave the image, is excluded.
     Flat image: 0.
+
+    Parameters
+    ----------
+    image : array_like, shape (H, W)
+        Grey image: uint8, uint16 or float in [0, 1]. ``g`` below is the image as float64 on
+        [0, 1] (integers divided by their range).
+    threshold : float, optional
+        Krotkov's threshold T on ``Sx^2 + Sy^2`` (squared [0, 1] grey units); default 0
+        keeps every pixel.
+
+    Returns
+    -------
+    float
+        Tenenbaum; larger is sharper.
+
+    References
+    ----------
+    .. [1] J. M. Tenenbaum, "Accommodation in computer vision", PhD thesis, Stanford
+       University, 1970.
+    .. [2] E. Krotkov, "Focusing", Int. J. Comput. Vis. 1:223, 1987.
+    .. [3] Y. Sun, S. Duthaler and B. J. Nelson, "Autofocusing in computer microscopy:
+       selecting the optimal focus algorithm", Microsc. Res. Tech. 65:139, 2004.
+    .. [4] R.-J. Chang and Y.-C. Chien, "Polymer Microgripper with Autofocusing and
+       Visual Tracking Operations to Grip Particle Moving in Liquid", Actuators 7(2):27,
+       2018, Section 3.2 (one of the measures compared).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from scipy import ndimage
+    >>> from workbench.focus import tenenbaum
+    >>> sharp = np.random.default_rng(0).integers(0, 256, (32, 32), dtype=np.uint8)
+    >>> blurred = ndimage.uniform_filter(sharp, 5)
+    >>> print(f"{tenenbaum(sharp):.4g}")
+    1942
+    >>> bool(tenenbaum(sharp) > tenenbaum(blurred))
+    True
     """
     magnitude = sobel_squared_magnitude(g)
     if threshold > 0.0:
@@ -55,6 +92,37 @@ def smd(g: FloatImage) -> float:
     x is the column and y the row (DESIGN.md). Both terms are summed over the
     pixels where both neighbours exist (rows 1..H-1, columns 0..W-2), as the
     formula is written. Flat image: 0.
+
+    Parameters
+    ----------
+    image : array_like, shape (H, W)
+        Grey image: uint8, uint16 or float in [0, 1]. ``g`` below is the image as float64 on
+        [0, 1] (integers divided by their range).
+
+    Returns
+    -------
+    float
+        SMD; larger is sharper.
+
+    References
+    ----------
+    .. [1] R. A. Jarvis, "Focus optimisation criteria for computer image processing",
+       Microscope 24:163, 1976.
+    .. [2] R.-J. Chang and Y.-C. Chien, "Polymer Microgripper with Autofocusing and
+       Visual Tracking Operations to Grip Particle Moving in Liquid", Actuators 7(2):27,
+       2018, Section 3.2 (one of the measures compared).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from scipy import ndimage
+    >>> from workbench.focus import smd
+    >>> sharp = np.random.default_rng(0).integers(0, 256, (32, 32), dtype=np.uint8)
+    >>> blurred = ndimage.uniform_filter(sharp, 5)
+    >>> print(f"{smd(sharp):.4g}")
+    653.3
+    >>> bool(smd(sharp) > smd(blurred))
+    True
     """
     centre = g[1:, :-1]
     up = g[:-1, :-1]
@@ -107,14 +175,80 @@ def forward_differences(g: FloatImage) -> tuple[FloatImage, FloatImage]:
 
 @focus_measure("gder", label="GDER", family="gradient", source="Geusebroek et al. 2000; Pertuz et al. 2013")
 def gder(g: FloatImage, *, sigma_px: float = GAUSS_SIGMA_PX, truncate: float = GAUSS_TRUNCATE) -> float:
-    """Gaussian derivative: ``mean((g * Gx)^2 + (g * Gy)^2)``, Gaussian scale ``sigma_px`` (px). Flat: 0."""
+    """Gaussian derivative: ``mean((g * Gx)^2 + (g * Gy)^2)``, Gaussian scale ``sigma_px`` (px). Flat: 0.
+
+    Parameters
+    ----------
+    image : array_like, shape (H, W)
+        Grey image: uint8, uint16 or float in [0, 1]. ``g`` below is the image as float64 on
+        [0, 1] (integers divided by their range).
+    sigma_px : float, optional
+        Gaussian scale (px); default 2.8, Pertuz's 15-px window.
+    truncate : float, optional
+        Kernel half-width in Gaussian scales; default 2.5.
+
+    Returns
+    -------
+    float
+        GDER; larger is sharper.
+
+    References
+    ----------
+    .. [1] J.-M. Geusebroek, F. Cornelissen, A. W. M. Smeulders and H. Geerts, "Robust
+       autofocusing in microscopy", Cytometry 39:1, 2000.
+    .. [2] S. Pertuz, D. Puig and M. A. Garcia, "Analysis of focus measure operators for
+       shape-from-focus", Pattern Recognit. 46:1415, 2013.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from scipy import ndimage
+    >>> from workbench.focus import gder
+    >>> sharp = np.random.default_rng(0).integers(0, 256, (32, 32), dtype=np.uint8)
+    >>> blurred = ndimage.uniform_filter(sharp, 5)
+    >>> print(f"{gder(sharp):.4g}")
+    0.0002725
+    >>> bool(gder(sharp) > gder(blurred))
+    True
+    """
     rx, ry = gaussian_gradient(g, sigma_px, truncate)
     return float(np.mean(rx * rx + ry * ry))
 
 
 @focus_measure("grae", label="GRAE", family="gradient", source="Subbarao et al. 1993; Pertuz et al. 2013")
 def grae(g: FloatImage) -> float:
-    """Energy of gradient: ``mean(Ix^2 + Iy^2)`` of forward differences. Flat image: 0."""
+    """Energy of gradient: ``mean(Ix^2 + Iy^2)`` of forward differences. Flat image: 0.
+
+    Parameters
+    ----------
+    image : array_like, shape (H, W)
+        Grey image: uint8, uint16 or float in [0, 1]. ``g`` below is the image as float64 on
+        [0, 1] (integers divided by their range).
+
+    Returns
+    -------
+    float
+        GRAE; larger is sharper.
+
+    References
+    ----------
+    .. [1] M. Subbarao, T.-S. Choi and A. Nikzad, "Focusing techniques", Opt. Eng.
+       32:2824, 1993.
+    .. [2] S. Pertuz, D. Puig and M. A. Garcia, "Analysis of focus measure operators for
+       shape-from-focus", Pattern Recognit. 46:1415, 2013.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from scipy import ndimage
+    >>> from workbench.focus import grae
+    >>> sharp = np.random.default_rng(0).integers(0, 256, (32, 32), dtype=np.uint8)
+    >>> blurred = ndimage.uniform_filter(sharp, 5)
+    >>> print(f"{grae(sharp):.4g}")
+    0.346
+    >>> bool(grae(sharp) > grae(blurred))
+    True
+    """
     ix, iy = forward_differences(g)
     return float(np.mean(ix * ix + iy * iy))
 
@@ -127,6 +261,38 @@ def grat(g: FloatImage, *, min_gradient: float = 0.0) -> float:
     ``fmeasure.m``, which divides by the number of non-zero ``Phi`` (so a sharper image
     with more edge pixels is not rewarded for them): the published sum is divided by the
     fixed number N of pixels, which keeps it a sum up to a constant. Flat image: 0.
+
+    Parameters
+    ----------
+    image : array_like, shape (H, W)
+        Grey image: uint8, uint16 or float in [0, 1]. ``g`` below is the image as float64 on
+        [0, 1] (integers divided by their range).
+    min_gradient : float, optional
+        Threshold T on ``Phi`` ([0, 1] grey units); default 0.
+
+    Returns
+    -------
+    float
+        GRAT; larger is sharper.
+
+    References
+    ----------
+    .. [1] A. Santos et al., "Evaluation of autofocus functions in molecular cytogenetic
+       analysis", J. Microsc. 188:264, 1997.
+    .. [2] S. Pertuz, D. Puig and M. A. Garcia, "Analysis of focus measure operators for
+       shape-from-focus", Pattern Recognit. 46:1415, 2013.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from scipy import ndimage
+    >>> from workbench.focus import grat
+    >>> sharp = np.random.default_rng(0).integers(0, 256, (32, 32), dtype=np.uint8)
+    >>> blurred = ndimage.uniform_filter(sharp, 5)
+    >>> print(f"{grat(sharp):.4g}")
+    0.4674
+    >>> bool(grat(sharp) > grat(blurred))
+    True
     """
     ix, iy = forward_differences(g)
     phi = np.maximum(np.abs(ix), np.abs(iy))
@@ -138,6 +304,38 @@ def gras(g: FloatImage, *, min_squared: float = 0.0) -> float:
     """Squared gradient (horizontal only): ``sum Ix^2 [Ix^2 >= T] / N`` over the H x (W-1) differences.
 
     ``min_squared`` T in squared [0, 1] grey units (default 0). Flat image: 0.
+
+    Parameters
+    ----------
+    image : array_like, shape (H, W)
+        Grey image: uint8, uint16 or float in [0, 1]. ``g`` below is the image as float64 on
+        [0, 1] (integers divided by their range).
+    min_squared : float, optional
+        Threshold T on the squared differences (squared [0, 1] grey units); default 0.
+
+    Returns
+    -------
+    float
+        GRAS; larger is sharper.
+
+    References
+    ----------
+    .. [1] A. M. Eskicioglu and P. S. Fisher, "Image quality measures and their
+       performance", IEEE Trans. Commun. 43:2959, 1995.
+    .. [2] S. Pertuz, D. Puig and M. A. Garcia, "Analysis of focus measure operators for
+       shape-from-focus", Pattern Recognit. 46:1415, 2013.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from scipy import ndimage
+    >>> from workbench.focus import gras
+    >>> sharp = np.random.default_rng(0).integers(0, 256, (32, 32), dtype=np.uint8)
+    >>> blurred = ndimage.uniform_filter(sharp, 5)
+    >>> print(f"{gras(sharp):.4g}")
+    0.1757
+    >>> bool(gras(sharp) > gras(blurred))
+    True
     """
     ix2 = np.square(g[:, 1:] - g[:, :-1])
     return float(np.sum(ix2, where=ix2 >= min_squared) / ix2.size)
@@ -155,6 +353,35 @@ def teng(g: FloatImage) -> float:
 
     The same quantity as the paper's ``tenenbaum`` up to the border (kept here, dropped
     there) and the normalisation (mean here, sum there). Flat image: 0.
+
+    Parameters
+    ----------
+    image : array_like, shape (H, W)
+        Grey image: uint8, uint16 or float in [0, 1]. ``g`` below is the image as float64 on
+        [0, 1] (integers divided by their range).
+
+    Returns
+    -------
+    float
+        TENG; larger is sharper.
+
+    References
+    ----------
+    .. [1] E. Krotkov, "Focusing", Int. J. Comput. Vis. 1:223, 1987.
+    .. [2] S. Pertuz, D. Puig and M. A. Garcia, "Analysis of focus measure operators for
+       shape-from-focus", Pattern Recognit. 46:1415, 2013.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from scipy import ndimage
+    >>> from workbench.focus import teng
+    >>> sharp = np.random.default_rng(0).integers(0, 256, (32, 32), dtype=np.uint8)
+    >>> blurred = ndimage.uniform_filter(sharp, 5)
+    >>> print(f"{teng(sharp):.4g}")
+    2.252
+    >>> bool(teng(sharp) > teng(blurred))
+    True
     """
     gx, gy = _sobel_replicate(g)
     return float(np.mean(gx * gx + gy * gy))
@@ -170,6 +397,40 @@ def tenv(g: FloatImage, *, magnitude: str = "sqrt") -> float:
     Reading taken: Pech-Pacheco et al. define the variance of the gradient magnitude
     ``S = sqrt(Gx^2 + Gy^2)`` (``magnitude="sqrt"``, default); ``fmeasure.m`` takes the
     variance of ``Gx^2 + Gy^2`` (``magnitude="squared"``). Flat image: 0.
+
+    Parameters
+    ----------
+    image : array_like, shape (H, W)
+        Grey image: uint8, uint16 or float in [0, 1]. ``g`` below is the image as float64 on
+        [0, 1] (integers divided by their range).
+    magnitude : {"sqrt", "squared"}, optional
+        Variance of ``sqrt(Gx^2 + Gy^2)`` (``"sqrt"``, default, Pech-Pacheco et al.) or of
+        ``Gx^2 + Gy^2`` (``"squared"``, ``fmeasure.m``).
+
+    Returns
+    -------
+    float
+        TENV; larger is sharper.
+
+    References
+    ----------
+    .. [1] J. L. Pech-Pacheco, G. Cristobal, J. Chamorro-Martinez and J. Fernandez-
+       Valdivia, "Diatom autofocusing in brightfield microscopy: a comparative study",
+       Proc. ICPR 2000, vol. 3, p. 314.
+    .. [2] S. Pertuz, D. Puig and M. A. Garcia, "Analysis of focus measure operators for
+       shape-from-focus", Pattern Recognit. 46:1415, 2013.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from scipy import ndimage
+    >>> from workbench.focus import tenv
+    >>> sharp = np.random.default_rng(0).integers(0, 256, (32, 32), dtype=np.uint8)
+    >>> blurred = ndimage.uniform_filter(sharp, 5)
+    >>> print(f"{tenv(sharp):.4g}")
+    0.4537
+    >>> bool(tenv(sharp) > tenv(blurred))
+    True
     """
     if magnitude not in TENV_MAGNITUDES:
         raise ConfigError(f"tenv magnitude {magnitude!r}; expected one of {TENV_MAGNITUDES}")

@@ -56,6 +56,39 @@ def histogram_entropy(g: FloatImage) -> float:
     Bins are the 8-bit grey levels (``rint(255 g)``); 16-bit and float images are
     binned onto the same 256 levels. This is not
     ``skimage.measure.shannon_entropy``, which counts unique values. Flat image: 0.
+
+    Parameters
+    ----------
+    image : array_like, shape (H, W)
+        Grey image: uint8, uint16 or float in [0, 1]. ``g`` below is the image as float64 on
+        [0, 1] (integers divided by their range).
+
+    Returns
+    -------
+    float
+        Entropy in bits, in [0, 8].
+
+    References
+    ----------
+    .. [1] L. Firestone, K. Cook, K. Culp, N. Talsania and K. Preston, "Comparison of
+       autofocus methods for automated microscopy", Cytometry 12:195, 1991.
+    .. [2] R.-J. Chang and Y.-C. Chien, "Polymer Microgripper with Autofocusing and
+       Visual Tracking Operations to Grip Particle Moving in Liquid", Actuators 7(2):27,
+       2018, Section 3.2 (one of the measures compared).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from scipy import ndimage
+    >>> from workbench.focus import histogram_entropy
+    >>> sharp = np.random.default_rng(0).integers(0, 256, (32, 32), dtype=np.uint8)
+    >>> blurred = ndimage.uniform_filter(sharp, 5)
+    >>> print(f"{histogram_entropy(sharp):.4g}")
+    7.776
+    >>> bool(histogram_entropy(sharp) > histogram_entropy(blurred))
+    True
+    >>> bool(np.isclose(histogram_entropy(sharp), histogram_entropy(sharp / 255.0)))
+    True
     """
     return level_entropy(np.bincount(grey_levels(g).ravel(), minlength=N_LEVELS))
 
@@ -75,6 +108,35 @@ def hise(g: FloatImage) -> float:
 
     MATLAB's ``entropy`` (used by ``fmeasure.m``) bins ``im2uint8(g)`` into 256 levels: the
     same quantity as the paper's ``histogram_entropy``. Flat image: 0.
+
+    Parameters
+    ----------
+    image : array_like, shape (H, W)
+        Grey image: uint8, uint16 or float in [0, 1]. ``g`` below is the image as float64 on
+        [0, 1] (integers divided by their range).
+
+    Returns
+    -------
+    float
+        Entropy in bits, in [0, 8].
+
+    References
+    ----------
+    .. [1] E. Krotkov, "Focusing", Int. J. Comput. Vis. 1:223, 1987.
+    .. [2] S. Pertuz, D. Puig and M. A. Garcia, "Analysis of focus measure operators for
+       shape-from-focus", Pattern Recognit. 46:1415, 2013.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from scipy import ndimage
+    >>> from workbench.focus import hise
+    >>> sharp = np.random.default_rng(0).integers(0, 256, (32, 32), dtype=np.uint8)
+    >>> blurred = ndimage.uniform_filter(sharp, 5)
+    >>> print(f"{hise(sharp):.4g}")
+    7.776
+    >>> bool(hise(sharp) > hise(blurred))
+    True
     """
     return level_entropy(np.bincount(grey_levels(g).ravel(), minlength=N_LEVELS))
 
@@ -87,5 +149,36 @@ def _hise_uint8(frame: np.ndarray) -> float:
 
 @focus_measure("hisr", label="HISR", family="histogram", source="Firestone et al. 1991; Pertuz et al. 2013")
 def hisr(g: FloatImage) -> float:
-    """Histogram range: ``max(g) - min(g)`` in [0, 1] grey units. Flat image: 0."""
+    """Histogram range: ``max(g) - min(g)`` in [0, 1] grey units. Flat image: 0.
+
+    Parameters
+    ----------
+    image : array_like, shape (H, W)
+        Grey image: uint8, uint16 or float in [0, 1]. ``g`` below is the image as float64 on
+        [0, 1] (integers divided by their range).
+
+    Returns
+    -------
+    float
+        Grey range in [0, 1] grey units.
+
+    References
+    ----------
+    .. [1] L. Firestone, K. Cook, K. Culp, N. Talsania and K. Preston, "Comparison of
+       autofocus methods for automated microscopy", Cytometry 12:195, 1991.
+    .. [2] S. Pertuz, D. Puig and M. A. Garcia, "Analysis of focus measure operators for
+       shape-from-focus", Pattern Recognit. 46:1415, 2013.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from scipy import ndimage
+    >>> from workbench.focus import hisr
+    >>> sharp = np.random.default_rng(0).integers(0, 256, (32, 32), dtype=np.uint8)
+    >>> blurred = ndimage.uniform_filter(sharp, 5)
+    >>> print(f"{hisr(sharp):.4g}")
+    1
+    >>> bool(hisr(sharp) > hisr(blurred))
+    True
+    """
     return float(np.max(g) - np.min(g))

@@ -28,6 +28,39 @@ def energy_laplacian(g: FloatImage) -> float:
 
     Summed over the interior where the 3x3 kernel fits (1-px border dropped).
     Flat image: 0.
+
+    Parameters
+    ----------
+    image : array_like, shape (H, W)
+        Grey image: uint8, uint16 or float in [0, 1]. ``g`` below is the image as float64 on
+        [0, 1] (integers divided by their range).
+
+    Returns
+    -------
+    float
+        Energy Laplace; larger is sharper.
+
+    References
+    ----------
+    .. [1] M. Subbarao, T.-S. Choi and A. Nikzad, "Focusing techniques", Opt. Eng.
+       32:2824, 1993.
+    .. [2] Y. Sun, S. Duthaler and B. J. Nelson, "Autofocusing in computer microscopy:
+       selecting the optimal focus algorithm", Microsc. Res. Tech. 65:139, 2004.
+    .. [3] R.-J. Chang and Y.-C. Chien, "Polymer Microgripper with Autofocusing and
+       Visual Tracking Operations to Grip Particle Moving in Liquid", Actuators 7(2):27,
+       2018, Section 3.2 (one of the measures compared).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from scipy import ndimage
+    >>> from workbench.focus import energy_laplacian
+    >>> sharp = np.random.default_rng(0).integers(0, 256, (32, 32), dtype=np.uint8)
+    >>> blurred = ndimage.uniform_filter(sharp, 5)
+    >>> print(f"{energy_laplacian(sharp):.4g}")
+    3.599e+04
+    >>> bool(energy_laplacian(sharp) > energy_laplacian(blurred))
+    True
     """
     response = cv2.filter2D(g, cv2.CV_64F, LAPLACIAN_KERNEL, borderType=cv2.BORDER_REFLECT)
     return float(np.sum(np.square(response[1:-1, 1:-1])))
@@ -56,13 +89,75 @@ def filter_replicate(g: FloatImage, kernel: np.ndarray) -> FloatImage:
 
 @focus_measure("lape", label="LAPE", family="laplacian", source="Subbarao et al. 1993; Pertuz et al. 2013")
 def lape(g: FloatImage) -> float:
-    """Energy of Laplacian: ``mean((g * L)^2)`` with MATLAB's ``fspecial('laplacian', 0.2)``. Flat: 0."""
+    """Energy of Laplacian: ``mean((g * L)^2)`` with MATLAB's ``fspecial('laplacian', 0.2)``. Flat: 0.
+
+    Parameters
+    ----------
+    image : array_like, shape (H, W)
+        Grey image: uint8, uint16 or float in [0, 1]. ``g`` below is the image as float64 on
+        [0, 1] (integers divided by their range).
+
+    Returns
+    -------
+    float
+        LAPE; larger is sharper.
+
+    References
+    ----------
+    .. [1] M. Subbarao, T.-S. Choi and A. Nikzad, "Focusing techniques", Opt. Eng.
+       32:2824, 1993.
+    .. [2] S. Pertuz, D. Puig and M. A. Garcia, "Analysis of focus measure operators for
+       shape-from-focus", Pattern Recognit. 46:1415, 2013.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from scipy import ndimage
+    >>> from workbench.focus import lape
+    >>> sharp = np.random.default_rng(0).integers(0, 256, (32, 32), dtype=np.uint8)
+    >>> blurred = ndimage.uniform_filter(sharp, 5)
+    >>> print(f"{lape(sharp):.4g}")
+    1.073
+    >>> bool(lape(sharp) > lape(blurred))
+    True
+    """
     return float(np.mean(np.square(filter_replicate(g, FSPECIAL_LAPLACIAN))))
 
 
 @focus_measure("lapm", label="LAPM", family="laplacian", source="Nayar & Nakagawa 1994; Pertuz et al. 2013")
 def lapm(g: FloatImage) -> float:
-    """Modified Laplacian: ``mean(|g * [-1 2 -1]| + |g * [-1 2 -1]^T|)``. Flat image: 0."""
+    """Modified Laplacian: ``mean(|g * [-1 2 -1]| + |g * [-1 2 -1]^T|)``. Flat image: 0.
+
+    Parameters
+    ----------
+    image : array_like, shape (H, W)
+        Grey image: uint8, uint16 or float in [0, 1]. ``g`` below is the image as float64 on
+        [0, 1] (integers divided by their range).
+
+    Returns
+    -------
+    float
+        LAPM; larger is sharper.
+
+    References
+    ----------
+    .. [1] S. K. Nayar and Y. Nakagawa, "Shape from focus", IEEE Trans. Pattern Anal.
+       Mach. Intell. 16:824, 1994.
+    .. [2] S. Pertuz, D. Puig and M. A. Garcia, "Analysis of focus measure operators for
+       shape-from-focus", Pattern Recognit. 46:1415, 2013.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from scipy import ndimage
+    >>> from workbench.focus import lapm
+    >>> sharp = np.random.default_rng(0).integers(0, 256, (32, 32), dtype=np.uint8)
+    >>> blurred = ndimage.uniform_filter(sharp, 5)
+    >>> print(f"{lapm(sharp):.4g}")
+    1.148
+    >>> bool(lapm(sharp) > lapm(blurred))
+    True
+    """
     lx = filter_replicate(g, SECOND_DIFFERENCE)
     ly = filter_replicate(g, SECOND_DIFFERENCE.T)
     return float(np.mean(np.abs(lx) + np.abs(ly)))
@@ -76,13 +171,77 @@ def lapv(g: FloatImage) -> float:
 
     ``fmeasure.m`` uses ``std2(.)^2``, the sample variance (divide by N - 1): the same
     curve up to the factor N / (N - 1).
+
+    Parameters
+    ----------
+    image : array_like, shape (H, W)
+        Grey image: uint8, uint16 or float in [0, 1]. ``g`` below is the image as float64 on
+        [0, 1] (integers divided by their range).
+
+    Returns
+    -------
+    float
+        LAPV; larger is sharper.
+
+    References
+    ----------
+    .. [1] J. L. Pech-Pacheco, G. Cristobal, J. Chamorro-Martinez and J. Fernandez-
+       Valdivia, "Diatom autofocusing in brightfield microscopy: a comparative study",
+       Proc. ICPR 2000, vol. 3, p. 314.
+    .. [2] S. Pertuz, D. Puig and M. A. Garcia, "Analysis of focus measure operators for
+       shape-from-focus", Pattern Recognit. 46:1415, 2013.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from scipy import ndimage
+    >>> from workbench.focus import lapv
+    >>> sharp = np.random.default_rng(0).integers(0, 256, (32, 32), dtype=np.uint8)
+    >>> blurred = ndimage.uniform_filter(sharp, 5)
+    >>> print(f"{lapv(sharp):.4g}")
+    1.073
+    >>> bool(lapv(sharp) > lapv(blurred))
+    True
     """
     return float(np.var(filter_replicate(g, FSPECIAL_LAPLACIAN)))
 
 
 @focus_measure("lapd", label="LAPD", family="laplacian", source="Thelen et al. 2009; Pertuz et al. 2013")
 def lapd(g: FloatImage) -> float:
-    """Diagonal Laplacian: ``mean(|Lx| + |Ly| + |Ld1| + |Ld2|)`` of the four second differences. Flat: 0."""
+    """Diagonal Laplacian: ``mean(|Lx| + |Ly| + |Ld1| + |Ld2|)`` of the four second differences. Flat: 0.
+
+    Parameters
+    ----------
+    image : array_like, shape (H, W)
+        Grey image: uint8, uint16 or float in [0, 1]. ``g`` below is the image as float64 on
+        [0, 1] (integers divided by their range).
+
+    Returns
+    -------
+    float
+        LAPD; larger is sharper.
+
+    References
+    ----------
+    .. [1] A. Thelen, S. Frey, S. Hirsch and P. Hering, "Improvements in shape-from-
+       focus for holographic reconstructions with regard to focus operators,
+       neighborhood-size, and height value interpolation", IEEE Trans. Image Process.
+       18:151, 2009.
+    .. [2] S. Pertuz, D. Puig and M. A. Garcia, "Analysis of focus measure operators for
+       shape-from-focus", Pattern Recognit. 46:1415, 2013.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from scipy import ndimage
+    >>> from workbench.focus import lapd
+    >>> sharp = np.random.default_rng(0).integers(0, 256, (32, 32), dtype=np.uint8)
+    >>> blurred = ndimage.uniform_filter(sharp, 5)
+    >>> print(f"{lapd(sharp):.4g}")
+    1.993
+    >>> bool(lapd(sharp) > lapd(blurred))
+    True
+    """
     total = np.abs(filter_replicate(g, SECOND_DIFFERENCE))
     total += np.abs(filter_replicate(g, SECOND_DIFFERENCE.T))
     total += np.abs(filter_replicate(g, DIAGONAL_1))

@@ -16,12 +16,12 @@ import functools
 import inspect
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from typing import Literal, overload
 
 import numpy as np
-from numpy.typing import ArrayLike
 
 from workbench.errors import ConfigError, UnknownMeasureError
-from workbench.imaging import as_float_image, checked_image
+from workbench.imaging import ImageLike, as_float_image, checked_image
 
 CoreMeasure = Callable[..., float]
 #: ``uint8_core(frame, **options) -> float | None`` on a checked 2-D uint8 frame; None
@@ -53,6 +53,26 @@ class FocusMeasure:
     uint8_core : callable or None
         An exact path for 8-bit frames on their own integer levels (same value as
         ``core`` on the frame divided by 255, to rounding), or None.
+
+    References
+    ----------
+    .. [1] R.-J. Chang and Y.-C. Chien, "Polymer Microgripper with Autofocusing and
+       Visual Tracking Operations to Grip Particle Moving in Liquid", Actuators
+       7(2):27, 2018, Section 3.2 (the paper's eleven measures).
+    .. [2] S. Pertuz, D. Puig and M. A. Garcia, "Analysis of focus measure operators
+       for shape-from-focus", Pattern Recognit. 46:1415, 2013 (the 28 operators).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from workbench.focus import get_measure
+    >>> m = get_measure("e_phf2")
+    >>> m.label, m.family, m.source
+    ('E_PHF2', 'wavelet', 'Chang & Chien 2018, Eq. 7')
+    >>> m.options
+    ('wavelet', 'method')
+    >>> m(np.full((8, 8), 128, dtype=np.uint8))
+    0.0
     """
 
     name: str
@@ -64,11 +84,17 @@ class FocusMeasure:
     paper_set: str | None = None
     uint8_core: Uint8Core | None = None
 
-    def __call__(self, image: ArrayLike, **options: object) -> float:
-        """Score one image of any supported dtype."""
+    @property
+    def description(self) -> str:
+        """One line describing the measure: the first line of its docstring."""
+        doc = inspect.getdoc(self.core) or ""
+        return doc.splitlines()[0] if doc else self.label
+
+    def __call__(self, image: ImageLike, **options: object) -> float:
+        """Score one 2-D image (uint8, uint16 or float in [0, 1]) with keyword ``options``."""
         return self.evaluate(image, self.check_options(options))
 
-    def evaluate(self, image: ArrayLike, options: dict[str, object], *, name: str = "image") -> float:
+    def evaluate(self, image: ImageLike, options: dict[str, object], *, name: str = "image") -> float:
         """Score one image with options already checked: the 8-bit path for a uint8 frame if
         there is one and the options allow it, else the float core on the converted image."""
         array = np.asarray(image)
@@ -103,21 +129,67 @@ def focus_measure(
     source: str,
     paper_set: str | None = None,
 ) -> Callable[[CoreMeasure], Callable[..., float]]:
-    """Register ``core`` under ``name`` and return a dtype-converting public function."""
+    """Register ``core`` under ``name`` and return a dtype-converting public function.
+
+    Parameters
+    ----------
+    name : str
+        Registry key (snake_case), unique.
+    label : str
+        Name for figures and tables, e.g. ``"E_PHF2"``.
+    family : str
+        Operator family, e.g. ``"wavelet"``.
+    source : str
+        Where the definition comes from (author, year, equation).
+    paper_set : {"common", "wavelet"} or None
+        The paper's comparison set the measure belongs to (its Figures 5 and 6).
+
+    Returns
+    -------
+    callable
+        A decorator. ``core(g, **options) -> float`` takes a validated float64 image
+        on [0, 1] and keyword-only options; the decorator registers it and returns
+        ``public(image, **options) -> float``, which takes any 2-D uint8, uint16 or
+        float image in [0, 1], converts it at entry and scores it. ``public`` carries
+        the core's docstring and a signature whose first parameter is ``image:
+        ImageLike``; ``public.__wrapped__`` is the core.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from workbench.focus.registry import focus_measure
+    >>> @focus_measure("doc_mean_grey", label="mean grey", family="doc", source="an example")
+    ... def doc_mean_grey(g, *, offset=0.0):
+    ...     '''Mean grey level plus an offset.'''
+    ...     return float(g.mean()) + offset
+    >>> doc_mean_grey(np.array([[0, 255]], dtype=np.uint8))
+    0.5
+    >>> _ = _REGISTRY.pop("doc_mean_grey")  # the example leaves the registry as it was
+    """
 
     def decorate(core: CoreMeasure) -> Callable[..., float]:
         if name in _REGISTRY:
             raise ValueError(f"focus measure {name!r} is registered twice")
-        params = inspect.signature(core).parameters
+        signature = inspect.signature(core)
+        params = signature.parameters
         options = tuple(p for p in params if params[p].kind is inspect.Parameter.KEYWORD_ONLY)
         entry = FocusMeasure(name, label, family, source, core, options, paper_set)
         _REGISTRY[name] = entry
 
         @functools.wraps(core)
-        def public(image: ArrayLike, **kwargs: object) -> float:
+        def public(image: ImageLike, **kwargs: object) -> float:
             return _REGISTRY[name](image, **kwargs)  # looked up: an 8-bit path may be added later
 
         public.__name__ = name
+        # the public function takes any supported dtype (the core a checked float image): say so
+        image = inspect.Parameter("image", inspect.Parameter.POSITIONAL_OR_KEYWORD, annotation="ImageLike")
+        keywords = [params[p] for p in options]
+        public.__signature__ = signature.replace(parameters=[image, *keywords])  # type: ignore[attr-defined]
+        public.__annotations__ = {
+            "image": ImageLike,
+            **{p: core.__annotations__.get(p, params[p].annotation) for p in options},
+            "return": float,
+        }
         return public
 
     return decorate
@@ -147,10 +219,30 @@ def uint8_path(name: str) -> Callable[[Uint8Core], Uint8Core]:
 def get_measure(name: str) -> FocusMeasure:
     """Return the registered measure ``name``.
 
+    Parameters
+    ----------
+    name : str
+        Registry name, e.g. ``"e_phf2"`` (see :func:`available`).
+
+    Returns
+    -------
+    FocusMeasure
+        The measure: label, family, source, options and the functions that score.
+
     Raises
     ------
     UnknownMeasureError
         If no measure of that name is registered; the message lists the known names.
+
+    Examples
+    --------
+    >>> from workbench.focus import get_measure
+    >>> get_measure("tenenbaum").label
+    'Tenenbaum'
+    >>> get_measure("no_such_measure")
+    Traceback (most recent call last):
+    ...
+    workbench.errors.UnknownMeasureError: unknown focus measure 'no_such_measure'; known measures: ...
     """
     try:
         return _REGISTRY[name]
@@ -160,8 +252,79 @@ def get_measure(name: str) -> FocusMeasure:
 
 
 def available_measures(*, family: str | None = None) -> list[str]:
-    """Names of all registered measures (optionally of one family), in registration order."""
+    """Names of all registered measures (optionally of one family), in registration order.
+
+    Parameters
+    ----------
+    family : str, optional
+        Only the measures of this family (``"wavelet"``, ``"gradient"``,
+        ``"laplacian"``, ``"statistics"``, ``"histogram"``, ``"dct"``, ``"entropy"``,
+        ``"misc"``).
+
+    Returns
+    -------
+    list of str
+
+    See Also
+    --------
+    available : the same names, or each with a one-line description.
+
+    Examples
+    --------
+    >>> from workbench.focus import available_measures
+    >>> available_measures(family="laplacian")
+    ['energy_laplacian', 'lape', 'lapm', 'lapv', 'lapd']
+    """
     return [n for n, m in _REGISTRY.items() if family is None or m.family == family]
+
+
+@overload
+def available(*, family: str | None = ..., details: Literal[False] = ...) -> list[str]: ...
+@overload
+def available(*, family: str | None = ..., details: Literal[True]) -> dict[str, str]: ...
+def available(*, family: str | None = None, details: bool = False) -> list[str] | dict[str, str]:
+    """Every registered focus measure: the names :func:`score` and :func:`curve` accept.
+
+    The paper's eleven (Chang & Chien 2018, Section 3.2), Pertuz et al. 2013's 28
+    operators, Royer et al. 2016's two normalised entropies (41 measures of the
+    literature) and two ablations of the paper's entropies (``thf1_energy``,
+    ``phf2_energy``), in registration order (by family).
+
+    Parameters
+    ----------
+    family : str, optional
+        Only the measures of this family (see :func:`available_measures`).
+    details : bool
+        False (default): a list of names. True: a dict name -> one line describing
+        the measure (the first line of its docstring), for listings.
+
+    Returns
+    -------
+    list of str, or dict of str to str
+
+    References
+    ----------
+    .. [1] R.-J. Chang and Y.-C. Chien, "Polymer Microgripper with Autofocusing and
+       Visual Tracking Operations to Grip Particle Moving in Liquid", Actuators
+       7(2):27, 2018.
+    .. [2] S. Pertuz, D. Puig and M. A. Garcia, "Analysis of focus measure operators
+       for shape-from-focus", Pattern Recognit. 46:1415, 2013.
+    .. [3] L. A. Royer et al., "Adaptive light-sheet microscopy for long-term,
+       high-resolution imaging in living organisms", Nat. Biotechnol. 34:1267, 2016.
+
+    Examples
+    --------
+    >>> import workbench as wb
+    >>> names = wb.focus.available()
+    >>> len(names), "e_phf2" in names
+    (43, True)
+    >>> wb.focus.available(details=True)["e_phf2"]
+    'Partial-high-frequency wavelet-packet entropy at level 2 (Chang & Chien 2018, Eq. 7).'
+    """
+    names = available_measures(family=family)
+    if not details:
+        return names
+    return {n: _REGISTRY[n].description for n in names}
 
 
 #: The paper's eleven measures (Section 3.2) in the order the text lists them.
@@ -181,16 +344,74 @@ PAPER_MEASURES = (
 
 
 def paper_measures() -> list[str]:
-    """The paper's eleven measures (Section 3.2), in the order of its Figures 5 and 6."""
+    """The paper's eleven measures (Section 3.2), in the order of its Figures 5 and 6.
+
+    Returns
+    -------
+    list of str
+        ``e_thf1`` (Eq. 6), ``e_phf2`` (Eq. 7) and the nine measures compared with them.
+
+    References
+    ----------
+    .. [1] R.-J. Chang and Y.-C. Chien, "Polymer Microgripper with Autofocusing and
+       Visual Tracking Operations to Grip Particle Moving in Liquid", Actuators
+       7(2):27, 2018, Section 3.2.
+
+    Examples
+    --------
+    >>> from workbench.focus import paper_measures
+    >>> paper_measures()[:4]
+    ['e_thf1', 'e_phf2', 'normalized_variance', 'histogram_entropy']
+    """
     return list(PAPER_MEASURES)
 
 
-def score(name: str, image: ArrayLike, **options: object) -> float:
-    """Score one image of any supported dtype with measure ``name``.
+def score(name: str, image: ImageLike, **options: object) -> float:
+    """Score one image with focus measure ``name``.
 
     The image is converted at entry (integers by their range, floats must lie in
     [0, 1]): a uint8 frame scored as if it were on [0, 1] would invert the wavelet
     entropies. :func:`workbench.focus.score_stack` converts a whole stack once.
+
+    Parameters
+    ----------
+    name : str
+        Registry name (see :func:`available`).
+    image : array_like, shape (H, W)
+        Grey image: uint8, uint16 or float in [0, 1].
+    **options
+        The measure's keyword options, e.g. ``wavelet="db2"`` for ``e_phf2``.
+
+    Returns
+    -------
+    float
+        The focus value (larger is sharper).
+
+    Raises
+    ------
+    UnknownMeasureError
+        No measure of that name.
+    ConfigError
+        An option the measure does not take.
+    InvalidImageError
+        Not 2-D, NaN/inf pixels or floats outside [0, 1].
+
+    References
+    ----------
+    .. [1] R.-J. Chang and Y.-C. Chien, "Polymer Microgripper with Autofocusing and
+       Visual Tracking Operations to Grip Particle Moving in Liquid", Actuators
+       7(2):27, 2018, Eqs. 4-7.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> import workbench as wb
+    >>> image = np.random.default_rng(0).integers(0, 256, (32, 32), dtype=np.uint8)
+    >>> value = wb.focus.score("e_phf2", image)
+    >>> bool(np.isclose(value, wb.focus.score("e_phf2", image / 255.0)))
+    True
+    >>> bool(np.isclose(value, wb.focus.score("e_phf2", image, method="reference")))
+    True
     """
     return float(get_measure(name)(image, **options))
 

@@ -1,19 +1,34 @@
-"""Score a whole focus stack with a list of measures into a tidy table."""
+"""Score a whole focus stack with a list of measures into a tidy table.
+
+:func:`curve` is the one-call form: a 3-D array, a :class:`~workbench.datatypes.FocusStack`
+or a :class:`~workbench.io.StackReader` in, the focus curves as a tidy DataFrame out.
+:func:`score_stack` and :class:`StackScorer` (a frame at a time) are what it is built on.
+"""
 
 from __future__ import annotations
 
 import time
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 import pandas as pd
 from numpy.typing import ArrayLike
 
+from workbench.datatypes import FocusStack
 from workbench.errors import ConfigError, InvalidStackError
-from workbench.focus.registry import get_measure
-from workbench.imaging import as_float_image, as_float_stack, checked_image, checked_stack
+from workbench.focus.registry import get_measure, paper_measures
+from workbench.imaging import (
+    ImageLike,
+    StackLike,
+    as_float_image,
+    as_float_stack,
+    checked_image,
+    checked_stack,
+)
 
+#: Columns of a tidy curves table (``focus_curves.csv``), in order.
 CURVE_COLUMNS = ["stack", "frame", "z_um", "measure", "value", "value_norm"]
 
 
@@ -28,19 +43,63 @@ class StackScores:
         z_um, measure, value, value_norm (each curve scaled to [0, 1] over the stack).
     ms_per_frame : dict
         Mean wall time per frame of each measure, in ms (measured, machine dependent).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from workbench.focus import score_stack
+    >>> stack = np.random.default_rng(0).random((3, 16, 16))
+    >>> scores = score_stack(stack, ["smd", "tenenbaum"])
+    >>> scores.curves.shape, sorted(scores.ms_per_frame)
+    ((6, 6), ['smd', 'tenenbaum'])
+    >>> scores.curve("smd").shape
+    (3,)
     """
 
     curves: pd.DataFrame
     ms_per_frame: dict[str, float]
 
     def curve(self, measure: str) -> np.ndarray:
-        """Raw values of one measure, in frame order."""
+        """Raw values of one measure, in frame order.
+
+        Parameters
+        ----------
+        measure : str
+            A measure of the table.
+
+        Returns
+        -------
+        ndarray of float64, shape (n_frames,)
+        """
         rows = self.curves[self.curves["measure"] == measure]
         return rows["value"].to_numpy()
 
 
 def normalise_curve(values: ArrayLike) -> np.ndarray:
-    """Scale a curve to [0, 1] by its min and max; a constant curve maps to all zeros."""
+    """Scale a curve to [0, 1] by its min and max; a constant curve maps to all zeros.
+
+    Parameters
+    ----------
+    values : array_like, shape (n,)
+        A focus curve (any units).
+
+    Returns
+    -------
+    ndarray of float64, shape (n,)
+        ``(v - min) / (max - min)``.
+
+    References
+    ----------
+    .. [1] Y. Sun, S. Duthaler and B. J. Nelson, "Autofocusing in computer microscopy:
+       selecting the optimal focus algorithm", Microsc. Res. Tech. 65:139, 2004.
+
+    Examples
+    --------
+    >>> normalise_curve([2.0, 4.0, 3.0]).tolist()
+    [0.0, 1.0, 0.5]
+    >>> normalise_curve([5.0, 5.0]).tolist()
+    [0.0, 0.0]
+    """
     v = np.asarray(values, dtype=np.float64)
     lo, hi = float(v.min()), float(v.max())
     if hi <= lo:
@@ -62,10 +121,17 @@ class StackScorer:
 
     Examples
     --------
-    >>> scorer = StackScorer(["e_phf2"])          # doctest: +SKIP
-    >>> for frame in reader.frames():             # doctest: +SKIP
-    ...     scorer.add(frame)
-    >>> scores = scorer.result(z_um=reader.z_um)  # doctest: +SKIP
+    >>> import numpy as np
+    >>> rng = np.random.default_rng(0)
+    >>> scorer = StackScorer(["e_phf2", "smd"])
+    >>> for k in range(4):
+    ...     scorer.add(rng.integers(0, 256, (16, 16), dtype=np.uint8))
+    >>> scores = scorer.result(z_um=[0.0, 22.2, 44.4, 66.6])
+    >>> scorer.n_frames, scores.curves.shape
+    (4, (8, 6))
+
+    For a stack on disk, ``for frame in reader.iter_frames(): scorer.add(frame)`` with
+    a :class:`workbench.io.StackReader` scores it holding one frame at a time.
     """
 
     def __init__(
@@ -90,7 +156,7 @@ class StackScorer:
         """Frames scored so far."""
         return len(next(iter(self._values.values())))
 
-    def add(self, frame: ArrayLike) -> None:
+    def add(self, frame: ImageLike) -> None:
         """Score one 2-D frame (any integer dtype, or float in [0, 1]) with every measure.
 
         Raises
@@ -142,6 +208,17 @@ class StackScorer:
     def result(self, z_um: ArrayLike | None = None, *, min_frames: int = 2) -> StackScores:
         """The tidy curves of the frames added, with ``z_um`` (um, NaN when not given).
 
+        Parameters
+        ----------
+        z_um : array_like, shape (n_frames,), optional
+            Focus-drive position of each frame (um).
+        min_frames : int
+            Fewest frames accepted.
+
+        Returns
+        -------
+        StackScores
+
         Raises
         ------
         InvalidStackError
@@ -179,7 +256,7 @@ class StackScorer:
 
 
 def score_stack(
-    stack: ArrayLike | Sequence[ArrayLike],
+    stack: StackLike | Sequence[ImageLike],
     measures: Sequence[str],
     *,
     z_um: ArrayLike | None = None,
@@ -215,6 +292,24 @@ def score_stack(
     See Also
     --------
     StackScorer : the same, a frame at a time (for stacks read from disk as they stream).
+    curve : the curves table of an array, a FocusStack or a StackReader, in one call.
+
+    References
+    ----------
+    .. [1] R.-J. Chang and Y.-C. Chien, "Polymer Microgripper with Autofocusing and
+       Visual Tracking Operations to Grip Particle Moving in Liquid", Actuators
+       7(2):27, 2018, Section 3.2.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from workbench.focus import score_stack
+    >>> stack = np.random.default_rng(0).integers(0, 256, (5, 16, 16), dtype=np.uint8)
+    >>> scores = score_stack(stack, ["e_phf2"], z_um=np.arange(5) * 22.2)
+    >>> list(scores.curves.columns)
+    ['stack', 'frame', 'z_um', 'measure', 'value', 'value_norm']
+    >>> scores.curves["frame"].tolist()
+    [1, 2, 3, 4, 5]
     """
     scorer = StackScorer(measures, options=options, name=stack_name)
     frames = checked_stack(stack, min_frames=2, name=stack_name)
@@ -227,3 +322,90 @@ def score_stack(
     for frame in frames:  # checked (and converted unless 8-bit) once, above
         scorer._score(frame)
     return scorer.result(z_um)
+
+
+def curve(
+    stack: StackLike | FocusStack | Any,
+    measures: str | Sequence[str] | None = None,
+    *,
+    z_um: ArrayLike | None = None,
+    options: Mapping[str, Mapping[str, object]] | None = None,
+    name: str | None = None,
+) -> pd.DataFrame:
+    """Focus curves of a stack: every frame scored with every measure, as a tidy table.
+
+    Parameters
+    ----------
+    stack : array_like, shape (n_frames, H, W), FocusStack or StackReader
+        Frames in acquisition order: uint8, uint16 or float in [0, 1]. A
+        :class:`~workbench.datatypes.FocusStack` brings its ``z_um`` and name; a
+        :class:`~workbench.io.StackReader` (:func:`workbench.io.open_stack`) is scored
+        a frame at a time, in constant memory.
+    measures : str or sequence of str, optional
+        Registry names (see :func:`available`); default the paper's eleven
+        (:func:`paper_measures`).
+    z_um : array_like, shape (n_frames,), optional
+        Focus-drive position of each frame (um); default the stack's own ``z_um``
+        where it has one, else NaN.
+    options : mapping, optional
+        Per-measure keyword options, e.g. ``{"e_phf2": {"wavelet": "db2"}}``.
+    name : str, optional
+        Value of the ``stack`` column; default the stack's name, else ``"stack"``.
+
+    Returns
+    -------
+    pandas.DataFrame
+        The columns of ``focus_curves.csv`` (:data:`CURVE_COLUMNS`): ``stack``,
+        ``frame`` (from 1), ``z_um`` (um), ``measure``, ``value`` (the measure's raw
+        value) and ``value_norm`` (each curve scaled to [0, 1] over the stack), one row
+        per frame and measure, measure by measure. It feeds
+        :func:`summarise_focus` as it is.
+
+    Raises
+    ------
+    UnknownMeasureError
+        An unknown measure name (checked before any frame is scored).
+    InvalidStackError, InvalidImageError
+        Fewer than 2 frames, frames of different sizes, NaN pixels, floats outside [0, 1].
+
+    References
+    ----------
+    .. [1] R.-J. Chang and Y.-C. Chien, "Polymer Microgripper with Autofocusing and
+       Visual Tracking Operations to Grip Particle Moving in Liquid", Actuators
+       7(2):27, 2018, Section 3.2 (focus curves over a stack, Figures 5 and 6).
+    .. [2] Y. Sun, S. Duthaler and B. J. Nelson, "Autofocusing in computer microscopy:
+       selecting the optimal focus algorithm", Microsc. Res. Tech. 65:139, 2004
+       (curves normalised to [0, 1] for comparison).
+
+    See Also
+    --------
+    score_stack : the same curves with the time per frame of each measure.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from scipy import ndimage
+    >>> import workbench as wb
+    >>> sharp = np.random.default_rng(0).random((32, 32))
+    >>> stack = np.stack([ndimage.gaussian_filter(sharp, s) for s in (3.0, 1.5, 0.0, 1.5, 3.0)])
+    >>> table = wb.focus.curve(stack, ["e_phf2", "tenenbaum"], z_um=np.arange(5) * 22.2)
+    >>> table.shape
+    (10, 6)
+    >>> peaks = table.loc[table.groupby("measure")["value"].idxmax(), ["measure", "frame"]]
+    >>> peaks.to_dict("records")
+    [{'measure': 'e_phf2', 'frame': 3}, {'measure': 'tenenbaum', 'frame': 3}]
+    """
+    names = (
+        paper_measures() if measures is None else [measures] if isinstance(measures, str) else list(measures)
+    )
+    stack_name = name or str(getattr(stack, "name", None) or "stack")
+    if z_um is None and getattr(stack, "z_um", None) is not None:
+        z_um = stack.z_um
+    if isinstance(stack, FocusStack):
+        stack = stack.frames
+    elif hasattr(stack, "iter_frames"):  # a StackReader: a frame at a time
+        scorer = StackScorer(names, options=options, name=stack_name)
+        for frame in stack.iter_frames():
+            scorer.add(frame)
+        return scorer.result(z_um).curves
+    return score_stack(stack, names, z_um=z_um, options=options, stack_name=stack_name).curves

@@ -3,7 +3,8 @@
 Conventions
 -----------
 * Images are float64 in [0, 1]. The wavelet entropies are only monotone in
-  sharpness on that scale (REFERENCE.md section 3).
+  sharpness on that scale: the additive entropy ``-c^2 ln c^2`` (Chang & Chien 2018,
+  Eq. 4) rises with ``|c|`` only for ``c^2 < 1/e``, and on a 0-255 scale the curve inverts.
 * Transforms are orthonormal with ``mode="periodization"`` in the PyWavelets
   reference path, so every level exactly halves each side and energy is preserved.
 * The fast path is Haar only. A Haar level is a sum and a difference of pixel
@@ -366,10 +367,48 @@ def _uint8_path(frame: np.ndarray, wavelet: str, method: str) -> bool:
     paper_set="wavelet",
 )
 def e_thf1(g: FloatImage, *, wavelet: str = "haar", method: str = "auto") -> float:
-    """Total-high-frequency wavelet entropy at level 1, Eq. 6.
+    """Total-high-frequency wavelet entropy at level 1 (Chang & Chien 2018, Eq. 6).
 
     ``E(HL1) + E(LH1) + E(HH1)`` with ``E`` the additive entropy of Eq. 4; LL1 is dropped.
     Flat image: 0.
+
+    Parameters
+    ----------
+    image : array_like, shape (H, W)
+        Grey image: uint8, uint16 or float in [0, 1]. ``g`` below is the image as float64 on
+        [0, 1] (integers divided by their range).
+    wavelet : str, optional
+        Mother wavelet, a PyWavelets discrete wavelet name. Default ``"haar"``, the paper's
+        "Haar function"; ``"db2"`` for a sensitivity run.
+    method : {"auto", "fast", "reference"}, optional
+        ``"auto"`` (default) takes the exact 8-bit path for a uint8 frame and the float Haar
+        path for Haar, else PyWavelets; ``"fast"`` always the float Haar path;
+        ``"reference"`` PyWavelets. All give the same value to rounding.
+
+    Returns
+    -------
+    float
+        E_THF1, >= 0 (0 for a flat image).
+
+    References
+    ----------
+    .. [1] R.-J. Chang and Y.-C. Chien, "Polymer Microgripper with Autofocusing and
+       Visual Tracking Operations to Grip Particle Moving in Liquid", Actuators 7(2):27,
+       2018, Eq. 6.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from scipy import ndimage
+    >>> from workbench.focus import e_thf1
+    >>> sharp = np.random.default_rng(0).integers(0, 256, (32, 32), dtype=np.uint8)
+    >>> blurred = ndimage.uniform_filter(sharp, 5)
+    >>> print(f"{e_thf1(sharp):.4g}")
+    121.2
+    >>> bool(e_thf1(sharp) > e_thf1(blurred))
+    True
+    >>> bool(np.isclose(e_thf1(sharp), e_thf1(sharp / 255.0)))
+    True
     """
     if _method(method, wavelet) == "fast":
         return blockwise_band_entropy(crop_to_levels(g, 1), haar_details, block=2, rows_at_640=48)
@@ -392,11 +431,49 @@ def _e_thf1_uint8(frame: np.ndarray, *, wavelet: str = "haar", method: str = "au
     paper_set="wavelet",
 )
 def e_phf2(g: FloatImage, *, wavelet: str = "haar", method: str = "auto") -> float:
-    """Partial-high-frequency wavelet-packet entropy at level 2, Eq. 7.
+    """Partial-high-frequency wavelet-packet entropy at level 2 (Chang & Chien 2018, Eq. 7).
 
     ``E(HLHL) + E(LHLH) + E(HHHH)``: each level-1 detail band decomposed once more,
     keeping the child of the same orientation (PyWavelets packet nodes ``hh``,
     ``vv``, ``dd``). Flat image: 0.
+
+    Parameters
+    ----------
+    image : array_like, shape (H, W)
+        Grey image: uint8, uint16 or float in [0, 1]. ``g`` below is the image as float64 on
+        [0, 1] (integers divided by their range).
+    wavelet : str, optional
+        Mother wavelet, a PyWavelets discrete wavelet name. Default ``"haar"``, the paper's
+        "Haar function"; ``"db2"`` for a sensitivity run.
+    method : {"auto", "fast", "reference"}, optional
+        ``"auto"`` (default) takes the exact 8-bit path for a uint8 frame and the float Haar
+        path for Haar, else PyWavelets; ``"fast"`` always the float Haar path;
+        ``"reference"`` PyWavelets. All give the same value to rounding.
+
+    Returns
+    -------
+    float
+        E_PHF2, >= 0 (0 for a flat image).
+
+    References
+    ----------
+    .. [1] R.-J. Chang and Y.-C. Chien, "Polymer Microgripper with Autofocusing and
+       Visual Tracking Operations to Grip Particle Moving in Liquid", Actuators 7(2):27,
+       2018, Eq. 7.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from scipy import ndimage
+    >>> from workbench.focus import e_phf2
+    >>> sharp = np.random.default_rng(0).integers(0, 256, (32, 32), dtype=np.uint8)
+    >>> blurred = ndimage.uniform_filter(sharp, 5)
+    >>> print(f"{e_phf2(sharp):.4g}")
+    29.62
+    >>> bool(e_phf2(sharp) > e_phf2(blurred))
+    True
+    >>> bool(np.isclose(e_phf2(sharp), e_phf2(sharp / 255.0)))
+    True
     """
     if _method(method, wavelet) == "fast":
         return blockwise_band_entropy(
@@ -429,6 +506,42 @@ def thf1_energy(g: FloatImage, *, wavelet: str = "haar", method: str = "auto") -
     E_THF1 (Eq. 6) without the entropy's weight: each ``c^2`` counts as itself rather
     than as ``-c^2 ln c^2``. Scored beside E_THF1 (``focus=ablation``) it shows what the
     entropy does to the focus curve. Flat image: 0.
+
+    Parameters
+    ----------
+    image : array_like, shape (H, W)
+        Grey image: uint8, uint16 or float in [0, 1]. ``g`` below is the image as float64 on
+        [0, 1] (integers divided by their range).
+    wavelet : str, optional
+        Mother wavelet, a PyWavelets discrete wavelet name. Default ``"haar"``, the paper's
+        "Haar function"; ``"db2"`` for a sensitivity run.
+    method : {"auto", "fast", "reference"}, optional
+        ``"auto"`` (default) takes the exact 8-bit path for a uint8 frame and the float Haar
+        path for Haar, else PyWavelets; ``"fast"`` always the float Haar path;
+        ``"reference"`` PyWavelets. All give the same value to rounding.
+
+    Returns
+    -------
+    float
+        THF1 energy; larger is sharper.
+
+    References
+    ----------
+    .. [1] R.-J. Chang and Y.-C. Chien, "Polymer Microgripper with Autofocusing and
+       Visual Tracking Operations to Grip Particle Moving in Liquid", Actuators 7(2):27,
+       2018, Eq. 6 (the measure this ablates).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from scipy import ndimage
+    >>> from workbench.focus import thf1_energy
+    >>> sharp = np.random.default_rng(0).integers(0, 256, (32, 32), dtype=np.uint8)
+    >>> blurred = ndimage.uniform_filter(sharp, 5)
+    >>> print(f"{thf1_energy(sharp):.4g}")
+    68.46
+    >>> bool(thf1_energy(sharp) > thf1_energy(blurred))
+    True
     """
     return float(sum(np.vdot(b, b) for b in level1_details(g, wavelet=wavelet, method=method)))
 
@@ -443,6 +556,42 @@ def phf2_energy(g: FloatImage, *, wavelet: str = "haar", method: str = "auto") -
     """Energy of the wavelet-packet level-2 nodes of E_PHF2, ``sum c^2`` over HLHL, LHLH and HHHH.
 
     E_PHF2 (Eq. 7) without the entropy's weight (see :func:`thf1_energy`). Flat image: 0.
+
+    Parameters
+    ----------
+    image : array_like, shape (H, W)
+        Grey image: uint8, uint16 or float in [0, 1]. ``g`` below is the image as float64 on
+        [0, 1] (integers divided by their range).
+    wavelet : str, optional
+        Mother wavelet, a PyWavelets discrete wavelet name. Default ``"haar"``, the paper's
+        "Haar function"; ``"db2"`` for a sensitivity run.
+    method : {"auto", "fast", "reference"}, optional
+        ``"auto"`` (default) takes the exact 8-bit path for a uint8 frame and the float Haar
+        path for Haar, else PyWavelets; ``"fast"`` always the float Haar path;
+        ``"reference"`` PyWavelets. All give the same value to rounding.
+
+    Returns
+    -------
+    float
+        PHF2 energy; larger is sharper.
+
+    References
+    ----------
+    .. [1] R.-J. Chang and Y.-C. Chien, "Polymer Microgripper with Autofocusing and
+       Visual Tracking Operations to Grip Particle Moving in Liquid", Actuators 7(2):27,
+       2018, Eq. 7 (the measure this ablates).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from scipy import ndimage
+    >>> from workbench.focus import phf2_energy
+    >>> sharp = np.random.default_rng(0).integers(0, 256, (32, 32), dtype=np.uint8)
+    >>> blurred = ndimage.uniform_filter(sharp, 5)
+    >>> print(f"{phf2_energy(sharp):.4g}")
+    18.23
+    >>> bool(phf2_energy(sharp) > phf2_energy(blurred))
+    True
     """
     bands = packet_level2_same_orientation(g, wavelet=wavelet, method=method)
     return float(sum(np.vdot(b, b) for b in bands))
@@ -458,7 +607,7 @@ def phf2_energy(g: FloatImage, *, wavelet: str = "haar", method: str = "auto") -
 def m_w(g: FloatImage, *, wavelet: str = "haar", method: str = "auto") -> float:
     """Ratio of high- to low-frequency wavelet content (Xie, Rong, Sun 2007).
 
-    Reading taken (REFERENCE.md): Pertuz's WAVR form on a 3-level decomposition,
+    Reading taken: Pertuz et al. 2013's WAVR form on a 3-level decomposition,
     ``mean(H1^2 + V1^2 + D1^2) / mean(|A1| + |A2| + |A3|)`` where ``H1, V1, D1`` are
     the single-branch reconstructions of the level-1 details and ``A_k`` of the
     level-k approximations, all at image size.
@@ -467,6 +616,46 @@ def m_w(g: FloatImage, *, wavelet: str = "haar", method: str = "auto") -> float:
     is an isometry, so ``sum(H1^2 + V1^2 + D1^2)`` is the level-1 detail energy;
     and a Haar approximation reconstruction is a 2^k x 2^k block mean, so for
     ``g >= 0`` each ``mean|A_k|`` is the image mean. Black image: 0 (defined).
+
+    Parameters
+    ----------
+    image : array_like, shape (H, W)
+        Grey image: uint8, uint16 or float in [0, 1]. ``g`` below is the image as float64 on
+        [0, 1] (integers divided by their range).
+    wavelet : str, optional
+        Mother wavelet, a PyWavelets discrete wavelet name. Default ``"haar"``, the paper's
+        "Haar function"; ``"db2"`` for a sensitivity run.
+    method : {"auto", "fast", "reference"}, optional
+        ``"auto"`` (default) takes the exact 8-bit path for a uint8 frame and the float Haar
+        path for Haar, else PyWavelets; ``"fast"`` always the float Haar path;
+        ``"reference"`` PyWavelets. All give the same value to rounding.
+
+    Returns
+    -------
+    float
+        M_w; larger is sharper.
+
+    References
+    ----------
+    .. [1] H. Xie, W. Rong and L. Sun, "Construction and evaluation of a wavelet-based
+       focus measure for microscopy imaging", Microsc. Res. Tech. 70:987, 2007.
+    .. [2] S. Pertuz, D. Puig and M. A. Garcia, "Analysis of focus measure operators for
+       shape-from-focus", Pattern Recognit. 46:1415, 2013 (the WAVR form).
+    .. [3] R.-J. Chang and Y.-C. Chien, "Polymer Microgripper with Autofocusing and
+       Visual Tracking Operations to Grip Particle Moving in Liquid", Actuators 7(2):27,
+       2018, Section 3.2 (one of the measures compared).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from scipy import ndimage
+    >>> from workbench.focus import m_w
+    >>> sharp = np.random.default_rng(0).integers(0, 256, (32, 32), dtype=np.uint8)
+    >>> blurred = ndimage.uniform_filter(sharp, 5)
+    >>> print(f"{m_w(sharp):.4g}")
+    0.04555
+    >>> bool(m_w(sharp) > m_w(blurred))
+    True
     """
     g = crop_to_levels(g, 3)
     if _method(method, wavelet) == "fast":
@@ -573,7 +762,48 @@ def _approximation_reconstruction(coeffs: list, wavelet: str, level: int) -> Flo
     paper_set="wavelet",
 )
 def m1(g: FloatImage, *, wavelet: str = "haar", method: str = "auto") -> float:
-    """Sum of absolute level-1 detail coefficients (HL1, LH1, HH1). Flat image: 0."""
+    """Sum of absolute level-1 detail coefficients (HL1, LH1, HH1). Flat image: 0.
+
+    Parameters
+    ----------
+    image : array_like, shape (H, W)
+        Grey image: uint8, uint16 or float in [0, 1]. ``g`` below is the image as float64 on
+        [0, 1] (integers divided by their range).
+    wavelet : str, optional
+        Mother wavelet, a PyWavelets discrete wavelet name. Default ``"haar"``, the paper's
+        "Haar function"; ``"db2"`` for a sensitivity run.
+    method : {"auto", "fast", "reference"}, optional
+        ``"auto"`` (default) takes the exact 8-bit path for a uint8 frame and the float Haar
+        path for Haar, else PyWavelets; ``"fast"`` always the float Haar path;
+        ``"reference"`` PyWavelets. All give the same value to rounding.
+
+    Returns
+    -------
+    float
+        M1; larger is sharper.
+
+    References
+    ----------
+    .. [1] G. Yang and B. J. Nelson, "Wavelet-based autofocusing and unsupervised
+       segmentation of microscopic images", Proc. IEEE/RSJ IROS 2003, p. 2143.
+    .. [2] Y. Sun, S. Duthaler and B. J. Nelson, "Autofocusing in computer microscopy:
+       selecting the optimal focus algorithm", Microsc. Res. Tech. 65:139, 2004 (W1).
+    .. [3] R.-J. Chang and Y.-C. Chien, "Polymer Microgripper with Autofocusing and
+       Visual Tracking Operations to Grip Particle Moving in Liquid", Actuators 7(2):27,
+       2018, Section 3.2 (one of the measures compared).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from scipy import ndimage
+    >>> from workbench.focus import m1
+    >>> sharp = np.random.default_rng(0).integers(0, 256, (32, 32), dtype=np.uint8)
+    >>> blurred = ndimage.uniform_filter(sharp, 5)
+    >>> print(f"{m1(sharp):.4g}")
+    186.8
+    >>> bool(m1(sharp) > m1(blurred))
+    True
+    """
     return float(sum(np.sum(np.abs(b)) for b in level1_details(g, wavelet=wavelet, method=method)))
 
 
@@ -597,6 +827,46 @@ def m2(g: FloatImage, *, wavelet: str = "haar", method: str = "auto") -> float:
     """Variance form on level-1 details: ``(1/(H W)) sum_b sum (|W_b| - mean|W_b|)^2``.
 
     ``H W`` is the size of the (even-cropped) image, not of the band. Flat image: 0.
+
+    Parameters
+    ----------
+    image : array_like, shape (H, W)
+        Grey image: uint8, uint16 or float in [0, 1]. ``g`` below is the image as float64 on
+        [0, 1] (integers divided by their range).
+    wavelet : str, optional
+        Mother wavelet, a PyWavelets discrete wavelet name. Default ``"haar"``, the paper's
+        "Haar function"; ``"db2"`` for a sensitivity run.
+    method : {"auto", "fast", "reference"}, optional
+        ``"auto"`` (default) takes the exact 8-bit path for a uint8 frame and the float Haar
+        path for Haar, else PyWavelets; ``"fast"`` always the float Haar path;
+        ``"reference"`` PyWavelets. All give the same value to rounding.
+
+    Returns
+    -------
+    float
+        M2; larger is sharper.
+
+    References
+    ----------
+    .. [1] G. Yang and B. J. Nelson, "Wavelet-based autofocusing and unsupervised
+       segmentation of microscopic images", Proc. IEEE/RSJ IROS 2003, p. 2143.
+    .. [2] Y. Sun, S. Duthaler and B. J. Nelson, "Autofocusing in computer microscopy:
+       selecting the optimal focus algorithm", Microsc. Res. Tech. 65:139, 2004 (W2).
+    .. [3] R.-J. Chang and Y.-C. Chien, "Polymer Microgripper with Autofocusing and
+       Visual Tracking Operations to Grip Particle Moving in Liquid", Actuators 7(2):27,
+       2018, Section 3.2 (one of the measures compared).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from scipy import ndimage
+    >>> from workbench.focus import m2
+    >>> sharp = np.random.default_rng(0).integers(0, 256, (32, 32), dtype=np.uint8)
+    >>> blurred = ndimage.uniform_filter(sharp, 5)
+    >>> print(f"{m2(sharp):.4g}")
+    0.02242
+    >>> bool(m2(sharp) > m2(blurred))
+    True
     """
     g = crop_to_levels(g, 1)
     return _band_variance_sum(level1_details(g, wavelet=wavelet, method=method), g.size)
@@ -612,8 +882,49 @@ def m2(g: FloatImage, *, wavelet: str = "haar", method: str = "auto") -> float:
 def m3(g: FloatImage, *, wavelet: str = "haar", method: str = "auto") -> float:
     """The M2 form on the level-2 detail bands of the pyramid DWT (details of LL1).
 
-    Reading taken (REFERENCE.md, not verified against Sun, Duthaler & Nelson 2004):
+    Reading taken (not verified against Sun, Duthaler & Nelson 2004, Microsc. Res. Tech.
+    65:139):
     the same normalisation ``1/(H W)`` by the image size as M2. Flat image: 0.
+
+    Parameters
+    ----------
+    image : array_like, shape (H, W)
+        Grey image: uint8, uint16 or float in [0, 1]. ``g`` below is the image as float64 on
+        [0, 1] (integers divided by their range).
+    wavelet : str, optional
+        Mother wavelet, a PyWavelets discrete wavelet name. Default ``"haar"``, the paper's
+        "Haar function"; ``"db2"`` for a sensitivity run.
+    method : {"auto", "fast", "reference"}, optional
+        ``"auto"`` (default) takes the exact 8-bit path for a uint8 frame and the float Haar
+        path for Haar, else PyWavelets; ``"fast"`` always the float Haar path;
+        ``"reference"`` PyWavelets. All give the same value to rounding.
+
+    Returns
+    -------
+    float
+        M3; larger is sharper.
+
+    References
+    ----------
+    .. [1] G. Yang and B. J. Nelson, "Wavelet-based autofocusing and unsupervised
+       segmentation of microscopic images", Proc. IEEE/RSJ IROS 2003, p. 2143.
+    .. [2] Y. Sun, S. Duthaler and B. J. Nelson, "Autofocusing in computer microscopy:
+       selecting the optimal focus algorithm", Microsc. Res. Tech. 65:139, 2004 (W3).
+    .. [3] R.-J. Chang and Y.-C. Chien, "Polymer Microgripper with Autofocusing and
+       Visual Tracking Operations to Grip Particle Moving in Liquid", Actuators 7(2):27,
+       2018, Section 3.2 (one of the measures compared).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from scipy import ndimage
+    >>> from workbench.focus import m3
+    >>> sharp = np.random.default_rng(0).integers(0, 256, (32, 32), dtype=np.uint8)
+    >>> blurred = ndimage.uniform_filter(sharp, 5)
+    >>> print(f"{m3(sharp):.4g}")
+    0.005287
+    >>> bool(m3(sharp) > m3(blurred))
+    True
     """
     g = crop_to_levels(g, 2)
     return _band_variance_sum(level2_details(g, wavelet=wavelet, method=method), g.size)
@@ -640,6 +951,39 @@ def wavs(g: FloatImage, *, mother_wavelet: str = "db6") -> float:
     coefficient form (the paper's M1 with ``db6`` and a mean); ``fmeasure.m`` instead
     averages the absolute single-branch reconstructions (``wrcoef2``) at image size,
     which for a non-Haar wavelet is not the same sum. Flat image: 0.
+
+    Parameters
+    ----------
+    image : array_like, shape (H, W)
+        Grey image: uint8, uint16 or float in [0, 1]. ``g`` below is the image as float64 on
+        [0, 1] (integers divided by their range).
+    mother_wavelet : str, optional
+        Mother wavelet, a PyWavelets discrete wavelet name; default ``"db6"`` as Pertuz et
+        al.
+
+    Returns
+    -------
+    float
+        WAVS; larger is sharper.
+
+    References
+    ----------
+    .. [1] G. Yang and B. J. Nelson, "Wavelet-based autofocusing and unsupervised
+       segmentation of microscopic images", Proc. IEEE/RSJ IROS 2003, p. 2143.
+    .. [2] S. Pertuz, D. Puig and M. A. Garcia, "Analysis of focus measure operators for
+       shape-from-focus", Pattern Recognit. 46:1415, 2013.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from scipy import ndimage
+    >>> from workbench.focus import wavs
+    >>> sharp = np.random.default_rng(0).integers(0, 256, (32, 32), dtype=np.uint8)
+    >>> blurred = ndimage.uniform_filter(sharp, 5)
+    >>> print(f"{wavs(sharp):.4g}")
+    0.1783
+    >>> bool(wavs(sharp) > wavs(blurred))
+    True
     """
     n = crop_to_levels(g, 1).size
     return float(sum(np.sum(np.abs(b)) for b in _level1_bands(g, mother_wavelet)) / n)
@@ -651,6 +995,39 @@ def wavv(g: FloatImage, *, mother_wavelet: str = "db6") -> float:
 
     Departure from ``fmeasure.m``: it adds ``std2(H)^2 + std2(V) + std2(D)``, a variance
     and two standard deviations; the published sum of three variances is used. Flat: 0.
+
+    Parameters
+    ----------
+    image : array_like, shape (H, W)
+        Grey image: uint8, uint16 or float in [0, 1]. ``g`` below is the image as float64 on
+        [0, 1] (integers divided by their range).
+    mother_wavelet : str, optional
+        Mother wavelet, a PyWavelets discrete wavelet name; default ``"db6"`` as Pertuz et
+        al.
+
+    Returns
+    -------
+    float
+        WAVV; larger is sharper.
+
+    References
+    ----------
+    .. [1] G. Yang and B. J. Nelson, "Wavelet-based autofocusing and unsupervised
+       segmentation of microscopic images", Proc. IEEE/RSJ IROS 2003, p. 2143.
+    .. [2] S. Pertuz, D. Puig and M. A. Garcia, "Analysis of focus measure operators for
+       shape-from-focus", Pattern Recognit. 46:1415, 2013.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from scipy import ndimage
+    >>> from workbench.focus import wavv
+    >>> sharp = np.random.default_rng(0).integers(0, 256, (32, 32), dtype=np.uint8)
+    >>> blurred = ndimage.uniform_filter(sharp, 5)
+    >>> print(f"{wavv(sharp):.4g}")
+    0.08618
+    >>> bool(wavv(sharp) > wavv(blurred))
+    True
     """
     return float(sum(np.var(np.abs(b)) for b in _level1_bands(g, mother_wavelet)))
 
@@ -662,6 +1039,39 @@ def wavr(g: FloatImage, *, mother_wavelet: str = "db6") -> float:
     ``mean(H1^2 + V1^2 + D1^2) / mean(|A1| + |A2| + |A3|)`` of a 3-level decomposition
     (single-branch reconstructions at image size): the paper's ``m_w`` computed with
     Pertuz's wavelet, through the same code (reference path). Black image: 0.
+
+    Parameters
+    ----------
+    image : array_like, shape (H, W)
+        Grey image: uint8, uint16 or float in [0, 1]. ``g`` below is the image as float64 on
+        [0, 1] (integers divided by their range).
+    mother_wavelet : str, optional
+        Mother wavelet, a PyWavelets discrete wavelet name; default ``"db6"`` as Pertuz et
+        al.
+
+    Returns
+    -------
+    float
+        WAVR; larger is sharper.
+
+    References
+    ----------
+    .. [1] H. Xie, W. Rong and L. Sun, "Construction and evaluation of a wavelet-based
+       focus measure for microscopy imaging", Microsc. Res. Tech. 70:987, 2007.
+    .. [2] S. Pertuz, D. Puig and M. A. Garcia, "Analysis of focus measure operators for
+       shape-from-focus", Pattern Recognit. 46:1415, 2013.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from scipy import ndimage
+    >>> from workbench.focus import wavr
+    >>> sharp = np.random.default_rng(0).integers(0, 256, (32, 32), dtype=np.uint8)
+    >>> blurred = ndimage.uniform_filter(sharp, 5)
+    >>> print(f"{wavr(sharp):.4g}")
+    0.04365
+    >>> bool(wavr(sharp) > wavr(blurred))
+    True
     """
     method = "fast" if pywt.Wavelet(_wavelet_name(mother_wavelet)).name == "haar" else "reference"
     return float(m_w.__wrapped__(crop_to_levels(g, 3), wavelet=mother_wavelet, method=method))

@@ -49,7 +49,7 @@ __all__ = [
 VIDEO_SUFFIXES = (".avi", ".mp4", ".mov", ".mkv", ".m4v", ".wmv", ".mpg", ".mpeg")
 
 #: What a recording's calibration and interval default to when neither the caller nor the
-#: file gives them: the paper's camera (REFERENCE.md section 1) at 10 Hz.
+#: file gives them: the paper's camera (Chang & Chien 2018, Actuators 7(2):27) at 10 Hz.
 DEFAULT_PIXEL_UM = K.PIXEL_UM
 DEFAULT_DT_S = 0.1
 
@@ -80,6 +80,20 @@ class SequenceFrames:
         Type of the frames yielded.
     source : str
         The file or folder, for messages.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> from pathlib import Path
+    >>> import numpy as np
+    >>> import workbench as wb
+    >>> tmp = tempfile.TemporaryDirectory()
+    >>> frames = np.random.default_rng(0).integers(0, 256, (4, 8, 8), dtype=np.uint8)
+    >>> path = wb.io.write_sequence(Path(tmp.name) / "seq.tif", frames)
+    >>> seq_frames = wb.io.open_sequence(path).frames
+    >>> len(seq_frames), seq_frames.shape, bool(np.array_equal(seq_frames[2], frames[2]))
+    (4, (4, 8, 8), True)
+    >>> tmp.cleanup()
     """
 
     ndim = 3
@@ -174,6 +188,20 @@ class ImageSequence:
         What was done on reading or generating (conversions, parameters).
     snr_db_frames : tuple of float
         SNR (Eq. 8) measured on each frame when noise was added (synthetic data).
+
+    References
+    ----------
+    .. [1] R.-J. Chang and Y.-C. Chien, "Polymer Microgripper with Autofocusing and
+       Visual Tracking Operations to Grip Particle Moving in Liquid", Actuators
+       7(2):27, 2018, Section 4 (tracking) and Eq. 8 (SNR).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from workbench.io import ImageSequence
+    >>> seq = ImageSequence(np.zeros((5, 48, 64), dtype=np.uint8), name="s", source="synth:doc")
+    >>> seq.n_frames, seq.shape, seq.dt_s
+    (5, (48, 64), 0.1)
     """
 
     frames: np.ndarray | SequenceFrames
@@ -209,13 +237,30 @@ def read_truth_csv(path: str | Path, *, n_frames: int | None = None) -> pd.DataF
 
     Returns
     -------
-    DataFrame sorted by particle then frame, ``frame`` and ``particle`` as int64.
+    DataFrame
+        Sorted by particle then frame, ``frame`` and ``particle`` as int64, ``x`` and
+        ``y`` (px) as float64.
 
     Raises
     ------
     DataReadError
         Missing file, missing columns, non-numeric or non-finite values, frames
         outside 1..n_frames, or a particle listed twice in one frame.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> from pathlib import Path
+    >>> import numpy as np
+    >>> import workbench as wb
+    >>> tmp = tempfile.TemporaryDirectory()
+    >>> path = Path(tmp.name) / "truth.csv"
+    >>> import pandas as pd
+    >>> pd.DataFrame({"frame": [2, 1], "particle": [0, 0], "x": [11.5, 10.0], "y": [3.0, 3.0]}).to_csv(
+    ...     path, index=False)
+    >>> wb.io.read_truth_csv(path, n_frames=2).to_dict("list")
+    {'frame': [1, 2], 'particle': [0, 0], 'x': [10.0, 11.5], 'y': [3.0, 3.0]}
+    >>> tmp.cleanup()
     """
     p = Path(path)
     if not p.is_file():
@@ -372,6 +417,26 @@ def open_sequence(
     ConfigError
         A ``select`` outside the file's axes, a ``bit_depth`` that cannot apply, an interval
         or a calibration that is not a positive number.
+
+    References
+    ----------
+    .. [1] R.-J. Chang and Y.-C. Chien, "Polymer Microgripper with Autofocusing and
+       Visual Tracking Operations to Grip Particle Moving in Liquid", Actuators
+       7(2):27, 2018 (camera calibration 2.494 x 2.491 um/px, 10 Hz).
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> from pathlib import Path
+    >>> import numpy as np
+    >>> import workbench as wb
+    >>> tmp = tempfile.TemporaryDirectory()
+    >>> frames = np.random.default_rng(0).integers(0, 256, (6, 8, 8), dtype=np.uint8)
+    >>> path = wb.io.write_sequence(Path(tmp.name) / "seq.tif", frames)
+    >>> seq = wb.io.open_sequence(path)
+    >>> seq.n_frames, seq.shape, seq.dt_s, seq.pixel_um
+    (6, (8, 8), 0.1, (2.494, 2.491))
+    >>> tmp.cleanup()
     """
     if dt_s is not None and not (math.isfinite(dt_s) and dt_s > 0.0):
         raise ConfigError(f"sampling interval dt_s {dt_s} s must be a finite number > 0")
@@ -476,6 +541,24 @@ def read_sequence(
 
     The frames of :func:`open_sequence` (same parameters, conversions and errors),
     loaded into one (n, H, W) array.
+
+    Returns
+    -------
+    ImageSequence
+        With ``frames`` an ndarray, shape (n_frames, H, W).
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> from pathlib import Path
+    >>> import numpy as np
+    >>> import workbench as wb
+    >>> tmp = tempfile.TemporaryDirectory()
+    >>> frames = np.random.default_rng(0).integers(0, 256, (3, 8, 8), dtype=np.uint8)
+    >>> seq = wb.io.read_sequence(wb.io.write_sequence(Path(tmp.name) / "seq.tif", frames))
+    >>> type(seq.frames).__name__, bool(np.array_equal(seq.frames, frames))
+    ('ndarray', True)
+    >>> tmp.cleanup()
     """
     seq = open_sequence(
         path,
@@ -501,6 +584,37 @@ def write_sequence(
 
     Both files are written through a temporary name and a rename. Streamed frames
     (:class:`SequenceFrames`) are written a frame at a time, as they are read.
+
+    Parameters
+    ----------
+    path : str or Path
+        The ``.tif`` file to write.
+    sequence : ImageSequence, ndarray of shape (n_frames, H, W), or SequenceFrames
+        The frames (and, for an ImageSequence, the truth).
+    truth_path : str or Path, optional
+        Where to write the sequence's truth table as CSV.
+
+    Returns
+    -------
+    Path
+        ``path``.
+
+    Raises
+    ------
+    InvalidStackError
+        Frames that are not 3-D, or ``truth_path`` for a sequence without truth.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> from pathlib import Path
+    >>> import numpy as np
+    >>> import workbench as wb
+    >>> tmp = tempfile.TemporaryDirectory()
+    >>> path = wb.io.write_sequence(Path(tmp.name) / "seq.tif", np.zeros((2, 4, 4), np.uint8))
+    >>> wb.io.read_sequence(path).frames.shape
+    (2, 4, 4)
+    >>> tmp.cleanup()
     """
     p = Path(path)
     frames = sequence.frames if isinstance(sequence, ImageSequence) else sequence

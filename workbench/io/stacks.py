@@ -41,7 +41,14 @@ IMAGE_SUFFIXES = (".tif", ".tiff", ".png", ".bmp", ".jpg", ".jpeg", ".pgm")
 
 
 class ColourConversionWarning(UserWarning):
-    """RGB frames were converted to grey on reading."""
+    """RGB frames were converted to grey on reading (``skimage.color.rgb2gray``, Rec. 709 luma).
+
+    Examples
+    --------
+    >>> from workbench.io import ColourConversionWarning
+    >>> issubclass(ColourConversionWarning, UserWarning)
+    True
+    """
 
 
 def _natural_key(path: Path) -> list[object]:
@@ -236,6 +243,35 @@ def read_stack(
     ConfigError
         A ``select`` outside the file's axes, a zero step, a true frame outside the stack,
         a ``bit_depth`` outside 1..the type's bits or for float pixels.
+
+    Returns
+    -------
+    FocusStack
+        The frames (n, H, W) with their dtype kept (float64 where rescaled), ``z_um``
+        (um, NaN when unknown), name, source, ``true_frame`` and ``notes`` on what was
+        done on reading.
+
+    References
+    ----------
+    .. [1] R.-J. Chang and Y.-C. Chien, "Polymer Microgripper with Autofocusing and
+       Visual Tracking Operations to Grip Particle Moving in Liquid", Actuators
+       7(2):27, 2018, Section 3.2 (focus stacks scored for Figures 5 and 6).
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> from pathlib import Path
+    >>> import numpy as np
+    >>> import workbench as wb
+    >>> tmp = tempfile.TemporaryDirectory()
+    >>> frames = np.random.default_rng(0).integers(0, 256, (4, 16, 24), dtype=np.uint8)
+    >>> path = wb.io.write_stack(Path(tmp.name) / "stack.tif", frames)
+    >>> stack = wb.io.read_stack(path, z_step_um=22.2)
+    >>> stack.frames.shape, stack.dtype, stack.z_um.tolist()
+    ((4, 16, 24), dtype('uint8'), [0.0, 22.2, 44.4, 66.6])
+    >>> bool(np.array_equal(stack.frames, frames))
+    True
+    >>> tmp.cleanup()
     """
     p = Path(path)
     if not p.exists():
@@ -272,7 +308,27 @@ def read_stack(
 
 
 def stack_metadata(stack: FocusStack | StackReader) -> dict[str, object]:
-    """What a written TIFF stores of a stack (name, source, z_um, true_frame), for reading it back."""
+    """What a written TIFF stores of a stack (name, source, z_um, true_frame), for reading it back.
+
+    Parameters
+    ----------
+    stack : FocusStack or StackReader
+        The stack.
+
+    Returns
+    -------
+    dict
+        ``name``, ``source``, ``z_um`` (list of float, um) and, when known, ``true_frame``.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from workbench.datatypes import FocusStack
+    >>> from workbench.io import stack_metadata
+    >>> stack = FocusStack(np.zeros((2, 4, 4), np.uint8), np.array([0.0, 22.2]), "s", "synth:doc")
+    >>> stack_metadata(stack)
+    {'name': 's', 'source': 'synth:doc', 'z_um': [0.0, 22.2]}
+    """
     meta: dict[str, object] = {
         "name": stack.name,
         "source": stack.source,
@@ -286,7 +342,38 @@ def stack_metadata(stack: FocusStack | StackReader) -> dict[str, object]:
 def write_stack(path: str | Path, stack: FocusStack | np.ndarray) -> Path:
     """Write frames as a multi-page TIFF (one page per frame, dtype kept), atomically.
 
-    The stack's source and z positions go into the TIFF's ImageDescription as JSON.
+    The stack's source and z positions go into the TIFF's ImageDescription as JSON,
+    where :func:`read_stack` finds them again.
+
+    Parameters
+    ----------
+    path : str or Path
+        The ``.tif`` file to write (its folder is created).
+    stack : FocusStack or ndarray, shape (n_frames, H, W)
+        The frames, and for a FocusStack its metadata (:func:`stack_metadata`).
+
+    Returns
+    -------
+    Path
+        ``path``.
+
+    Raises
+    ------
+    InvalidStackError
+        Frames that are not 3-D (frame, y, x).
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> from pathlib import Path
+    >>> import numpy as np
+    >>> import workbench as wb
+    >>> tmp = tempfile.TemporaryDirectory()
+    >>> frames = np.zeros((3, 8, 8), dtype=np.uint16)
+    >>> path = wb.io.write_stack(Path(tmp.name) / "zeros.tif", frames)
+    >>> path.name, wb.io.read_stack(path).frames.shape
+    ('zeros.tif', (3, 8, 8))
+    >>> tmp.cleanup()
     """
     p = Path(path)
     frames = stack.frames if isinstance(stack, FocusStack) else np.asarray(stack)
@@ -309,7 +396,22 @@ class StackReader:
 
     The attributes mirror :class:`~workbench.datatypes.FocusStack` (``name``,
     ``source``, ``z_um``, ``true_frame``, ``notes``, ``n_frames``) so code that only
-    iterates frames takes either.
+    iterates frames takes either. Made by :func:`open_stack`.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> from pathlib import Path
+    >>> import numpy as np
+    >>> import workbench as wb
+    >>> tmp = tempfile.TemporaryDirectory()
+    >>> frames = np.random.default_rng(0).integers(0, 256, (3, 8, 8), dtype=np.uint8)
+    >>> reader = wb.io.open_stack(wb.io.write_stack(Path(tmp.name) / "s.tif", frames))
+    >>> reader.n_frames, reader.frame_shape, reader.dtype
+    (3, (8, 8), dtype('uint8'))
+    >>> [int(f.sum()) == int(g.sum()) for f, g in zip(reader.iter_frames(), frames)]
+    [True, True, True]
+    >>> tmp.cleanup()
 
     Attributes
     ----------
@@ -436,6 +538,25 @@ def open_stack(
         Too few frames, pages of different sizes, NaN/inf pixels.
     ConfigError
         As :func:`read_stack`.
+
+    Returns
+    -------
+    StackReader
+        Its :meth:`~StackReader.iter_frames` yields the frames one at a time.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> from pathlib import Path
+    >>> import numpy as np
+    >>> import workbench as wb
+    >>> tmp = tempfile.TemporaryDirectory()
+    >>> frames = np.random.default_rng(0).integers(0, 256, (5, 16, 16), dtype=np.uint8)
+    >>> reader = wb.io.open_stack(wb.io.write_stack(Path(tmp.name) / "s.tif", frames), z_step_um=22.2)
+    >>> curves = wb.focus.curve(reader, ["e_phf2"])  # scored a frame at a time
+    >>> curves.shape, float(curves["z_um"].iloc[-1])
+    ((5, 6), 88.8)
+    >>> tmp.cleanup()
     """
     z_given = (z_step_um, true_frame)
     return open_frames(
@@ -552,10 +673,44 @@ def write_stack_frames(
     The file is the same series :func:`write_stack` writes; it appears under ``path``
     only once every frame is written (a ``.partial`` file is renamed).
 
+    Parameters
+    ----------
+    path : str or Path
+        The ``.tif`` file to write.
+    frames : iterable of ndarray, shape (H, W)
+        The frames, read as they are written.
+    n_frames : int
+        How many frames the iterable yields.
+    frame_shape : (int, int)
+        Height and width of every frame (px).
+    dtype : numpy.dtype
+        Type of every frame.
+    metadata : dict, optional
+        JSON metadata for the ImageDescription (see :func:`stack_metadata`).
+
+    Returns
+    -------
+    Path
+        ``path``.
+
     Raises
     ------
     InvalidStackError
         The iterable yields another number of frames, or a frame of another shape or dtype.
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> from pathlib import Path
+    >>> import numpy as np
+    >>> import workbench as wb
+    >>> tmp = tempfile.TemporaryDirectory()
+    >>> frames = (np.full((4, 6), k, dtype=np.uint8) for k in range(3))
+    >>> path = wb.io.write_stack_frames(Path(tmp.name) / "s.tif", frames, n_frames=3,
+    ...                                 frame_shape=(4, 6), dtype=np.uint8)
+    >>> wb.io.read_stack(path).frames[:, 0, 0].tolist()
+    [0, 1, 2]
+    >>> tmp.cleanup()
     """
     p = Path(path)
     p.parent.mkdir(parents=True, exist_ok=True)
