@@ -2,9 +2,10 @@
 
 The drive of R.-J. Chang and Y.-C. Chien (Actuators 7(2):27, 2018): a 1.8 deg/step
 motor turns the fine focus through a gear of 4.54; one motor revolution (200 full
-steps) moves the focal plane = 22.20 um, so one step is 0.111 um. Positions are kept in whole steps and
-reported in um (focal-plane height). Every move costs ``|steps| / speed + settle`` of
-simulated time and every frame ``frame_s`` (nothing sleeps). A command outside the
+steps) moves the focal plane M_object_len = 22.20 um, so one step is 0.111 um.
+Positions are kept in whole steps and reported in um (focal-plane height). Every
+move costs ``|steps| / speed + settle`` of simulated time and every frame ``frame_s``
+(nothing sleeps). A command outside the
 travel raises :class:`~workbench.errors.TravelLimitError` before any motion, and the
 strategies never send one: they clamp every probe to the search range, which is
 checked against the travel first.
