@@ -12,88 +12,38 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
 import numpy as np
-from omegaconf import DictConfig, OmegaConf
+from omegaconf import DictConfig
+
+from workbench.errors import ConfigError
+from workbench.params import build, plain
 from workbench.rig.grasp import GraspSpec, OperatorStop
 from workbench.rig.trial_log import TrialLog
 from workbench.rig.trials import Condition, conditions_grid, run_trials, summarise, with_condition
-
-from workbench.errors import ConfigError
-from workbench.tracking.linking import TrackerSpec
 
 __all__ = ["grasp_spec", "mmcore_spec", "rig_factory", "run"]
 
 
 def grasp_spec(e: DictConfig) -> GraspSpec:
-    """The procedure's parameters from the experiment config (checked by :class:`GraspSpec`)."""
-    for name in ("target_px", "tips_px"):
-        if len(e[name]) != 2:
-            raise ConfigError(f"experiment.{name} {list(e[name])} must be [x, y] (px)")
-    return replace(
-        GraspSpec(),
-        target=str(e.target),
-        target_px=(float(e.target_px[0]), float(e.target_px[1])),
-        target_index=int(e.target_index),
-        tips_px=(float(e.tips_px[0]), float(e.tips_px[1])),
-        tracker=TrackerSpec(kind=str(e.tracker)),
-        delta=float(e.delta),
-        r_max_px=float(e.r_max_px),
-        servo_speed_mm_s=float(e.servo_speed_mm_s),
-        max_time_s=float(e.max_time_s),
-    )
+    """The procedure's parameters, ``experiment.grasp``, as the library's :class:`GraspSpec`."""
+    return build(GraspSpec, e.grasp)
 
 
 def mmcore_spec(rig_cfg: DictConfig) -> Any:
-    """The :class:`workbench.rig.mmcore.MMCoreSpec` of a ``rig=mmcore`` config node."""
+    """The :class:`~workbench.rig.mmcore.MMCoreSpec` of a ``rig=mmcore`` config node."""
     from workbench.rig.mmcore import MMCoreSpec
 
-    c = OmegaConf.to_container(rig_cfg)
-    return MMCoreSpec(
-        config_file=c["config_file"],
-        adapter_path=c["adapter_path"],
-        camera=c["camera"],
-        focus=c["focus"],
-        stage_xy=c["stage_xy"],
-        stage_z=c["stage_z"],
-        platform_xy=c["platform_xy"],
-        amplifier=c["amplifier"],
-        amplifier_property=c["amplifier_property"],
-        amplifier_gain=float(c["amplifier_gain"]),
-        pixel_um=tuple(c["pixel_um"]),
-        stage_travel_um=tuple(c["stage_travel_um"]),
-        platform_travel_um=tuple(c["platform_travel_um"]),
-        focus_travel_um=tuple(c["focus_travel_um"]),
-        z_reference_um=float(c["z_reference_um"]),
-        stage_speed_property=c["stage_speed_property"],
-        stage_speed_scale=float(c["stage_speed_scale"]),
-        camera_mode=c["camera_mode"],
-        exposure_ms=float(c["exposure_ms"]),
-        timeout_s=float(c["timeout_s"]),
-        clock=c["clock"],
-        safe_raise_um=float(c["safe_raise_um"]),
-    )
+    return build(MMCoreSpec, rig_cfg)
 
 
 def _sim_world_spec(rig_cfg: DictConfig) -> Any:
-    """The :class:`workbench.rig.sim.world.WorldSpec` of a ``rig=sim`` config, before any trial condition."""
-    from workbench.rig.sim import FaultSpec, WorldSpec
+    """The :class:`~workbench.rig.sim.world.WorldSpec` of a ``rig=sim`` config, before any trial condition."""
+    from workbench.rig.sim import WorldSpec
 
-    return WorldSpec(
-        pair_fraction=float(rig_cfg.pair_fraction),
-        jitter_px_per_mm_s=float(rig_cfg.jitter_px_per_mm_s),
-        leak=float(rig_cfg.leak),
-        bead_z_sd_um=float(rig_cfg.bead_z_sd_um),
-        diameter_um=(float(rig_cfg.diameter_um[0]), float(rig_cfg.diameter_um[1])),
-        grip_z_tolerance_um=float(rig_cfg.grip_z_tolerance_um),
-        jaw_adhesion=float(rig_cfg.jaw_adhesion),
-        noise_variance=float(rig_cfg.noise_variance),
-        focus_speed_um_s=float(rig_cfg.focus_speed_um_s),
-        faults=FaultSpec(**OmegaConf.to_container(rig_cfg.faults)),
-    )
+    return build(WorldSpec, rig_cfg)
 
 
 def rig_factory(
@@ -122,7 +72,7 @@ def rig_factory(
     if kind == "mmcore":
         from workbench.rig.mmcore import load_core, make_mmcore_rig
 
-        c = OmegaConf.to_container(rig_cfg)
+        c = plain(rig_cfg)
         spec = mmcore_spec(rig_cfg)
         core = load_core(spec)
         if grasp is not None:

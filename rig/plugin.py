@@ -14,67 +14,38 @@ from typing import Any
 
 from hydra.core.config_store import ConfigStore
 
-__all__ = ["GraspTrialsConfig", "MMCoreRigConfig", "SimRigConfig", "register"]
+from workbench.params import schema
+from workbench.rig.grasp import GraspSpec
+from workbench.rig.mmcore import MMCoreSpec
+from workbench.rig.sim.world import WorldSpec
+
+__all__ = ["GraspConfig", "GraspTrialsConfig", "MMCoreRigConfig", "SimRigConfig", "register"]
 
 
-@dataclass
-class FaultsConfig:
-    """Fault switches of the simulated devices (see :class:`workbench.rig.sim.world.FaultSpec`)."""
+#: The trial condition's fields of :class:`WorldSpec`: set per condition by ``grasp_trials``
+#: (``experiment.speeds_mm_s`` ...), so not rig options.
+CONDITION_FIELDS = ("speed_mm_s", "concentration_per_mm2", "adhesion", "jitter_px")
 
-    drop_frame_p: float = 0.0
-    timeout_p: float = 0.0
-    stage_error_p: float = 0.0
-    uneven_illumination: float = 0.0
+#: ``rig=sim``: the simulated world's physics beyond the trial condition, the library's
+#: :class:`WorldSpec` (faults, optics and jaws nested).
+SimRigConfig = schema(WorldSpec, name="SimRigConfig", exclude=CONDITION_FIELDS, extra=(("kind", str, "sim"),))
 
+#: ``rig=mmcore``: Micro-Manager devices, the library's :class:`MMCoreSpec`; no file = the demo
+#: devices. ``start_z_um`` / ``start_focus_um``: where each trial starts the manipulator's Z and the
+#: focus drive (null: where they are after homing).
+MMCoreRigConfig = schema(
+    MMCoreSpec,
+    name="MMCoreRigConfig",
+    extra=(
+        ("kind", str, "mmcore"),
+        ("start_z_um", float | None, None),
+        ("start_focus_um", float | None, None),
+    ),
+)
 
-@dataclass
-class SimRigConfig:
-    """``rig=sim``: the world's physics beyond the trial condition (WorldSpec)."""
-
-    kind: str = "sim"
-    pair_fraction: float = 0.04
-    jitter_px_per_mm_s: float = 1.0
-    leak: float = 0.1
-    bead_z_sd_um: float = 4.0
-    diameter_um: list[float] = field(default_factory=lambda: [30.0, 50.0])
-    grip_z_tolerance_um: float = 15.0
-    jaw_adhesion: float = 0.05
-    noise_variance: float = 0.0008
-    focus_speed_um_s: float = 44.4
-    faults: FaultsConfig = field(default_factory=FaultsConfig)
-
-
-@dataclass
-class MMCoreRigConfig:
-    """``rig=mmcore``: Micro-Manager devices (MMCoreSpec); no file = the demo devices."""
-
-    kind: str = "mmcore"
-    config_file: str | None = None
-    adapter_path: str | None = None
-    camera: str = "Camera"
-    focus: str = "Focus"
-    stage_xy: str = "ManipXY"
-    stage_z: str = "ManipZ"
-    platform_xy: str = "PlatformXY"
-    amplifier: str = "Amplifier"
-    amplifier_property: str = "Voltage"
-    amplifier_gain: float = 10.0
-    pixel_um: list[float] = field(default_factory=lambda: [2.494, 2.491])
-    stage_travel_um: list[float] = field(
-        default_factory=lambda: [-15000.0, 15000.0, -15000.0, 15000.0, -1000.0, 15000.0]
-    )
-    platform_travel_um: list[float] = field(default_factory=lambda: [-15000.0, 15000.0])
-    focus_travel_um: list[float] = field(default_factory=lambda: [-1000.0, 5000.0])
-    z_reference_um: float = 0.0
-    start_z_um: float | None = None
-    start_focus_um: float | None = None
-    stage_speed_property: str | None = None
-    stage_speed_scale: float = 1.0
-    camera_mode: str | None = "Fluorescent Beads"
-    exposure_ms: float = 10.0
-    timeout_s: float = 10.0
-    clock: str = "wall"
-    safe_raise_um: float = 200.0
+#: The procedure's parameters of ``grasp_trials`` (``experiment.grasp``): the library's
+#: :class:`GraspSpec`.
+GraspConfig = schema(GraspSpec, name="GraspConfig")
 
 
 @dataclass
@@ -83,25 +54,18 @@ class GraspTrialsConfig:
 
     name: str = "grasp_trials"
     n_trials: int = 10
-    speeds_mm_s: list[float] = field(default_factory=lambda: [0.6])
-    concentrations_per_mm2: list[float] = field(default_factory=lambda: [13.0])
-    adhesions: list[float] = field(default_factory=lambda: [0.2])
-    jitters_px: list[float] = field(default_factory=lambda: [0.3])
+    # the trial conditions: one trial set per combination; defaults the world's own
+    speeds_mm_s: list[float] = field(default_factory=lambda: [WorldSpec.speed_mm_s])
+    concentrations_per_mm2: list[float] = field(default_factory=lambda: [WorldSpec.concentration_per_mm2])
+    adhesions: list[float] = field(default_factory=lambda: [WorldSpec.adhesion])
+    jitters_px: list[float] = field(default_factory=lambda: [WorldSpec.jitter_px])
     seeds: list[int] | None = None
     trial_log: str = "${paths.results}/trials.sqlite"
     stop_file: str | None = "${paths.results}/STOP"
     progress: bool = True
     print_table: bool = True
-    # the grasp procedure (rig.grasp.GraspSpec)
-    target: str = "nearest_tips"
-    target_px: list[float] = field(default_factory=lambda: [320.0, 230.0])
-    target_index: int = 0
-    tips_px: list[float] = field(default_factory=lambda: [320.0, 150.0])
-    tracker: str = "enhanced_pcss"
-    delta: float = 0.2
-    r_max_px: float = 20.0
-    servo_speed_mm_s: float = 1.0
-    max_time_s: float = 120.0
+    #: the grasp procedure's parameters (Section 5): ``experiment.grasp.*``
+    grasp: GraspConfig = field(default_factory=GraspConfig)
 
 
 def register(cs: ConfigStore) -> None:

@@ -16,6 +16,8 @@ from workbench.runinfo import PROJECT_ROOT
 
 CONFIG_DIR = str(PROJECT_ROOT / "configs")
 SMALL_CAMERA = ["dataset.camera.width_px=160", "dataset.camera.height_px=120", "dataset.scene.n_beads=4"]
+#: the two-plane dataset takes synth_two_plane_stack's parameters, the bead count among them
+SMALL_TWO_PLANE = ["dataset.camera.width_px=160", "dataset.camera.height_px=120", "dataset.n_beads=4"]
 
 
 def _compose(overrides):
@@ -29,7 +31,7 @@ def test_focus_all_selects_every_measure():
 
 
 def test_depth_estimation_end_to_end(tmp_path):
-    cfg = _compose(["experiment=depth_estimation", *SMALL_CAMERA])
+    cfg = _compose(["experiment=depth_estimation", *SMALL_TWO_PLANE])
     assert cfg.dataset.kind == "synth_two_plane" and cfg.dataset.n_frames == 20
     info = cli.run_experiment(cfg, tmp_path)
     depth = json.loads((tmp_path / "depth.json").read_text())
@@ -52,7 +54,7 @@ def test_depth_estimation_on_a_recorded_stack_with_a_template_file(tmp_path):
     # a recorded scan: the synthetic one written to TIFF, its template cut from frame 3
     first = tmp_path / "synth"
     cli.run_experiment(
-        _compose(["experiment=depth_estimation", *SMALL_CAMERA, "experiment.save_stack=true"]), first
+        _compose(["experiment=depth_estimation", *SMALL_TWO_PLANE, "experiment.save_stack=true"]), first
     )
     second = tmp_path / "recorded"
     cfg = _compose(
@@ -215,7 +217,7 @@ def test_noise_sweep_levels_inside_one_run_reuse_the_clean_stacks(tmp_path):
 
 
 def test_same_config_and_seed_give_the_same_bytes(tmp_path):
-    overrides = ["experiment=depth_estimation", *SMALL_CAMERA, "seed=3"]
+    overrides = ["experiment=depth_estimation", *SMALL_TWO_PLANE, "seed=3"]
     for name in ("a", "b"):
         cli.run_experiment(_compose(overrides), tmp_path / name)
     for name in (

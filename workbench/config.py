@@ -3,6 +3,11 @@
 Each group's YAML files start from the schema stored here (``*_schema`` in
 Hydra's ConfigStore), so a mistyped key or a value of the wrong type fails at
 start with Hydra's own message. Physical units are in the field names.
+
+The schemas of library parameter sets are derived from the library's dataclasses
+and function signatures by :func:`workbench.params.schema`, never written out
+again here; only options that exist for the command line alone (which experiment,
+which measures, where results go) are dataclasses of their own.
 """
 
 from __future__ import annotations
@@ -18,86 +23,55 @@ from hydra.core.config_store import ConfigStore
 from omegaconf import MISSING, OmegaConf
 
 from workbench.focus.registry import PAPER_MEASURES
+from workbench.io.stacks import read_stack
+from workbench.params import Extra, schema
+from workbench.synth.camera import Camera
+from workbench.synth.noise import NoiseSpec
+from workbench.synth.optics import Optics
+from workbench.synth.stack import default_scene, synth_focus_stack
+
+#: ``dataset.optics`` and ``dataset.camera``: the library's :class:`Optics` and :class:`Camera`.
+OpticsConfig = schema(Optics, name="OpticsConfig")
+CameraConfig = schema(Camera, name="CameraConfig")
+
+#: ``dataset.scene`` of ``synth_stack``: the keyword parameters of :func:`default_scene`.
+SceneConfig = schema(default_scene, name="SceneConfig", exclude=("rng", "camera", "optics"))
+
+#: The ``optics`` and ``camera`` nodes of every synthetic dataset, for a schema's ``extra``.
+IMAGING: tuple[Extra, ...] = (
+    ("optics", OpticsConfig, OpticsConfig()),
+    ("camera", CameraConfig, CameraConfig()),
+)
 
 
-@dataclass
-class OpticsConfig:
-    """Objective and calibration (REFERENCE.md section 1)."""
-
-    na: float = 0.10
-    wavelength_um: float = 0.55
-    pixel_um_x: float = 2.494
-    pixel_um_y: float = 2.491
-    defocus_model: str = "pillbox"
+def synthetic(kind: str) -> tuple[Extra, ...]:
+    """The config-only keys of a synthetic dataset: its ``kind`` and ``scene_seed`` (null = the run's)."""
+    return (("kind", str, kind), ("scene_seed", int | None, None))
 
 
-@dataclass
-class CameraConfig:
-    """Sensor size and bit depth."""
+#: ``dataset=synth_stack``: a generated focus stack (the paper's Figure 4 geometry by default), the
+#: parameters of :func:`synth_focus_stack` with the scene, optics and camera as nested nodes;
+#: ``scene_seed`` null = the run's seed.
+SynthStackConfig = schema(
+    synth_focus_stack,
+    name="SynthStackConfig",
+    exclude=("scene", "optics", "camera"),
+    extra=(*synthetic("synth_stack"), ("scene", SceneConfig, SceneConfig()), *IMAGING),
+)
 
-    width_px: int = 640
-    height_px: int = 480
-    bit_depth: int = 8
+#: ``dataset=tiff_stack``: a recorded stack (multi-page TIFF or a folder of images), the keyword
+#: parameters of :func:`workbench.io.read_stack`. ``select`` is the plane of each axis other than
+#: the frames' (OME-TIFF, ImageJ hyperstack), e.g. ``{C: 1}``; typed Any so that
+#: ``dataset.select={C:1}`` replaces it (Hydra merges an override into a typed dict).
+TiffStackConfig = schema(
+    read_stack,
+    name="TiffStackConfig",
+    exclude=("min_frames", "select"),
+    extra=(("kind", str, "tiff_stack"), ("path", str, MISSING), ("select", Any, None)),
+)
 
-
-@dataclass
-class SceneConfig:
-    """What lies under the objective (see :mod:`workbench.synth.scene`)."""
-
-    n_beads: int = 25
-    diameter_um: list[float] = field(default_factory=lambda: [30.0, 50.0])
-    with_tips: bool = True
-    tips_z_um: float = 10.0
-    background: float = 0.595
-    vignetting: float = 0.06
-    floor_texture: float = 0.02
-    #: correlation length of the floor texture (Gaussian sigma, px)
-    floor_texture_px: float = 1.0
-
-
-@dataclass
-class SynthStackConfig:
-    """``dataset=synth_stack``: a generated focus stack (Figure 4 geometry by default)."""
-
-    kind: str = "synth_stack"
-    name: str = "synth"
-    n_frames: int = 29
-    step_um: float = 22.2
-    best_frame: int = 12
-    focus_um: float = 10.0
-    scene_seed: int | None = None
-    scene: SceneConfig = field(default_factory=SceneConfig)
-    optics: OpticsConfig = field(default_factory=OpticsConfig)
-    camera: CameraConfig = field(default_factory=CameraConfig)
-
-
-@dataclass
-class TiffStackConfig:
-    """``dataset=tiff_stack``: a recorded stack (multi-page TIFF or a folder of images)."""
-
-    kind: str = "tiff_stack"
-    path: str = MISSING
-    name: str | None = None
-    z_step_um: float | None = None
-    true_frame: float | None = None
-    #: plane of each axis other than the frames' (OME-TIFF, ImageJ hyperstack), e.g. {C: 1}; Any,
-    #: so that ``dataset.select={C:1}`` replaces it (Hydra merges an override into a typed dict)
-    select: Any = None
-    #: bits the camera digitised when fewer than the file's type holds (12 for 12-bit data in a
-    #: 16-bit TIFF); null = the file's OME SignificantBits, else the type's own range
-    bit_depth: int | None = None
-    #: which image series of a TIFF holding several (a multi-position acquisition: 0, 1, ...)
-    series: int | None = None
-
-
-@dataclass
-class NoiseConfig:
-    """Additive Gaussian noise (REFERENCE.md section 2)."""
-
-    kind: str = "variance"
-    variance: float = 0.0008
-    snr_db: float = 26.0
-    clip: bool = True
+#: ``noise``: additive Gaussian noise, the library's :class:`NoiseSpec` (Eq. 8).
+NoiseConfig = schema(NoiseSpec, name="NoiseConfig")
 
 
 @dataclass
@@ -147,7 +121,7 @@ class WorkbenchConfig:
 
     seed: int = 0
     dataset: Any = MISSING
-    noise: NoiseConfig = field(default_factory=NoiseConfig)
+    noise: Any = field(default_factory=NoiseConfig)
     focus: FocusConfig = field(default_factory=FocusConfig)
     experiment: Any = MISSING
     paths: PathsConfig = field(default_factory=PathsConfig)

@@ -1,9 +1,10 @@
-# Shindler, Moroni & Cenedese 2010 style PCSS: patterns of the k nearest neighbours and
-# candidate search around the position predicted from the track's last velocity.
+# Enhanced PCSS with Shindler et al. 2010's options: patterns of the k = 8 nearest neighbours and
+# the position predicted from the track's last velocity.
 defaults:
   - tracker_schema
   - _self_
 kind: enhanced_pcss
-neighbours: knn
-k: 8
+pattern:
+  neighbours: knn
+  k: 8
 predict: track

@@ -19,7 +19,7 @@ from workbench.focus.search import (
     stated_accuracy_um,
 )
 
-SPEC = DriveSpec()  # 1.8 deg/step, 22.2 um/rev, travel [-300, 300] um
+SPEC = DriveSpec(travel_min_um=-300.0, travel_max_um=300.0)  # 1.8 deg/step, 22.2 um/rev
 OPTIONS = {"scan_step_um": 22.2, "coarse_step_um": 88.8, "tol_um": 2.0, "step_um": 44.4}
 
 

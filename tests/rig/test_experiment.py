@@ -8,9 +8,9 @@ import pandas as pd
 import pytest
 from hydra import compose, initialize_config_dir
 from rig_helpers import HAVE_MMCORE, NO_MMCORE
-from workbench.rig.trials import SUMMARY_COLUMNS
 
 from workbench.cli import CONFIG_DIR, run_experiment
+from workbench.rig.trials import SUMMARY_COLUMNS
 
 
 def _compose(overrides):
@@ -81,7 +81,7 @@ def test_tips_outside_the_micro_manager_camera_s_frame_are_refused_before_any_tr
 
     # the demo camera's frame is 512 x 512 px: the paper's tips row 150 fits, x 600 does not
     with pytest.raises(ConfigError, match=r"tips_px \[600, 150\] lies outside the camera's 512 x 512 px"):
-        _run(tmp_path, ["rig=mmcore_demo", "experiment.n_trials=1", "experiment.tips_px=[600,150]"])
+        _run(tmp_path, ["rig=mmcore_demo", "experiment.n_trials=1", "experiment.grasp.tips_px=[600,150]"])
     assert not (tmp_path / "trials.sqlite").exists()
 
 
@@ -129,18 +129,18 @@ def test_the_machine_s_micro_manager_file_can_come_from_the_environment(monkeypa
         (["rig.focus_speed_um_s=0"], "focus_speed_um_s = 0.0 must be > 0"),
         (["rig.faults.drop_frame_p=2"], r"fault drop_frame_p = 2.0 must be a probability in \[0, 1\]"),
         (["rig.faults.uneven_illumination=-1"], "uneven_illumination -1.0 must be > -1"),
-        (["experiment.delta=5"], r"delta 5.0 must lie in \(0, 1\)"),
-        (["experiment.servo_speed_mm_s=10"], r"servo_speed_mm_s 10.0 must lie in \(0, 3\] mm/s"),
-        (["experiment.target=largest"], "unknown target rule 'largest'"),
-        (["experiment.tracker=kalman"], "unknown tracker 'kalman'"),
-        (["experiment.target_px=[1]"], r"experiment.target_px \[1.0\] must be \[x, y\]"),
+        (["experiment.grasp.delta=5"], r"delta 5.0 must lie in \(0, 1\)"),
+        (["experiment.grasp.servo_speed_mm_s=10"], r"servo_speed_mm_s 10.0 must lie in \(0, 3\] mm/s"),
+        (["experiment.grasp.target=largest"], "unknown target rule 'largest'"),
+        (["experiment.grasp.tracker.kind=kalman"], "unknown tracker 'kalman'"),
+        (["experiment.grasp.target_px=[1]"], r"experiment.grasp: target_px \[1.0\] must be two finite numbers \[x, y\]"),
         (["experiment.seeds=[]"], "experiment.seeds is empty: no trial condition to run"),
         (["rig.diameter_um=[50,30]"], r"rig.diameter_um = \[50, 30\] must be \[low, high\]"),
         (
-            ["experiment.tips_px=[700,150]"],
+            ["experiment.grasp.tips_px=[700,150]"],
             r"tips_px \[700, 150\] lies outside the camera's 640 x 480 px frame",
         ),
-        (["experiment.target=pixel", "experiment.target_px=[320,-5]"], r"target_px \[320, -5\] lies outside"),
+        (["experiment.grasp.target=pixel", "experiment.grasp.target_px=[320,-5]"], r"target_px \[320, -5\] lies outside"),
     ],
 )
 def test_bad_trial_conditions_fail_before_any_trial_is_logged(tmp_path, overrides, message):

@@ -348,9 +348,10 @@ def test_a_bad_frame_late_in_a_streamed_recording_fails_the_run_without_output(t
 
 def test_every_tracker_config_builds_a_tracker():
     cfg = _compose(["experiment=tracking_compare"])
-    from workbench.tracking.config import tracker_spec
+    from workbench.params import build
+    from workbench.tracking.linking import TrackerSpec
 
-    kinds = {name: tracker_spec(node).kind for name, node in cfg.experiment.trackers.items()}
+    kinds = {name: build(TrackerSpec, node).kind for name, node in cfg.experiment.trackers.items()}
     assert kinds == {
         "nearest": "nearest",
         "pcss": "pcss",
@@ -431,7 +432,8 @@ def test_default_comparison_pins_the_reported_findings(tmp_path):
         assert alpha[seq, "enhanced_pcss"] > 0.95, seq
         assert bool(m.loc[(seq, "enhanced_pcss"), "target_followed"]) is True
     assert alpha["adhesion", "enhanced_pcss"] > 0.9
-    # Without a drift estimate, NN and plain trackpy fall behind as density rises (REFERENCE.md section 4).
+    # Without a drift estimate, NN and plain trackpy fall behind as density rises: a step above half
+    # the bead spacing defeats nearest-neighbour linking (Crocker & Grier 1996), not PCSS (Ruan & Zhao 2005).
     assert alpha["paper_drift_dense", "nearest"] < alpha["paper_drift_dense", "pcss"] - 0.1
     assert alpha["paper_drift_dense", "trackpy"] < alpha["paper_drift_dense", "trackpy_drift"] - 0.3
     # A detector missing 10% of the beads: only the template fallback keeps the tracks.

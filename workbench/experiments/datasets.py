@@ -10,6 +10,7 @@ from omegaconf import DictConfig, OmegaConf
 from workbench.datatypes import FocusStack
 from workbench.errors import ConfigError
 from workbench.io import StackReader, open_stack, read_stack
+from workbench.params import build, call
 from workbench.synth import Camera, NoiseSpec, Optics, Scene, default_scene, synth_focus_stack
 
 
@@ -31,20 +32,15 @@ def scene_from_config(
     The layout comes from random stream 0 of ``dataset.scene_seed``, or of the run's
     ``seed`` when that is null.
     """
-    sc = dataset.scene
     scene_seed = seed if dataset.scene_seed is None else dataset.scene_seed
-    return default_scene(
+    given = {k: v for k, v in (("n_beads", n_beads), ("with_tips", with_tips)) if v is not None}
+    return call(
+        default_scene,
+        dataset.scene,
         rng_for(scene_seed, 0),
-        n_beads=sc.n_beads if n_beads is None else n_beads,
-        with_tips=sc.with_tips if with_tips is None else with_tips,
-        tips_z_um=sc.tips_z_um,
-        camera=camera or Camera(**dataset.camera),
-        optics=Optics(**dataset.optics),
-        diameter_um=(float(sc.diameter_um[0]), float(sc.diameter_um[1])),
-        background=sc.background,
-        vignetting=sc.vignetting,
-        floor_texture=sc.floor_texture,
-        floor_texture_px=sc.floor_texture_px,
+        camera=camera or build(Camera, dataset.camera),
+        optics=build(Optics, dataset.optics),
+        **given,
     )
 
 
@@ -52,14 +48,12 @@ def stack_from_config(
     dataset: Any, scene: Scene, *, camera: Camera | None = None, name: str | None = None
 ) -> FocusStack:
     """Image ``scene`` through the focus-stack geometry of a ``synth_stack`` dataset config."""
-    return synth_focus_stack(
+    return call(
+        synth_focus_stack,
+        dataset,
         scene,
-        optics=Optics(**dataset.optics),
-        camera=camera or Camera(**dataset.camera),
-        n_frames=dataset.n_frames,
-        step_um=dataset.step_um,
-        best_frame=dataset.best_frame,
-        focus_um=dataset.focus_um,
+        optics=build(Optics, dataset.optics),
+        camera=camera or build(Camera, dataset.camera),
         name=dataset.name if name is None else name,
     )
 
@@ -75,15 +69,7 @@ def load_focus_stack(dataset: Any, seed: int) -> FocusStack:
     if kind == "synth_stack":
         return stack_from_config(dataset, scene_from_config(dataset, seed))
     if kind == "tiff_stack":
-        return read_stack(
-            dataset.path,
-            z_step_um=dataset.z_step_um,
-            true_frame=dataset.true_frame,
-            name=dataset.name,
-            select=select_option(dataset.select),
-            bit_depth=dataset.bit_depth,
-            series=dataset.series,
-        )
+        return call(read_stack, dataset, dataset.path, select=select_option(dataset.select))
     raise ConfigError(f"dataset kind {kind!r} is not a focus stack; expected synth_stack or tiff_stack")
 
 
@@ -94,18 +80,10 @@ def open_focus_stack(dataset: Any, seed: int) -> FocusStack | StackReader:
     ``z_um``, ``name``, ``source``, ``true_frame`` and ``notes``.
     """
     if dataset.kind == "tiff_stack":
-        return open_stack(
-            dataset.path,
-            z_step_um=dataset.z_step_um,
-            true_frame=dataset.true_frame,
-            name=dataset.name,
-            select=select_option(dataset.select),
-            bit_depth=dataset.bit_depth,
-            series=dataset.series,
-        )
+        return call(open_stack, dataset, dataset.path, select=select_option(dataset.select))
     return load_focus_stack(dataset, seed)
 
 
 def noise_spec(noise: Any) -> NoiseSpec:
     """A :class:`NoiseSpec` from a ``noise`` config."""
-    return NoiseSpec(kind=noise.kind, variance=noise.variance, snr_db=noise.snr_db, clip=noise.clip)
+    return build(NoiseSpec, noise)

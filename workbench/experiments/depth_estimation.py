@@ -30,29 +30,20 @@ from workbench.focus.depth import M_OBJECT_LEN_UM, check_template, estimate_dept
 from workbench.focus.figures import depth_curve_figure, template_scores_figure
 from workbench.io import read_stack, write_stack
 from workbench.io.results import RunOutput
+from workbench.params import build, call
 from workbench.synth import Camera, Optics, apply_noise
 from workbench.synth.two_plane import TwoPlaneStack, synth_two_plane_stack
 
 
 def load_two_plane(dataset: Any, seed: int) -> TwoPlaneStack:
     """A :class:`TwoPlaneStack` from a ``synth_two_plane`` dataset config."""
-    sc = dataset.scene
     scene_seed = seed if dataset.scene_seed is None else dataset.scene_seed
-    return synth_two_plane_stack(
+    return call(
+        synth_two_plane_stack,
+        dataset,
         rng_for(scene_seed, 0),
-        n_frames=dataset.n_frames,
-        step_um=dataset.step_um,
-        tips_frame=dataset.tips_frame,
-        beads_frame=dataset.beads_frame,
-        beads_focus_um=dataset.beads_focus_um,
-        n_beads=sc.n_beads,
-        optics=Optics(**dataset.optics),
-        camera=Camera(**dataset.camera),
-        diameter_um=(float(sc.diameter_um[0]), float(sc.diameter_um[1])),
-        background=sc.background,
-        vignetting=sc.vignetting,
-        floor_texture=sc.floor_texture,
-        name=dataset.name,
+        optics=build(Optics, dataset.optics),
+        camera=build(Camera, dataset.camera),
     )
 
 
@@ -130,9 +121,7 @@ def run(cfg: Any, out: RunOutput) -> dict[str, Any]:
     scores = score_stack(noisy, [measure], z_um=stack.z_um, options={measure: kwargs}, stack_name=stack.name)
     curve = scores.curve(measure)
     zncc = template_scores(noisy, template, levels=int(exp.pyramid_levels))
-    est = estimate_depth(
-        curve, zncc, step_um=step, rule=exp.rule, subpeak=exp.subpeak, min_prominence=exp.min_prominence
-    )
+    est = call(estimate_depth, exp, curve, zncc, step_um=step)
 
     result: dict[str, Any] = {"measure": measure, "stack": stack.name, "template": template_source}
     result.update(est.as_dict())

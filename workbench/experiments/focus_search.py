@@ -33,6 +33,7 @@ from workbench.focus import get_measure
 from workbench.focus.figures import search_error_figure
 from workbench.focus.search import DriveSpec, FocusDrive, run_search
 from workbench.io.results import RunOutput
+from workbench.params import build
 from workbench.synth import Camera, NoiseSpec, Optics, Scene, apply_noise
 from workbench.synth.render import render
 
@@ -92,21 +93,12 @@ def run(cfg: Any, out: RunOutput) -> dict[str, Any]:
     if not exp.found_within_um > 0:
         raise ConfigError(f"experiment.found_within_um {exp.found_within_um} must be > 0 (um)")
     d = exp.drive
-    spec = DriveSpec(
-        step_angle_deg=d.step_angle_deg,
-        gear_ratio=d.gear_ratio,
-        um_per_rev=d.um_per_rev,
-        travel_min_um=d.travel_min_um,
-        travel_max_um=d.travel_max_um,
-        speed_steps_s=d.speed_steps_s,
-        settle_s=d.settle_s,
-        frame_s=d.frame_s,
-    )
+    spec = build(DriveSpec, d)
     # refuse a bad range before any rendering (and before any move)
     FocusDrive(spec, lambda z: None, start_um=d.start_um).check_range(exp.range_min_um, exp.range_max_um)
     measures = [get_measure(m) for m in exp.measures]
     kwargs = {m.name: m.check_options(measure_kwargs(m.name, cfg.focus)) for m in measures}
-    optics, camera = Optics(**cfg.dataset.optics), Camera(**cfg.dataset.camera)
+    optics, camera = build(Optics, cfg.dataset.optics), build(Camera, cfg.dataset.camera)
     options = {
         "scan_step_um": float(exp.scan_step_um),
         "coarse_step_um": float(exp.coarse_step_um),

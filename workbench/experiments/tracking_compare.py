@@ -47,17 +47,17 @@ from omegaconf import OmegaConf
 from scipy.optimize import linear_sum_assignment
 
 from workbench.errors import ConfigError, InvalidImageError, require_range
-from workbench.experiments.datasets import noise_spec, select_option
+from workbench.experiments.datasets import select_option
 from workbench.io import write_stack
 from workbench.io.results import RunOutput
 from workbench.io.sequences import ImageSequence, SequenceFrames, open_sequence, write_sequence
+from workbench.params import build, call
 from workbench.synth import Camera, NoiseSpec, Optics
 from workbench.synth.motion import drift_px_per_frame
-from workbench.synth.sequence import synth_sequence
-from workbench.tracking.config import detector_spec, sequence_spec, tracker_spec
+from workbench.synth.sequence import SequenceSpec, synth_sequence
 from workbench.tracking.detect import DetectorSpec, bead_template, detect, radius_mismatch
 from workbench.tracking.figures import alpha_against_figure, metrics_bar_figure, tracks_overlay_figure
-from workbench.tracking.linking import TrackerFailedError, link, reach_warning
+from workbench.tracking.linking import TrackerFailedError, TrackerSpec, link, reach_warning
 from workbench.tracking.scores import score_tracks, track_statistics
 
 METRIC_COLUMNS = [
@@ -121,17 +121,16 @@ def _generate(name: str, ds: Any, seed: int, noise: NoiseSpec) -> ImageSequence:
     # Streams keyed by the sequence's name, so a sequence is the same whichever others run beside it.
     key = zlib.crc32(name.encode("utf-8"))
     scene_seed = seed if ds.scene_seed is None else int(ds.scene_seed)
-    return synth_sequence(
-        sequence_spec(ds),
+    return call(
+        synth_sequence,
+        ds,
+        build(SequenceSpec, ds),
         rng=np.random.default_rng([scene_seed, 100, key]),
         noise=noise,
         noise_rng=np.random.default_rng([seed, 200, key]),
-        optics=Optics(**ds.optics),
-        camera=Camera(**ds.camera),
+        optics=build(Optics, ds.optics),
+        camera=build(Camera, ds.camera),
         name=name,
-        background=float(ds.background),
-        vignetting=float(ds.vignetting),
-        floor_texture=float(ds.floor_texture),
     )
 
 
@@ -192,7 +191,7 @@ def _detection_scores(truth: pd.DataFrame, det: pd.DataFrame, eps_px: float) -> 
 def run(cfg: Any, out: RunOutput) -> dict[str, Any]:
     """Run the comparison; see the module docstring for what is written."""
     exp = cfg.experiment
-    trackers = {str(k): tracker_spec(v) for k, v in exp.trackers.items()}
+    trackers = {str(k): build(TrackerSpec, v) for k, v in exp.trackers.items()}
     only = list(exp.only)
     unknown = [t for t in only if t not in trackers]
     if unknown:
@@ -201,7 +200,7 @@ def run(cfg: Any, out: RunOutput) -> dict[str, Any]:
         trackers = {k: v for k, v in trackers.items() if k in only}
     if not trackers:
         raise ConfigError("no trackers selected; expected at least one in experiment.trackers")
-    det_spec = detector_spec(exp.detector)
+    det_spec = build(DetectorSpec, exp.detector)
     eps = float(exp.eps_px)
     variants = list(exp.detector_variants)
     unknown = [v for v in variants if v not in DETECTOR_VARIANTS]
@@ -216,7 +215,7 @@ def run(cfg: Any, out: RunOutput) -> dict[str, Any]:
     kind = cfg.dataset.kind
     seqs: list[tuple[ImageSequence, list[str], dict[str, Any], int | None]] = []
     if kind == "synth_sequence":
-        base_noise = noise_spec(cfg.noise)
+        base_noise = build(NoiseSpec, cfg.noise)
         for name, ds, sweeps, snr, drop in _synth_variants(cfg):
             noise = base_noise if snr is None else NoiseSpec(kind="snr", snr_db=snr, clip=base_noise.clip)
             seq = _generate(name, ds, int(cfg.seed), noise)
@@ -243,15 +242,8 @@ def run(cfg: Any, out: RunOutput) -> dict[str, Any]:
             raise ConfigError(
                 f"dataset.drift_mm_s = {ds.drift_mm_s} must be a speed >= 0 (mm/s; 0 checks nothing)"
             )
-        seq = open_sequence(  # streamed: a recording of thousands of frames is never loaded whole
-            ds.path,
-            truth=ds.truth,
-            name=ds.name,
-            dt_s=ds.dt_s,
-            pixel_um=_given_calibration(ds),
-            select=select_option(ds.select),
-            bit_depth=ds.bit_depth,
-            series=ds.series,
+        seq = call(  # streamed: a recording of thousands of frames is never loaded whole
+            open_sequence, ds, ds.path, pixel_um=_given_calibration(ds), select=select_option(ds.select)
         )
         if ds.bead_diameter_um is not None:  # the particles' size in px, for the detector check
             d_um = require_range(ds.bead_diameter_um, "dataset.bead_diameter_um")

@@ -1,4 +1,4 @@
-"""Structured configs of the focus-evaluation stage (issue 3), registered through ``SCHEMA_MODULES``.
+"""Structured configs of the focus-evaluation stage , registered through ``SCHEMA_MODULES``.
 
 * ``dataset=synth_two_plane``: a downward scan through the gripper tips and the beads
   (:mod:`workbench.synth.two_plane`; the paper's 20 frames, tips at 3, beads at 16).
@@ -14,78 +14,52 @@ from dataclasses import dataclass, field
 
 from hydra.core.config_store import ConfigStore
 
-from workbench.config import CameraConfig, OpticsConfig
+from workbench import constants as K
+from workbench.config import IMAGING, synthetic
+from workbench.focus.depth import estimate_depth
+from workbench.focus.search import DriveSpec
+from workbench.params import schema
+from workbench.synth.two_plane import synth_two_plane_stack
+
+#: ``dataset=synth_two_plane``: tips and particles in focus at different frames (Section 3.3), the
+#: keyword parameters of :func:`synth_two_plane_stack` (the paper's 20 frames, tips at 3, beads at
+#: 16) with the optics and camera as nested nodes; ``scene_seed`` null = the run's seed.
+SynthTwoPlaneConfig = schema(
+    synth_two_plane_stack,
+    name="SynthTwoPlaneConfig",
+    exclude=("rng", "optics", "camera"),
+    extra=(*synthetic("synth_two_plane"), *IMAGING),
+)
 
 
-@dataclass
-class TwoPlaneSceneConfig:
-    """Beads of a two-plane scene (the tips' height follows from the frames)."""
-
-    n_beads: int = 25
-    diameter_um: list[float] = field(default_factory=lambda: [30.0, 50.0])
-    background: float = 0.595
-    vignetting: float = 0.06
-    floor_texture: float = 0.02
-
-
-@dataclass
-class SynthTwoPlaneConfig:
-    """``dataset=synth_two_plane``: tips and particles in focus at different frames (Section 3.3)."""
-
-    kind: str = "synth_two_plane"
-    name: str = "two_plane"
-    n_frames: int = 20
-    step_um: float = 22.2
-    tips_frame: int = 3
-    beads_frame: int = 16
-    beads_focus_um: float = 20.0
-    scene_seed: int | None = None
-    scene: TwoPlaneSceneConfig = field(default_factory=TwoPlaneSceneConfig)
-    optics: OpticsConfig = field(default_factory=OpticsConfig)
-    camera: CameraConfig = field(default_factory=CameraConfig)
+#: ``experiment=depth_estimation``: two-plane identification and depth (Eq. 9, Figures 7-8); the
+#: identification's parameters are those of :func:`workbench.focus.depth.estimate_depth`.
+#:
+#: The tips template is, in order of precedence: the image file ``template`` (a TIFF or image; same
+#: dtype as the frames), a crop ``template_box_px`` = [x0, y0, width, height] of frame
+#: ``template_frame`` of the (noisy) stack, or, for ``synth_two_plane``, a separate noisy capture at
+#: the tips' plane cropped around the jaws. ``step_um`` null = the stack's own z step.
+DepthEstimationConfig = schema(
+    estimate_depth,
+    name="DepthEstimationConfig",
+    exclude=("step_um",),
+    extra=(
+        ("name", str, "depth_estimation"),
+        ("measure", str, "e_phf2"),
+        ("template", str | None, None),
+        ("template_frame", int | None, None),
+        ("template_box_px", list[int] | None, None),
+        ("step_um", float | None, None),
+        ("pyramid_levels", int, 2),
+        ("save_stack", bool, False),
+    ),
+)
 
 
-@dataclass
-class DepthEstimationConfig:
-    """``experiment=depth_estimation``: two-plane identification and depth (Eq. 9, Figures 7-8).
-
-    The tips template is, in order of precedence: the image file ``template`` (a TIFF or
-    image; same dtype as the frames), a crop ``template_box_px`` = [x0, y0, width, height]
-    of frame ``template_frame`` of the (noisy) stack, or, for ``synth_two_plane``, a
-    separate noisy capture at the tips' plane cropped around the jaws.
-    """
-
-    name: str = "depth_estimation"
-    measure: str = "e_phf2"
-    template: str | None = None
-    template_frame: int | None = None
-    template_box_px: list[int] | None = None
-    rule: str = "peaks_by_zncc"
-    subpeak: str = "parabolic"
-    min_prominence: float = 0.05
-    step_um: float | None = None
-    pyramid_levels: int = 2
-    save_stack: bool = False
-
-
-@dataclass
-class DriveConfig:
-    """The virtual focus drive (REFERENCE.md section 1): a stepper behind a gear on the fine focus.
-
-    ``um_per_rev`` (M_object_len, 22.20 um) already includes the gear (4.54); one full
-    step of a 1.8 deg motor is then 22.2 / 200 = 0.111 um of focus travel. Positions are
-    focal-plane heights above the well floor (um); ``start_um`` null = mid-travel.
-    """
-
-    step_angle_deg: float = 1.8
-    gear_ratio: float = 4.54
-    um_per_rev: float = 22.2
-    travel_min_um: float = -400.0
-    travel_max_um: float = 700.0
-    start_um: float | None = None
-    speed_steps_s: float = 2000.0
-    settle_s: float = 0.02
-    frame_s: float = 0.1
+#: ``experiment.drive`` of ``focus_search``: the library's :class:`DriveSpec` (a stepper behind a
+#: gear on the fine focus; positions are focal-plane heights above the well floor, um), and the
+#: start position (``start_um`` null = mid-travel).
+DriveConfig = schema(DriveSpec, name="DriveConfig", extra=(("start_um", float | None, None),))
 
 
 @dataclass
@@ -110,7 +84,7 @@ class FocusSearchConfig:
     refine: list[str] = field(default_factory=lambda: ["none", "parabolic"])
     range_min_um: float = -234.2
     range_max_um: float = 454.2
-    scan_step_um: float = 22.2
+    scan_step_um: float = K.M_OBJECT_LEN_UM
     coarse_step_um: float = 88.8
     tol_um: float = 2.0
     hill_start_um: float | None = None
