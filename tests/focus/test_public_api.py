@@ -23,10 +23,10 @@ def _stack(sharpest: int = 3, n: int = 7) -> np.ndarray:
 
 def test_available_lists_every_registered_measure_with_a_description():
     names = wb.focus.available()
-    assert len(names) == 43 and len(set(names)) == 43
-    assert sorted(names) == sorted(ALL_MEASURES + ABLATION_MEASURES)  # the 41 of the literature + 2 ablations
-    assert len(ALL_MEASURES) == 41
-    assert names == wb.focus.available_measures()
+    assert len(names) == 41 and len(set(names)) == 41 and sorted(names) == sorted(ALL_MEASURES)
+    with_ablations = wb.focus.available(ablations=True)  # the 41 of the literature + 2 ablations
+    assert sorted(with_ablations) == sorted(ALL_MEASURES + ABLATION_MEASURES)
+    assert with_ablations == wb.focus.available_measures()
     details = wb.focus.available(details=True)
     assert list(details) == names
     assert all(isinstance(d, str) and d and "\n" not in d for d in details.values())

@@ -279,16 +279,23 @@ def available_measures(*, family: str | None = None) -> list[str]:
 
 
 @overload
-def available(*, family: str | None = ..., details: Literal[False] = ...) -> list[str]: ...
+def available(
+    *, family: str | None = ..., details: Literal[False] = ..., ablations: bool = ...
+) -> list[str]: ...
 @overload
-def available(*, family: str | None = ..., details: Literal[True]) -> dict[str, str]: ...
-def available(*, family: str | None = None, details: bool = False) -> list[str] | dict[str, str]:
-    """Every registered focus measure: the names :func:`score` and :func:`curve` accept.
+def available(
+    *, family: str | None = ..., details: Literal[True], ablations: bool = ...
+) -> dict[str, str]: ...
+def available(
+    *, family: str | None = None, details: bool = False, ablations: bool = False
+) -> list[str] | dict[str, str]:
+    """The focus measures of the literature: names :func:`score` and :func:`curve` accept.
 
     The paper's eleven (Chang & Chien 2018, Section 3.2), Pertuz et al. 2013's 28
-    operators, Royer et al. 2016's two normalised entropies (41 measures of the
-    literature) and two ablations of the paper's entropies (``thf1_energy``,
-    ``phf2_energy``), in registration order (by family).
+    operators and Royer et al. 2016's two normalised entropies: 41 measures, in
+    registration order (by family). With ``ablations``, also the two ablations of the
+    paper's entropies (``thf1_energy``, ``phf2_energy``: the same subbands summed as
+    energy), which :func:`score` accepts too.
 
     Parameters
     ----------
@@ -297,6 +304,8 @@ def available(*, family: str | None = None, details: bool = False) -> list[str] 
     details : bool
         False (default): a list of names. True: a dict name -> one line describing
         the measure (the first line of its docstring), for listings.
+    ablations : bool
+        Include the two ablation measures (default False).
 
     Returns
     -------
@@ -316,12 +325,12 @@ def available(*, family: str | None = None, details: bool = False) -> list[str] 
     --------
     >>> import workbench as wb
     >>> names = wb.focus.available()
-    >>> len(names), "e_phf2" in names
-    (43, True)
+    >>> len(names), "e_phf2" in names, len(wb.focus.available(ablations=True))
+    (41, True, 43)
     >>> wb.focus.available(details=True)["e_phf2"]
     'Partial-high-frequency wavelet-packet entropy at level 2 (Chang & Chien 2018, Eq. 7).'
     """
-    names = available_measures(family=family)
+    names = [n for n in available_measures(family=family) if ablations or n not in ABLATION_MEASURES]
     if not details:
         return names
     return {n: _REGISTRY[n].description for n in names}
