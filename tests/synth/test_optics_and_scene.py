@@ -69,7 +69,7 @@ def test_the_psf_widens_from_the_first_micrometre_of_defocus(model):
 def test_blur_radius_is_about_one_pixel_per_step():
     optics = Optics()
     radius_px = optics.blur_radius_um(22.2) / optics.pixel_um_x
-    assert 0.8 < radius_px < 1.0  # REFERENCE.md: ~1 px per 22 um step at NA 0.1
+    assert 0.8 < radius_px < 1.0  # geometric defocus: ~1 px per 22.2 um step at NA 0.1
 
 
 def test_beads_do_not_overlap_and_stay_in_frame():

@@ -49,7 +49,7 @@ def test_refined_hough_beats_the_integer_hough_grid(drifting_sequence):
     centroid, _ = _rmse_over(drifting_sequence, DetectorSpec(refine="centroid"), margin)
     edges_refined, recall = _rmse_over(drifting_sequence, DetectorSpec(refine="edges"), margin)
     assert recall >= 0.95 and recall == recall_raw
-    assert raw > 0.4  # the accumulator grid (REFERENCE.md: ~0.4 px)
+    assert raw > 0.4  # the accumulator grid: sqrt(2 / 12) = 0.41 px RMS
     assert centroid < 0.25
     assert edges_refined < 0.15
     assert edges_refined < centroid < raw

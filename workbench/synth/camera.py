@@ -1,4 +1,4 @@
-"""The camera: a 640 x 480 px, 8-bit grey sensor (REFERENCE.md section 1)."""
+"""The camera: a 640 x 480 px, 8-bit grey sensor (the camera of Chang & Chien 2018, Actuators 7:27)."""
 
 from __future__ import annotations
 
@@ -12,14 +12,33 @@ from workbench.errors import ConfigError
 
 @dataclass(frozen=True)
 class Camera:
-    """Frame size and quantisation.
+    """Frame size and quantisation of the camera.
 
-    Attributes
+    Parameters
     ----------
     width_px, height_px : int
-        Frame size (default 640 x 480).
+        Frame size (px; default the paper's 640 x 480, at least 8 each).
     bit_depth : int
-        8 (uint8, default) or 16 (uint16).
+        8 (uint8 frames, default) or 16 (uint16 frames).
+
+    Raises
+    ------
+    ConfigError
+        Another bit depth, or a side below 8 px.
+
+    References
+    ----------
+    R.-J. Chang and Y.-C. Chien, Actuators 7(2):27, 2018, Section 3.2 (640 x 480 pixel images).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from workbench.synth import Camera
+    >>> camera = Camera(width_px=64, height_px=48)
+    >>> camera.shape, camera.dtype.__name__
+    ((48, 64), 'uint8')
+    >>> camera.quantise(np.array([[-0.1, 0.5, 1.2]])).tolist()
+    [[0, 128, 255]]
     """
 
     width_px: int = K.FRAME_WIDTH_PX

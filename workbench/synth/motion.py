@@ -1,7 +1,7 @@
 """Motion of beads on a moving platform: drift, solid-body rotation, shear, jitter and adhesion.
 
-REFERENCE.md section 1: a 40 um bead's thermal diffusion (0.02 px per axis per
-frame) is invisible; what a tracker sees is the platform drift (0.6 mm/s =
+By Stokes-Einstein a 40 um bead in water at 25 C diffuses with D = 0.012 um^2/s
+(0.02 px per axis per frame): invisible; what a tracker sees is the platform drift (0.6 mm/s =
 24.1 px per frame at 10 Hz, orthogonal to the gripper axis, i.e. along image x),
 convection and vibration. This module models them as
 
@@ -44,7 +44,7 @@ def drift_px_per_frame(
 class MotionSpec:
     """Flow and fluctuation parameters (px and frames; see the module docstring).
 
-    Attributes
+    Parameters
     ----------
     drift_px : (float, float)
         Uniform platform drift per frame (px).
@@ -57,6 +57,27 @@ class MotionSpec:
         Standard deviation per axis of each group's independent fluctuation (px).
     vibration_px : float
         Standard deviation per axis of a fluctuation shared by all beads (px).
+
+    Raises
+    ------
+    ConfigError
+        A negative jitter or vibration.
+
+    References
+    ----------
+    R.-J. Chang and Y.-C. Chien, Actuators 7(2):27, 2018, Section 5 (the platform
+    moves at 0.6 mm/s orthogonal to the gripper axis: 24.06 px per 0.1 s frame at
+    2.494 um/px);
+    Ruan & Zhao 2005, Acta Mech. Sin. 21:430 (drift, rotation and shear, the
+    flows PCSS is built for).
+
+    Examples
+    --------
+    >>> from workbench.synth import MotionSpec
+    >>> from workbench.synth.motion import drift_px_per_frame
+    >>> dx, dy = drift_px_per_frame(0.6, 0.0, 0.1, (2.494, 2.491))
+    >>> MotionSpec(drift_px=(round(dx, 2), dy)).drift_px
+    (24.06, 0.0)
     """
 
     drift_px: tuple[float, float] = (24.06, 0.0)

@@ -2,7 +2,7 @@
 
 Default model (``pillbox``), from geometric optics: an object a distance ``dz``
 from the focal plane is imaged as a disk of radius ``r = |dz| tan(asin(NA))``
-(REFERENCE.md section 1: about 1 px per 22.2 um step for NA 0.1 at 2.49 um/px),
+(about 1 px per 22.2 um focus step, the paper's ``M_object_len``, for NA 0.1 at 2.49 um/px),
 convolved with the in-focus diffraction PSF, a Gaussian of standard deviation
 ``0.21 lambda / NA`` (the Gaussian approximation of the Airy core; Zhang et al.
 2007, Appl. Opt. 46:1819). The pillbox PSF is this continuous blurred disk
@@ -29,18 +29,41 @@ DEFOCUS_MODELS = ("pillbox", "gaussian")
 
 @dataclass(frozen=True)
 class Optics:
-    """Objective and camera calibration.
+    """Objective and camera calibration: the defocus PSF as a function of z.
 
-    Attributes
+    Parameters
     ----------
     na : float
         Numerical aperture (4x objective: 0.10-0.13; default 0.10).
     wavelength_um : float
-        Mean illumination wavelength (white light: 0.55 um).
+        Mean illumination wavelength (um; white light: 0.55 um).
     pixel_um_x, pixel_um_y : float
         Calibration in um per pixel (the paper: 2.494 and 2.491).
     defocus_model : str
-        ``"pillbox"`` (default) or ``"gaussian"``.
+        ``"pillbox"`` (default: the geometric blur disk convolved with the
+        diffraction Gaussian) or ``"gaussian"`` (a Gaussian of the same second moment).
+
+    Raises
+    ------
+    ConfigError
+        NA outside (0, 1), a non-positive wavelength or calibration, an unknown model.
+
+    References
+    ----------
+    R.-J. Chang and Y.-C. Chien, Actuators 7(2):27, 2018, Section 2.3 (4x
+    objective) and Section 5 (2.494 x 2.491 um/px); B. Zhang, J. Zerubia,
+    J.-C. Olivo-Marin, Appl. Opt. 46:1819, 2007 (Gaussian approximation of the
+    diffraction PSF, sigma = 0.21 lambda / NA).
+
+    Examples
+    --------
+    >>> from workbench.synth import Optics
+    >>> optics = Optics()
+    >>> round(optics.diffraction_sigma_um, 3), round(optics.blur_radius_um(22.2), 2)
+    (1.155, 2.23)
+    >>> psf = optics.psf(22.2)
+    >>> psf.shape, round(float(psf.sum()), 6)
+    ((7, 7), 1.0)
     """
 
     na: float = K.NA

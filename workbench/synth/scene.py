@@ -26,13 +26,42 @@ import numpy as np
 from workbench import constants as K
 from workbench.errors import ConfigError, require_range
 
-#: Default camera frame (rows, columns) of REFERENCE.md section 1.
+#: Default camera frame (rows, columns): the paper's 640 x 480 px camera (Chang & Chien 2018).
 FRAME_SHAPE = K.FRAME_SHAPE
 
 
 @dataclass(frozen=True)
 class BeadAppearance:
-    """In-focus modulation of a bead (fractions of the background; negative = darker)."""
+    """In-focus modulation of a bead (fractions of the background; negative = darker).
+
+    A polystyrene bead in water is a ball lens: in brightfield its rim appears
+    dark and its centre bright (see the module docstring).
+
+    Parameters
+    ----------
+    rim : float
+        Modulation of the dark rim ring.
+    rim_width_fraction : float
+        Width of the rim as a fraction of the radius.
+    interior : float
+        Modulation of the interior between rim and centre.
+    centre : float
+        Peak modulation of the bright central spot (a Gaussian).
+    centre_radius_fraction : float
+        Standard deviation of the central spot as a fraction of the radius.
+
+    References
+    ----------
+    R.-J. Chang and Y.-C. Chien, Actuators 7(2):27, 2018, Figure 4 (brightfield
+    images of the beads).
+
+    Examples
+    --------
+    >>> from workbench.synth import BeadAppearance
+    >>> a = BeadAppearance()
+    >>> a.rim < a.interior < 0 < a.centre
+    True
+    """
 
     rim: float = -0.55
     rim_width_fraction: float = 0.22
@@ -43,9 +72,9 @@ class BeadAppearance:
 
 @dataclass(frozen=True)
 class Bead:
-    """One polystyrene bead resting on the floor.
+    """One polystyrene bead under the objective.
 
-    Attributes
+    Parameters
     ----------
     x_px, y_px : float
         Centre in the image (px).
@@ -54,6 +83,18 @@ class Bead:
     z_um : float
         Height of the bead's equator above the well floor (um); a resting bead
         has ``z_um = diameter_um / 2``.
+
+    References
+    ----------
+    R.-J. Chang and Y.-C. Chien, Actuators 7(2):27, 2018, Sections 3.2 and 5:
+    polystyrene particles of 30-50 um (12-20 px at 2.49 um/px), density 1.05 g/mL.
+
+    Examples
+    --------
+    >>> from workbench.synth import Bead
+    >>> bead = Bead(x_px=100.0, y_px=50.0, diameter_um=40.0, z_um=20.0)
+    >>> round(bead.diameter_um / 2.494, 1)  # diameter in px
+    16.0
     """
 
     x_px: float
@@ -69,7 +110,7 @@ class Tips:
     The gripper axis is the image y axis; the jaws come in from the top edge and
     end at ``tip_y_px``. Between the jaws is a gap of ``opening_um``.
 
-    Attributes
+    Parameters
     ----------
     axis_x_px : float
         Column of the gripper axis.
@@ -87,6 +128,19 @@ class Tips:
         In-focus modulation of the jaws (-1 = opaque).
     texture : float
         Amplitude of the fixed surface texture (fraction of the background).
+
+    References
+    ----------
+    R.-J. Chang and Y.-C. Chien, Actuators 7(2):27, 2018, Section 2.1: a
+    polyurethane film gripper, 200 um thick, driven by a piezoelectric actuator.
+
+    Examples
+    --------
+    >>> from workbench.synth import Tips
+    >>> from workbench.synth.scene import jaw_polygons
+    >>> tips = Tips(axis_x_px=320.0, tip_y_px=200.0, opening_um=60.0)
+    >>> [poly.shape for poly in jaw_polygons(tips, 2.49)]
+    [(4, 2), (4, 2)]
     """
 
     axis_x_px: float = 320.0
@@ -103,17 +157,19 @@ class Tips:
 class Scene:
     """Everything the camera sees in one frame.
 
-    Attributes
+    Parameters
     ----------
     beads : tuple of Bead
+        The beads (px, um).
     tips : Tips or None
+        The gripper's jaws, if in view.
     shape : (int, int)
         Frame size (rows, columns).
     background : float
         Brightfield background grey level in [0, 1] at the image centre. The
         default 0.595 gives the default scene an image power ``mean(I^2)`` near
         0.32, which is what the paper's images had: with its noise variance of
-        0.0008 that is its 26 dB (REFERENCE.md section 2).
+        0.0008 that is its 26 dB (the paper's Eq. 8, Section 3.2).
     vignetting : float
         Relative fall-off of illumination at the frame corners (uneven
         illumination; 0 = flat).
@@ -126,6 +182,26 @@ class Scene:
     texture_seed : int
         Seed of the fixed textures of the jaws and the floor (part of the
         hardware, not of the noise).
+    appearance : BeadAppearance
+        In-focus look of every bead.
+
+    Raises
+    ------
+    ConfigError
+        A background outside (0, 1], a frame below 8 px, vignetting outside [0, 1),
+        a negative texture or a non-positive texture length.
+
+    References
+    ----------
+    R.-J. Chang and Y.-C. Chien, Actuators 7(2):27, 2018, Section 3.2 and Eq. 8
+    (the image power that gives the paper's 26 dB).
+
+    Examples
+    --------
+    >>> from workbench.synth import Bead, Scene
+    >>> scene = Scene(beads=(Bead(32.0, 24.0, 40.0, 20.0),), shape=(48, 64))
+    >>> len(scene.beads), scene.tips, scene.background
+    (1, None, 0.595)
     """
 
     beads: tuple[Bead, ...] = ()
@@ -290,6 +366,44 @@ def random_beads(
 
     Diameters are uniform in ``diameter_um``; each bead rests on the floor
     (``z_um = d / 2``). Beads are kept clear of the jaws of ``exclude``.
+
+    Parameters
+    ----------
+    rng : numpy.random.Generator
+        Draws the diameters and positions.
+    n_beads : int
+        Beads to place.
+    shape : (int, int)
+        Frame (rows, columns) in px.
+    diameter_um : (float, float)
+        Uniform diameter range (um).
+    pixel_um : float
+        Calibration (um per px).
+    min_gap_um : float
+        Least gap between two beads (um).
+    margin_px : float
+        Least distance of a bead's edge from the frame edge (px).
+    exclude : Tips, optional
+        Keep the beads clear of these jaws.
+    max_tries : int
+        Draws before giving up.
+
+    Returns
+    -------
+    tuple of Bead
+        Centres in px, diameters and heights in um.
+
+    References
+    ----------
+    R.-J. Chang and Y.-C. Chien, Actuators 7(2):27, 2018, Section 3.2 (30-50 um polystyrene beads).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from workbench.synth import random_beads
+    >>> beads = random_beads(np.random.default_rng(0), 4, shape=(120, 160))
+    >>> len(beads), all(b.z_um == b.diameter_um / 2 for b in beads)
+    (4, True)
 
     Raises
     ------

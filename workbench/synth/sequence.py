@@ -3,7 +3,7 @@
 The platform carries beads resting on the well floor under a fixed camera: they
 drift (default 0.6 mm/s orthogonal to the gripper axis, 24.1 px per frame at
 10 Hz along image x), optionally rotate or shear, fluctuate (a tunable jitter:
-thermal diffusion is invisible, REFERENCE.md section 1), stick together in
+thermal diffusion is invisible by Stokes-Einstein), stick together in
 pairs and clusters that move as one, sit at slightly different heights (per-
 bead defocus), and enter and leave the field. The gripper tips can cover part
 of the view. Frames go through the optics, camera and noise of
@@ -17,7 +17,8 @@ background and acts as fixed-pattern noise); only the beads move.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, fields
+from dataclasses import dataclass, fields, replace
+from typing import Any
 
 import numpy as np
 import pandas as pd
@@ -26,6 +27,7 @@ from matplotlib.path import Path as MplPath
 from workbench import constants as K
 from workbench.errors import ConfigError, require_range
 from workbench.io.sequences import ImageSequence
+from workbench.synth._seed import SeedLike, streams
 from workbench.synth.camera import Camera
 from workbench.synth.motion import (
     BeadLayout,
@@ -39,14 +41,14 @@ from workbench.synth.optics import Optics
 from workbench.synth.render import render
 from workbench.synth.scene import Bead, Scene, Tips, jaw_polygons
 
-__all__ = ["SequenceSpec", "synth_sequence"]
+__all__ = ["SequenceSpec", "sequence", "synth_sequence"]
 
 
 @dataclass(frozen=True)
 class SequenceSpec:
     """What a synthetic tracking sequence shows. Counts are per field of view.
 
-    Attributes
+    Parameters
     ----------
     n_frames : int
         Frames (10 Hz by default).
@@ -75,6 +77,26 @@ class SequenceSpec:
         Draw the gripper jaws (fixed to the camera) over the view.
     tips_z_um : float
         Height of the tips' mid-plane (um).
+
+    Raises
+    ------
+    ConfigError
+        A non-finite number, a bad diameter range, no frames, a non-positive
+        interval or a negative height spread.
+
+    References
+    ----------
+    R.-J. Chang and Y.-C. Chien, Actuators 7(2):27, 2018, Section 4 (tracking under
+    drift and diffusion flow) and Section 5 (platform at 0.6 mm/s orthogonal to the
+    gripper axis, 30-50 um beads); Ruan & Zhao 2005, Acta Mech. Sin. 21:430
+    (rotation and shear).
+
+    Examples
+    --------
+    >>> from workbench.synth import SequenceSpec
+    >>> spec = SequenceSpec(n_frames=10, n_beads=40)
+    >>> spec.drift_mm_s, spec.dt_s, spec.jitter_px
+    (0.6, 0.1, 0.5)
     """
 
     n_frames: int = 30
@@ -160,6 +182,7 @@ def synth_sequence(
     Parameters
     ----------
     spec : SequenceSpec
+        What the sequence shows (counts per field, drift in mm/s, jitter in px, ...).
     rng : numpy.random.Generator
         Draws the layout, heights and fluctuations (in that order).
     noise : NoiseSpec, optional
@@ -167,7 +190,8 @@ def synth_sequence(
     noise_rng : numpy.random.Generator, optional
         Draws the noise; required when ``noise`` adds any.
     optics, camera : optional
-        Defaults of REFERENCE.md section 1 (640 x 480 px, 8 bit, 2.494/2.491 um/px).
+        The paper's 4x objective and camera by default (640 x 480 px, 8 bit,
+        2.494/2.491 um/px; Chang & Chien 2018).
     name : str
         Sequence name in result tables.
     background, vignetting, floor_texture : float
@@ -178,6 +202,27 @@ def synth_sequence(
     ImageSequence
         Frames (camera dtype), truth with columns ``frame, particle, x, y, x_um,
         y_um, group, diameter_um``; per-frame SNR (Eq. 8) in ``snr_db_frames``.
+
+    Raises
+    ------
+    ConfigError
+        ``noise`` without ``noise_rng``, or beads too dense to place.
+
+    References
+    ----------
+    R.-J. Chang and Y.-C. Chien, Actuators 7(2):27, 2018, Sections 4-5 and Eq. 8.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from workbench.synth import Camera, SequenceSpec, synth_sequence
+    >>> seq = synth_sequence(SequenceSpec(n_frames=3, n_beads=6), rng=np.random.default_rng(0),
+    ...                      camera=Camera(160, 120))
+    >>> seq.frames.shape, sorted(seq.truth["frame"].unique().tolist())
+    ((3, 120, 160), [1, 2, 3])
+    >>> steps = seq.truth.groupby("particle")["x"].diff().dropna()
+    >>> round(float(steps.median()))  # 0.6 mm/s at 0.1 s and 2.494 um/px
+    24
     """
     optics = optics or Optics()
     camera = camera or Camera()
@@ -278,4 +323,91 @@ def synth_sequence(
         bead_diameter_px=d_px,
         notes=notes,
         snr_db_frames=snr,
+    )
+
+
+def sequence(
+    spec: SequenceSpec | None = None,
+    *,
+    seed: SeedLike = 0,
+    noise: NoiseSpec | None = None,
+    optics: Optics | None = None,
+    camera: Camera | None = None,
+    name: str = "synth",
+    **fields_: Any,
+) -> ImageSequence:
+    """A generated tracking sequence and its true tracks: :func:`synth_sequence` from a seed.
+
+    Parameters
+    ----------
+    spec : SequenceSpec, optional
+        What the sequence shows; ``SequenceSpec()`` (30 frames at 10 Hz, 25 beads
+        per field drifting at 0.6 mm/s, 0.5 px jitter) when omitted.
+    seed : int, sequence of int, or numpy.random.Generator
+        The only source of randomness. An int ``s`` draws the layout, heights and
+        fluctuations from ``default_rng([s, 0])`` and the noise from
+        ``default_rng([s, 1])``; a Generator draws them all, in that order.
+    noise : NoiseSpec, optional
+        Camera noise (``NoiseSpec()`` is the paper's variance 0.0008, 26 dB by
+        Eq. 8); noise-free when omitted.
+    optics, camera : Optics, Camera, optional
+        The paper's 4x objective and 640 x 480 px, 8-bit camera at 2.494/2.491
+        um/px by default.
+    name : str
+        Sequence name in result tables.
+    **fields_
+        Fields of :class:`SequenceSpec` replacing those of ``spec`` (``n_frames``,
+        ``n_beads``, ``drift_mm_s`` in mm/s, ``jitter_px`` in px, ...).
+
+    Returns
+    -------
+    ImageSequence
+        ``frames`` (n, H, W) of the camera's dtype; ``truth`` with columns ``frame``
+        (from 1), ``particle``, ``x``, ``y`` (px; x = column, y = row), ``x_um``,
+        ``y_um``, ``group``, ``diameter_um``; ``dt_s``, ``pixel_um`` and the SNR of
+        every frame (Eq. 8) in ``snr_db_frames`` when noise was added.
+
+    Raises
+    ------
+    ConfigError
+        An unknown field, a field out of range, a seed that is not an int, ints or a
+        Generator, or beads too dense to place.
+
+    References
+    ----------
+    R.-J. Chang and Y.-C. Chien, Actuators 7(2):27, 2018, Section 4 (tracking),
+    Section 5 (beads on a platform moving at 0.6 mm/s) and Eq. 8 (SNR).
+
+    Examples
+    --------
+    >>> import workbench as wb
+    >>> seq = wb.synth.sequence(seed=0, n_frames=4, n_beads=8, camera=wb.synth.Camera(160, 120))
+    >>> seq.frames.shape, seq.frames.dtype, seq.dt_s
+    ((4, 120, 160), dtype('uint8'), 0.1)
+    >>> list(seq.truth.columns[:4]), int(seq.truth["frame"].min())
+    (['frame', 'particle', 'x', 'y'], 1)
+    >>> noisy = wb.synth.sequence(seed=0, n_frames=4, n_beads=8, camera=wb.synth.Camera(160, 120),
+    ...                           noise=wb.synth.NoiseSpec())
+    >>> len(noisy.snr_db_frames), round(min(noisy.snr_db_frames))
+    (4, 26)
+    """
+    base = spec if spec is not None else SequenceSpec()
+    known = {f.name for f in fields(SequenceSpec)}
+    unknown = sorted(set(fields_) - known)
+    if unknown:
+        raise ConfigError(
+            f"unknown sequence field(s) {', '.join(unknown)}; expected fields of SequenceSpec: "
+            f"{', '.join(sorted(known))}"
+        )
+    if "diameter_um" in fields_:
+        fields_["diameter_um"] = tuple(fields_["diameter_um"])
+    layout_rng, noise_rng = streams(seed, 2)
+    return synth_sequence(
+        replace(base, **fields_),
+        rng=layout_rng,
+        noise=noise,
+        noise_rng=noise_rng,
+        optics=optics,
+        camera=camera,
+        name=name,
     )

@@ -1,5 +1,8 @@
 """Synthetic focus stacks: a scene imaged while the focus drive steps through z.
 
+:func:`focus_stack` makes one from a seed; :func:`default_scene` and
+:func:`synth_focus_stack` are its two steps, for a scene of one's own.
+
 The default follows the paper's Figure 4: 29 frames, one focus-drive revolution
 (22.2 um, ``M_object_len``) apart, best focus at frame 12, with the gripper tips
 already in the beads' focal plane (Section 3.2).
@@ -8,13 +11,16 @@ already in the beads' focal plane (Section 3.2).
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import numpy as np
 
 from workbench import constants as K
 from workbench.datatypes import FocusStack
 from workbench.errors import ConfigError
+from workbench.synth._seed import SeedLike, streams
 from workbench.synth.camera import Camera
+from workbench.synth.noise import NoiseSpec, apply_noise
 from workbench.synth.optics import Optics
 from workbench.synth.render import render
 from workbench.synth.scene import Scene, Tips, random_beads
@@ -24,7 +30,13 @@ M_OBJECT_LEN_UM = K.M_OBJECT_LEN_UM
 
 
 def focal_planes_um(n_frames: int, step_um: float, best_frame: int, focus_um: float) -> np.ndarray:
-    """Focal-plane heights of frames 1..n: ``focus_um + (k - best_frame) * step_um``."""
+    """Focal-plane heights (um) of frames 1..n: ``focus_um + (k - best_frame) * step_um``.
+
+    Examples
+    --------
+    >>> focal_planes_um(3, 22.2, 2, 10.0).round(1).tolist()
+    [-12.2, 10.0, 32.2]
+    """
     if n_frames < 1:
         raise ConfigError(f"a focus stack needs at least 1 frame; got {n_frames}")
     if not (math.isfinite(step_um) and step_um > 0):
@@ -56,6 +68,43 @@ def default_scene(
     images, so that its noise variance 0.0008 gives its 26 dB (Eq. 8). The floor
     carries a faint fixed texture (2% std, correlated over ``floor_texture_px`` = 1 px)
     as real well floors do.
+
+    Parameters
+    ----------
+    rng : numpy.random.Generator
+        Draws the beads' diameters and positions (the only random draws).
+    n_beads : int
+        Beads on the floor, placed without overlap (at least 5 um apart).
+    with_tips : bool
+        Draw the gripper jaws, coming in from the top edge to 42% of the height.
+    tips_z_um : float
+        Height of the tips' mid-plane above the floor (um).
+    camera, optics : Camera, Optics, optional
+        Frame size and calibration (um/px); the paper's by default.
+    diameter_um : (float, float)
+        Uniform range of bead diameters (um; the paper's 30-50 um).
+    background, vignetting, floor_texture, floor_texture_px : float
+        Illumination and floor texture, see :class:`~workbench.synth.scene.Scene`.
+
+    Returns
+    -------
+    Scene
+        Beads resting on the floor (equator at ``d / 2``) and the tips, in px of ``camera``.
+
+    References
+    ----------
+    R.-J. Chang and Y.-C. Chien, Actuators 7(2):27, 2018, Section 3.2 (the focus
+    test: 30-50 um polystyrene beads, tips in the beads' plane) and Eq. 8.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> import workbench as wb
+    >>> scene = wb.synth.default_scene(np.random.default_rng(0), n_beads=5)
+    >>> len(scene.beads), scene.shape, scene.tips is not None
+    (5, (480, 640), True)
+    >>> all(30.0 <= b.diameter_um <= 50.0 for b in scene.beads)
+    True
     """
     camera = camera or Camera()
     optics = optics or Optics()
@@ -99,20 +148,52 @@ def synth_focus_stack(
     Parameters
     ----------
     scene : Scene
-    optics, camera : optional
-        Defaults of REFERENCE.md section 1.
-    n_frames, step_um, best_frame : int, float, int
-        Figure 4 by default: 29 frames, 22.2 um apart, best focus at frame 12.
+        What lies under the objective (px of ``camera``; heights in um above the floor).
+    optics, camera : Optics, Camera, optional
+        The paper's 4x objective and camera by default (640 x 480 px, 8 bit,
+        2.494/2.491 um/px; Chang & Chien 2018).
+    n_frames : int
+        Frames in the stack (Figure 4: 29).
+    step_um : float
+        Focus travel between frames (um; one focus-drive revolution, 22.2 um).
+    best_frame : int
+        Frame (from 1) whose focal plane is ``focus_um`` (Figure 4: 12).
     focus_um : float
         Height (um above the floor) in focus at ``best_frame``. Default 10 um, the
         mid-plane of the bead layer (floor at 0, bead equators at 15-25 um, tips
         aligned with the beads at 10 um), so that floor, beads and tips are all
         within half a step of focus at ``best_frame``.
+    name : str
+        Stack name in result tables.
 
     Returns
     -------
     FocusStack
-        Camera frames (uint8 by default), their focal planes and the true frame.
+        Camera frames (uint8 by default), their focal planes relative to
+        ``focus_um`` (``z_um``, um) and the true frame.
+
+    Raises
+    ------
+    ConfigError
+        ``best_frame`` outside 1..n_frames, a non-positive step, or a scene of
+        another shape than the camera's.
+
+    References
+    ----------
+    R.-J. Chang and Y.-C. Chien, Actuators 7(2):27, 2018, Section 3.2 and Figure 4
+    (29 frames one ``M_object_len`` = 22.2 um apart).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> import workbench as wb
+    >>> camera = wb.synth.Camera(width_px=96, height_px=64)
+    >>> scene = wb.synth.default_scene(np.random.default_rng(0), n_beads=3, with_tips=False, camera=camera)
+    >>> stack = wb.synth.synth_focus_stack(scene, camera=camera, n_frames=5, best_frame=3)
+    >>> stack.frames.shape, stack.frames.dtype
+    ((5, 64, 96), dtype('uint8'))
+    >>> stack.z_um.round(1).tolist()
+    [-44.4, -22.2, 0.0, 22.2, 44.4]
     """
     optics = optics or Optics()
     camera = camera or Camera()
@@ -129,3 +210,103 @@ def synth_focus_stack(
         source=f"synth:{len(scene.beads)} beads, tips={'yes' if scene.tips else 'no'}",
         true_frame=float(best_frame),
     )
+
+
+def focus_stack(
+    *,
+    seed: SeedLike = 0,
+    n_frames: int = 29,
+    step_um: float = M_OBJECT_LEN_UM,
+    best_frame: int = 12,
+    focus_um: float = 10.0,
+    n_beads: int = 25,
+    with_tips: bool = True,
+    tips_z_um: float = 10.0,
+    noise: NoiseSpec | None = None,
+    optics: Optics | None = None,
+    camera: Camera | None = None,
+    name: str = "synth",
+) -> FocusStack:
+    """A generated focus stack: :func:`default_scene` imaged by :func:`synth_focus_stack`.
+
+    Parameters
+    ----------
+    seed : int, sequence of int, or numpy.random.Generator
+        The only source of randomness. An int ``s`` draws the scene from the
+        stream ``default_rng([s, 0])`` and the noise from ``default_rng([s, 1])``
+        (the experiments' streams); a Generator draws the scene, then the noise.
+    n_frames : int
+        Frames in the stack (Figure 4: 29).
+    step_um : float
+        Focus travel between frames (um; one focus-drive revolution, 22.2 um).
+    best_frame : int
+        Frame (from 1) in focus (Figure 4: 12).
+    focus_um : float
+        Height in focus at ``best_frame`` (um above the floor; the bead layer's mid-plane).
+    n_beads : int
+        Beads on the floor (30-50 um polystyrene).
+    with_tips : bool
+        Draw the gripper tips.
+    tips_z_um : float
+        Height of the tips' mid-plane (um above the floor).
+    noise : NoiseSpec, optional
+        Camera noise added to every frame (``NoiseSpec()`` is the paper's variance
+        0.0008, 26 dB); noise-free when omitted. The SNR measured on the frames by
+        Eq. 8 is recorded in ``notes``.
+    optics, camera : Optics, Camera, optional
+        The paper's 4x objective and 640 x 480 px, 8-bit camera by default.
+    name : str
+        Stack name in result tables.
+
+    Returns
+    -------
+    FocusStack
+        Frames (n, H, W) of the camera's dtype (uint8 or uint16), focal planes
+        ``z_um`` relative to ``focus_um`` (um) and ``true_frame = best_frame``.
+
+    Raises
+    ------
+    ConfigError
+        A seed that is not an int, ints or a Generator; frames or step out of range;
+        beads that do not fit the frame.
+
+    References
+    ----------
+    R.-J. Chang and Y.-C. Chien, Actuators 7(2):27, 2018, Section 3.2, Figure 4
+    (the focus stack) and Eq. 8 (SNR).
+
+    Examples
+    --------
+    >>> import workbench as wb
+    >>> camera = wb.synth.Camera(width_px=96, height_px=64)
+    >>> stack = wb.synth.focus_stack(seed=0, n_frames=5, best_frame=3, n_beads=3, with_tips=False,
+    ...                              camera=camera)
+    >>> stack.n_frames, stack.frame_shape, stack.dtype, stack.true_frame
+    (5, (64, 96), dtype('uint8'), 3.0)
+    >>> noisy = wb.synth.focus_stack(seed=0, n_frames=5, best_frame=3, n_beads=3, with_tips=False,
+    ...                              camera=camera, noise=wb.synth.NoiseSpec())
+    >>> bool((noisy.frames != stack.frames).any()), noisy.notes[-1].startswith("noise")
+    (True, True)
+    """
+    optics = optics or Optics()
+    camera = camera or Camera()
+    scene_rng, noise_rng = streams(seed, 2)
+    scene = default_scene(
+        scene_rng, n_beads=n_beads, with_tips=with_tips, tips_z_um=tips_z_um, camera=camera, optics=optics
+    )
+    stack = synth_focus_stack(
+        scene,
+        optics=optics,
+        camera=camera,
+        n_frames=n_frames,
+        step_um=step_um,
+        best_frame=best_frame,
+        focus_um=focus_um,
+        name=name,
+    )
+    if noise is None or noise.kind == "none":
+        return stack
+    frames, snr = apply_noise(stack.frames, noise, noise_rng)
+    what = f"variance {noise.variance:g}" if noise.kind == "variance" else f"target {noise.snr_db:g} dB"
+    note = f"noise {what}: SNR {np.mean(snr):.2f} +/- {np.std(snr):.2f} dB (Eq. 8)"
+    return replace(stack, frames=frames, notes=(*stack.notes, note))

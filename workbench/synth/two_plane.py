@@ -38,12 +38,13 @@ from workbench.synth.stack import M_OBJECT_LEN_UM, default_scene
 class TwoPlaneStack:
     """A two-plane stack with its ground truth and a clean tips template.
 
-    Attributes
+    Parameters
     ----------
     stack : FocusStack
         Noise-free camera frames; ``z_um`` is each frame's focal plane (um above the floor);
         ``true_frame`` is the particles' frame.
     scene : Scene
+        The scene imaged (beads and tips).
     tips_frame, beads_frame : int
         Frames (from 1) with the tips / the particles in focus.
     tips_z_um, beads_focus_um : float
@@ -52,6 +53,22 @@ class TwoPlaneStack:
         Noise-free capture at the tips' plane cropped to ``template_box_px``, camera dtype.
     template_box_px : (x0, y0, width, height)
         Where the template was cut (px, x = column, y = row).
+    template_full : ndarray
+        The whole noise-free capture at the tips' plane, camera dtype.
+
+    References
+    ----------
+    R.-J. Chang and Y.-C. Chien, Actuators 7(2):27, 2018, Section 3.3, Figures 7-8
+    and Eq. 9 (depth from the two planes' frames).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from workbench.synth import Camera, synth_two_plane_stack
+    >>> two = synth_two_plane_stack(np.random.default_rng(0), n_frames=5, tips_frame=1, beads_frame=4,
+    ...                             n_beads=2, camera=Camera(160, 120))
+    >>> round(two.true_depth_um, 1)  # 3 frames of 22.2 um
+    66.6
     """
 
     stack: FocusStack
@@ -126,11 +143,41 @@ def synth_two_plane_stack(
         come first (they are above the particles).
     beads_focus_um : float
         The particles' focal plane (um above the floor).
+    n_beads : int
+        Beads on the floor.
+    optics, camera : Optics, Camera, optional
+        The paper's 4x objective and 640 x 480 px, 8-bit camera by default.
+    diameter_um : (float, float)
+        Uniform range of bead diameters (um).
+    background, vignetting, floor_texture : float
+        Illumination and floor texture, see :class:`~workbench.synth.scene.Scene`.
+    name : str
+        Stack name in result tables.
+
+    Returns
+    -------
+    TwoPlaneStack
+        The noise-free stack (``z_um`` in um above the floor), the scene, both
+        planes' frames and heights, and a clean tips template.
 
     Raises
     ------
     ConfigError
         Frames out of 1..n_frames, tips not before the beads, or a non-positive step.
+
+    References
+    ----------
+    R.-J. Chang and Y.-C. Chien, Actuators 7(2):27, 2018, Section 3.3.1, Figures 7-8
+    (20 frames, tips in focus at frame 3, particles at 16) and Eq. 9.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from workbench.synth import Camera, synth_two_plane_stack
+    >>> two = synth_two_plane_stack(np.random.default_rng(0), n_frames=6, tips_frame=2, beads_frame=5,
+    ...                             n_beads=2, camera=Camera(160, 120))
+    >>> two.stack.frames.shape, two.stack.true_frame, two.template.dtype
+    ((6, 120, 160), 5.0, dtype('uint8'))
     """
     optics = optics or Optics()
     camera = camera or Camera()

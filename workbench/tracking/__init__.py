@@ -1,5 +1,67 @@
-"""Particle tracking (Section 4): detection, linkers (nearest, PCSS, enhanced PCSS, peers) and scores."""
+"""Particle tracking (Section 4): locate beads, link them into tracks, score the tracks.
 
+In the style of trackpy, on pandas tables with its column names (``x``, ``y`` in
+px with x = column and y = row, ``frame`` from 1, ``particle``):
+
+* :func:`locate`: the beads of one frame (circular Hough transform refined to
+  sub-pixel, Canny edges, or ZNCC of a bead template);
+* :func:`link`: features of many frames into tracks (nearest neighbour, PCSS,
+  the paper's enhanced PCSS, or trackpy itself);
+* :func:`track`: both, for a sequence of frames.
+
+:class:`DetectorSpec`, :class:`TrackerSpec` and :class:`PatternSpec` hold their
+parameters; :func:`score_tracks` and :func:`chenouard_scores` score tracks against
+the truth; :func:`match_template` and :func:`zncc` are the template matching of
+Eqs. 12-13.
+
+References
+----------
+R.-J. Chang and Y.-C. Chien, "Polymer Microgripper with Autofocusing and Visual
+Tracking Operations to Grip Particle Moving in Liquid", Actuators 7(2):27, 2018;
+Y. Ruan and Y. Zhao, Acta Mech. Sin. 21:430, 2005 (PCSS); N. Chenouard et al.,
+Nat. Methods 11:281, 2014 (scores).
+
+Examples
+--------
+>>> import workbench as wb
+>>> seq = wb.synth.sequence(seed=0, n_frames=4, noise=wb.synth.NoiseSpec())
+>>> tracks = wb.tracking.track(seq.frames)
+>>> bool(wb.tracking.score_tracks(seq.truth, tracks).alpha > 0.9)
+True
+"""
+
+from workbench.tracking.api import link, locate, track
+from workbench.tracking.detect import DetectorSpec, bead_template
+from workbench.tracking.linking import MissingPeerError, TrackerFailedError, TrackerSpec
+from workbench.tracking.pcss import PatternSpec
+from workbench.tracking.scores import (
+    TrackScores,
+    chenouard_scores,
+    id_switches,
+    score_tracks,
+    target_followed,
+    track_statistics,
+)
 from workbench.tracking.template import Match, match_template, zncc, zncc_direct
 
-__all__ = ["Match", "match_template", "zncc", "zncc_direct"]
+__all__ = [
+    "DetectorSpec",
+    "Match",
+    "MissingPeerError",
+    "PatternSpec",
+    "TrackScores",
+    "TrackerFailedError",
+    "TrackerSpec",
+    "bead_template",
+    "chenouard_scores",
+    "id_switches",
+    "link",
+    "locate",
+    "match_template",
+    "score_tracks",
+    "target_followed",
+    "track",
+    "track_statistics",
+    "zncc",
+    "zncc_direct",
+]

@@ -2,7 +2,8 @@
 
 Section 4.2 of the paper finds particle centroids with the circular Hough
 transform (Duda & Hart 1972) after edge detection. A Hough centre is quantised
-to the accumulator grid (about 0.4 px RMS, REFERENCE.md section 4), so every
+to the accumulator grid (about 0.4 px RMS: sqrt(2 / 12) for a uniform error in
+[-0.5, 0.5] px per axis), so every
 centre is refined before use: :func:`refine_centres` takes the contrast-weighted
 centroid of the bead (|I - background| over a disk slightly larger than the
 bead, background from the surrounding annulus), iterated; the contrast of a
@@ -48,7 +49,7 @@ COLUMNS = ["x", "y", "r"]
 class DetectorSpec:
     """Which detector and its parameters (px).
 
-    Attributes
+    Parameters
     ----------
     kind : str
         ``"hough"`` (OpenCV ``HOUGH_GRADIENT``, refined) or ``"edges"`` (Canny,
@@ -78,6 +79,25 @@ class DetectorSpec:
         (noise alone peaks near 0.2 over a 640 x 480 frame with a 25 x 25 template).
     template_half_px : int
         ``kind="zncc"``: half-size of the bead template built by :func:`bead_template` (px).
+
+    Raises
+    ------
+    ConfigError
+        An unknown kind or refinement, or a parameter out of range.
+
+    References
+    ----------
+    R.-J. Chang and Y.-C. Chien, Actuators 7(2):27, 2018, Section 4.2 (edge
+    detection and the circular Hough transform give the centroid) and Eq. 12 (ZNCC);
+    R. O. Duda and P. E. Hart, Commun. ACM 15:11, 1972; J. Canny, IEEE Trans.
+    Pattern Anal. Mach. Intell. 8:679, 1986.
+
+    Examples
+    --------
+    >>> from workbench.tracking import DetectorSpec
+    >>> spec = DetectorSpec(kind="edges", radius_px=(6.0, 10.0))
+    >>> spec.kind, spec.radius_px, spec.refine
+    ('edges', (6.0, 10.0), 'edges')
     """
 
     kind: str = "hough"
@@ -643,15 +663,35 @@ def bead_template(
         Scaled copies of the learnt template (about its centre), one per bead
         size to look for; empty for the single learnt template.
 
+    n_best : int
+        Strongest Hough beads averaged in the first pass.
+    frame_index : int
+        Frame of a sequence to learn from (from 0).
+
     Returns
     -------
     ndarray of float32, shape (2 h + 1, 2 h + 1), or (len(scales), 2 h + 1, 2 h + 1)
-        The template(s), bead centre at the centre pixel.
+        The template(s) on [0, 1], bead centre at the centre pixel (h = ``template_half_px``).
 
     Raises
     ------
     InvalidImageError
         When the frame holds no bead wholly inside it to learn from.
+
+    References
+    ----------
+    R.-J. Chang and Y.-C. Chien, Actuators 7(2):27, 2018, Eqs. 12-13 (ZNCC
+    template matching) and Section 4.2 (circular Hough transform).
+
+    Examples
+    --------
+    >>> import workbench as wb
+    >>> seq = wb.synth.sequence(seed=0, n_frames=1)
+    >>> templates = wb.tracking.bead_template(seq.frames)
+    >>> templates.shape, templates.dtype
+    ((3, 25, 25), dtype('float32'))
+    >>> wb.tracking.bead_template(seq.frames, scales=()).shape
+    (25, 25)
     """
     spec = spec or DetectorSpec()
     arr = np.asarray(frames)

@@ -70,18 +70,44 @@ _BIG = 1e9
 
 
 class MissingPeerError(WorkbenchError, ImportError):
-    """A peer tracker's package is not installed."""
+    """A peer tracker's package is not installed (trackpy for ``kind="trackpy"``).
+
+    An :class:`ImportError` too, so ``except ImportError`` catches it.
+
+    References
+    ----------
+    trackpy, the Python implementation of J. C. Crocker and D. G. Grier, J. Colloid
+    Interface Sci. 179:298, 1996.
+
+    Examples
+    --------
+    >>> from workbench.tracking import MissingPeerError
+    >>> issubclass(MissingPeerError, ImportError)
+    True
+    """
 
 
 class TrackerFailedError(WorkbenchError, RuntimeError):
-    """A tracker could not link a sequence (for example trackpy's oversized subnetworks)."""
+    """A tracker could not link a sequence (for example trackpy's oversized subnetworks).
+
+    References
+    ----------
+    J. C. Crocker and D. G. Grier, J. Colloid Interface Sci. 179:298, 1996 (the
+    subnetworks of the linking problem that trackpy solves exactly).
+
+    Examples
+    --------
+    >>> from workbench.tracking import TrackerFailedError
+    >>> issubclass(TrackerFailedError, RuntimeError)
+    True
+    """
 
 
 @dataclass(frozen=True)
 class TrackerSpec:
     """A tracker and its parameters (px, deg, frames). See the module docstring.
 
-    Attributes
+    Parameters
     ----------
     kind : str
         One of ``TRACKER_KINDS``.
@@ -120,6 +146,27 @@ class TrackerSpec:
         Frames a particle may vanish for trackpy to keep its identity.
     trackpy_adaptive_stop : float
         trackpy's adaptive search lower bound (px) when a subnetwork is too large.
+
+    Raises
+    ------
+    ConfigError
+        An unknown kind, predictor or template update, or a parameter out of range.
+
+    References
+    ----------
+    R.-J. Chang and Y.-C. Chien, Actuators 7(2):27, 2018, Eqs. 10-11 and Figure 10
+    (rho = 0.7, eps_r = 5 px, eps_theta = 5 deg), Eqs. 12-13 (ZNCC); Y. Ruan and
+    Y. Zhao, Acta Mech. Sin. 21:430, 2005; L. Shindler, M. Moroni, A. Cenedese, Meas.
+    Sci. Technol. 21:115401, 2010 (prediction from past frames).
+
+    Examples
+    --------
+    >>> from workbench.tracking import PatternSpec, TrackerSpec
+    >>> spec = TrackerSpec()
+    >>> spec.kind, spec.rho, spec.pattern.eps_r_px, spec.pattern.eps_theta_deg
+    ('enhanced_pcss', 0.7, 5.0, 5.0)
+    >>> TrackerSpec(kind="pcss", pattern=PatternSpec(neighbours="knn", k=6)).pattern.k
+    6
     """
 
     kind: str = "enhanced_pcss"

@@ -7,7 +7,7 @@ coordinates (r, theta) about its particle,
     S_ij = sum_m sum_n H(eps_r - |r_im - r_jn|, eps_theta - |theta_im - theta_jn|)     (Eq. 10)
 
 with H = 1 when both arguments are positive (Eq. 11). The paper's threshold rho
-is a fraction, so S is normalised (REFERENCE.md section 4): by default
+is a fraction, so S is normalised (the paper does not say how; a choice made here): by default
 ``S / M`` counting each neighbour m at most once (so S / M lies in [0, 1]);
 ``"2s_mn"`` gives ``2 S / (M + N)`` with the same once-per-m count. Angle
 differences are wrapped to (-pi, pi]. PCSS ignores a uniform translation: the
@@ -36,7 +36,7 @@ NEIGHBOURS = ("radius", "knn")
 class PatternSpec:
     """How neighbour patterns are built and compared (px, deg).
 
-    Attributes
+    Parameters
     ----------
     neighbours : str
         ``"radius"`` (within ``radius_px``, the paper) or ``"knn"`` (the ``k`` nearest).
@@ -47,7 +47,28 @@ class PatternSpec:
     eps_r_px, eps_theta_deg : float
         Thresholds of Eq. 10 (the paper: 5 px, 5 deg).
     normalisation : str
-        ``"s_over_m"`` or ``"2s_mn"``.
+        ``"s_over_m"`` (S / M) or ``"2s_mn"`` (2 S / (M + N)).
+
+    Raises
+    ------
+    ConfigError
+        An unknown pattern or normalisation, or a non-positive size.
+
+    References
+    ----------
+    R.-J. Chang and Y.-C. Chien, Actuators 7(2):27, 2018, Eqs. 10-11 and Section
+    4.2 (eps_r = 5 px, eps_theta = 5 deg); Y. Ruan and Y. Zhao, Acta Mech. Sin.
+    21:430, 2005; L. Shindler, M. Moroni, A. Cenedese, Meas. Sci. Technol.
+    21:115401, 2010 (k nearest neighbours).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from workbench.tracking import PatternSpec
+    >>> from workbench.tracking.pcss import neighbour_patterns
+    >>> r, theta, valid = neighbour_patterns(np.array([[0.0, 0.0], [3.0, 4.0]]), PatternSpec(radius_px=10.0))
+    >>> r.tolist(), valid.tolist()
+    ([[5.0], [5.0]], [[True], [True]])
     """
 
     neighbours: str = "radius"

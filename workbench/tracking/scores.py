@@ -44,7 +44,35 @@ __all__ = [
 
 @dataclass(frozen=True)
 class TrackScores:
-    """Scores of one estimated tracks table against the truth."""
+    """Scores of one estimated tracks table against the truth (see the module docstring).
+
+    Parameters
+    ----------
+    alpha, beta : float
+        Chenouard's track-distance scores in [0, 1] (1 = perfect); NaN without truth.
+    jsc, jsc_theta : float
+        Jaccard similarity over points and over whole tracks.
+    rmse_px : float
+        Root mean square distance over the true-positive points (px).
+    id_switches : int
+        Identity switches (CLEAR-MOT).
+    target_followed : bool or None
+        Was the target followed without a switch or a gap (None without a target).
+
+    References
+    ----------
+    N. Chenouard et al., Nat. Methods 11:281, 2014; K. Bernardin and R.
+    Stiefelhagen, EURASIP J. Image Video Process. 2008:246309 (CLEAR MOT).
+
+    Examples
+    --------
+    >>> import pandas as pd
+    >>> from workbench.tracking import score_tracks
+    >>> truth = pd.DataFrame({"frame": [1, 2], "particle": [0, 0], "x": [0.0, 1.0], "y": [0.0, 0.0]})
+    >>> s = score_tracks(truth, truth, target=0)
+    >>> s.alpha, s.jsc, s.id_switches, s.target_followed
+    (1.0, 1.0, 0, True)
+    """
 
     alpha: float
     beta: float
@@ -83,10 +111,39 @@ def _pair_distances(x: np.ndarray, y: np.ndarray, eps: float) -> tuple[np.ndarra
 def chenouard_scores(truth: pd.DataFrame, estimate: pd.DataFrame, *, eps_px: float = 5.0) -> dict[str, float]:
     """Chenouard alpha, beta, JSC, JSC_theta and RMSE (see the module docstring).
 
+    Parameters
+    ----------
+    truth, estimate : DataFrame
+        Tracks with columns ``frame, particle, x, y`` (px).
+    eps_px : float
+        Gate eps (px): distances are capped at it and a point is a true positive
+        within it.
+
     Returns
     -------
-    dict with keys ``alpha, beta, jsc, jsc_theta, rmse_px`` and the pairing
-    ``pairs`` (list of (truth particle, estimated particle)).
+    dict
+        Keys ``alpha, beta, jsc, jsc_theta, rmse_px`` (px) and the pairing
+        ``pairs`` (list of (truth particle, estimated particle)).
+
+    Raises
+    ------
+    ConfigError
+        A non-positive gate, or a table without ``frame, particle, x, y``.
+
+    References
+    ----------
+    N. Chenouard et al., "Objective comparison of particle tracking methods",
+    Nat. Methods 11:281, 2014.
+
+    Examples
+    --------
+    >>> import pandas as pd
+    >>> from workbench.tracking import chenouard_scores
+    >>> truth = pd.DataFrame({"frame": [1, 2, 3, 4], "particle": 0, "x": [0.0, 1.0, 2.0, 3.0], "y": 0.0})
+    >>> half = truth[truth["frame"] <= 2]
+    >>> s = chenouard_scores(truth, half)
+    >>> s["alpha"], s["jsc"], s["pairs"]
+    (0.5, 0.5, [(0, 0)])
     """
     if eps_px <= 0:
         raise ConfigError(f"gate eps {eps_px} px must be positive")
@@ -170,7 +227,32 @@ def _frame_matches(truth: pd.DataFrame, estimate: pd.DataFrame, eps_px: float) -
 
 
 def id_switches(truth: pd.DataFrame, estimate: pd.DataFrame, *, eps_px: float = 5.0) -> int:
-    """Number of identity switches (CLEAR-MOT): changes of a truth particle's matched estimated id."""
+    """Number of identity switches (CLEAR-MOT): changes of a truth particle's matched estimated id.
+
+    Parameters
+    ----------
+    truth, estimate : DataFrame
+        Tracks with columns ``frame, particle, x, y`` (px).
+    eps_px : float
+        Gate (px) of the per-frame one-to-one matching.
+
+    Returns
+    -------
+    int
+        Switches over all truth particles.
+
+    References
+    ----------
+    K. Bernardin and R. Stiefelhagen, EURASIP J. Image Video Process. 2008:246309 (CLEAR MOT).
+
+    Examples
+    --------
+    >>> import pandas as pd
+    >>> from workbench.tracking import id_switches
+    >>> truth = pd.DataFrame({"frame": [1, 2, 3], "particle": 0, "x": [0.0, 1.0, 2.0], "y": 0.0})
+    >>> id_switches(truth, truth.assign(particle=[5, 5, 6]))
+    1
+    """
     mt = _frame_matches(truth, estimate, eps_px).sort_values(["truth", "frame"], kind="stable")
     if mt.empty:
         return 0
@@ -185,6 +267,37 @@ def target_followed(truth: pd.DataFrame, estimate: pd.DataFrame, target: int, *,
     The estimated track is the one nearest the target in the target's first
     frame; it must stay within eps of the target in all of the target's frames
     (no switch, no gap) until the target's last frame (the grip).
+
+    Parameters
+    ----------
+    truth, estimate : DataFrame
+        Tracks with columns ``frame, particle, x, y`` (px).
+    target : int
+        Truth particle id.
+    eps_px : float
+        Gate (px).
+
+    Returns
+    -------
+    bool
+
+    Raises
+    ------
+    ConfigError
+        ``target`` is not in the truth.
+
+    References
+    ----------
+    R.-J. Chang and Y.-C. Chien, Actuators 7(2):27, 2018, Section 5 (the one
+    selected particle tracked until it is gripped).
+
+    Examples
+    --------
+    >>> import pandas as pd
+    >>> from workbench.tracking import target_followed
+    >>> truth = pd.DataFrame({"frame": [1, 2, 3], "particle": 0, "x": [0.0, 1.0, 2.0], "y": 0.0})
+    >>> target_followed(truth, truth, 0), target_followed(truth, truth[truth["frame"] < 3], 0)
+    (True, False)
     """
     tt = truth[truth["particle"] == target].sort_values("frame")
     if tt.empty:
@@ -206,7 +319,36 @@ def target_followed(truth: pd.DataFrame, estimate: pd.DataFrame, target: int, *,
 def score_tracks(
     truth: pd.DataFrame, estimate: pd.DataFrame, *, eps_px: float = 5.0, target: int | None = None
 ) -> TrackScores:
-    """All scores of ``estimate`` against ``truth`` (target_followed is None without a target)."""
+    """All scores of ``estimate`` against ``truth`` (target_followed is None without a target).
+
+    Parameters
+    ----------
+    truth, estimate : DataFrame
+        Tracks with columns ``frame, particle, x, y`` (px), frames from 1.
+    eps_px : float
+        Gate eps (px).
+    target : int, optional
+        Truth particle whose following is checked (:func:`target_followed`).
+
+    Returns
+    -------
+    TrackScores
+
+    References
+    ----------
+    N. Chenouard et al., Nat. Methods 11:281, 2014 (alpha, beta, JSC, JSC_theta,
+    RMSE); K. Bernardin and R. Stiefelhagen, EURASIP J. Image Video Process.
+    2008:246309 (id switches).
+
+    Examples
+    --------
+    >>> import pandas as pd
+    >>> from workbench.tracking import score_tracks
+    >>> truth = pd.DataFrame({"frame": [1, 2], "particle": [0, 0], "x": [0.0, 1.0], "y": [0.0, 0.0]})
+    >>> s = score_tracks(truth, truth.assign(x=truth["x"] + 1.0))
+    >>> s.alpha, s.rmse_px, s.target_followed
+    (0.8, 1.0, None)
+    """
     ch = chenouard_scores(truth, estimate, eps_px=eps_px)
     return TrackScores(
         alpha=ch["alpha"],
@@ -239,6 +381,20 @@ def track_statistics(tracks: pd.DataFrame, pixel_um: tuple[float, float], dt_s: 
         by the frames between them) of its displacement in um over its time: on a platform
         drifting at 0.6 mm/s, tracks that follow their beads give about 0.6, and links
         between wrong beads scatter it (NaN without a step).
+
+    References
+    ----------
+    R.-J. Chang and Y.-C. Chien, Actuators 7(2):27, 2018, Section 5 (the platform
+    moves at 0.6 mm/s).
+
+    Examples
+    --------
+    >>> import pandas as pd
+    >>> from workbench.tracking import track_statistics
+    >>> tracks = pd.DataFrame({"frame": [1, 2, 3], "particle": 0, "x": [0.0, 24.06, 48.12], "y": 0.0})
+    >>> stats = track_statistics(tracks, (2.494, 2.491), 0.1)
+    >>> stats["n_tracks"], round(stats["median_speed_mm_s"], 2)
+    (1, 0.6)
     """
     lengths = tracks.groupby("particle")["frame"].size()
     mean = float(lengths.mean()) if lengths.size else 0.0

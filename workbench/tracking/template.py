@@ -44,12 +44,22 @@ REFINE_HALF_WIDTH = 2
 class Match:
     """Best placement of a template in an image.
 
-    Attributes
+    Parameters
     ----------
     x, y : float
         Template centre in image pixels (x = column, y = row), sub-pixel when asked.
     score : float
         ZNCC (Eq. 12) at the best integer placement, in [-1, 1].
+
+    References
+    ----------
+    R.-J. Chang and Y.-C. Chien, Actuators 7(2):27, 2018, Eqs. 12-13.
+
+    Examples
+    --------
+    >>> from workbench.tracking import Match
+    >>> Match(x=12.25, y=8.0, score=0.97).score
+    0.97
     """
 
     x: float
@@ -124,6 +134,21 @@ def zncc(image: ArrayLike, template: ArrayLike) -> NDArray[np.float64]:
     ------
     InvalidImageError
         Arrays not 2-D, of different dimensionality, or template larger than the image.
+
+    References
+    ----------
+    R.-J. Chang and Y.-C. Chien, Actuators 7(2):27, 2018, Eqs. 12-13 (OpenCV's
+    ``TM_CCOEFF_NORMED`` is the same quantity).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from workbench.tracking import zncc
+    >>> image = np.random.default_rng(0).random((20, 30))
+    >>> scores = zncc(image, image[5:12, 10:19])
+    >>> v, u = np.unravel_index(int(scores.argmax()), scores.shape)
+    >>> scores.shape, (int(v), int(u)), round(float(scores.max()), 6)
+    ((14, 22), (5, 10), 1.0)
     """
     img, tmpl = _check_pair(image, template)
     return _zncc_float(img, tmpl)
@@ -141,6 +166,23 @@ def zncc_direct(window: ArrayLike, template: ArrayLike) -> float:
     -------
     float
         The ZNCC in [-1, 1]; 0 when either array is flat.
+
+    Raises
+    ------
+    InvalidImageError
+        Arrays of different shapes.
+
+    References
+    ----------
+    R.-J. Chang and Y.-C. Chien, Actuators 7(2):27, 2018, Eqs. 12-13 (Eq. 12 literally).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from workbench.tracking import zncc_direct
+    >>> t = np.array([[0.1, 0.5], [0.9, 0.3]])
+    >>> round(zncc_direct(t, t), 6), round(zncc_direct(1.0 - t, t), 6), zncc_direct(np.full((2, 2), 0.5), t)
+    (1.0, -1.0, 0.0)
     """
     f = as_float_image(window, name="window")
     t = as_float_image(template, name="template")
@@ -256,6 +298,25 @@ def match_template(
         the image.
     ConfigError
         ``levels`` < 1 or a negative search radius.
+
+    References
+    ----------
+    R.-J. Chang and Y.-C. Chien, Actuators 7(2):27, 2018, Eqs. 12-13 and Section 4.2
+    (image pyramids for the correlation search).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from workbench.tracking import match_template
+    >>> yy, xx = np.mgrid[0:64, 0:80]
+    >>> image = np.exp(-((xx - 40.3) ** 2 + (yy - 21.6) ** 2) / 18.0)
+    >>> template = np.exp(-((xx[:15, :15] - 7) ** 2 + (yy[:15, :15] - 7) ** 2) / 18.0)
+    >>> m = match_template(image, template, levels=2)
+    >>> round(m.x, 1), round(m.y, 1), round(m.score, 2)
+    (40.3, 21.6, 0.99)
+    >>> m = match_template(image, template, search=(40.0, 20.0, 6.0))
+    >>> round(m.x, 1), round(m.y, 1)
+    (40.3, 21.6)
     """
     if int(levels) != levels or levels < 1:
         raise ConfigError(f"levels is {levels!r}; expected an integer >= 1")
