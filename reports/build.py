@@ -17,11 +17,11 @@ import tempfile
 from pathlib import Path
 
 import pandas as pd
+
+from workbench.errors import WorkbenchError
 from workbench.reports.page import render_page
 from workbench.reports.runs import Discovery, ReportInputError, Run, Skipped, discover
 from workbench.reports.sections import BUILDERS, GROUP_BUILDERS, Section, add_table
-
-from workbench.errors import WorkbenchError
 
 
 def _anchor(run: Run, results: Path) -> str:
@@ -39,21 +39,23 @@ def build_sections(found: Discovery, results: Path, staging: Path) -> tuple[list
             continue
         make = BUILDERS.get(run.experiment)
         if make is None:
-            skipped.append(Skipped(run.path, f"no report section for experiment {run.experiment!r}"))
+            skipped.append(
+                Skipped(run.path, f"no report section for experiment {run.experiment!r}", "no_section")
+            )
             continue
         anchor = _anchor(run, results)
         try:
             sections.append(make(run, staging / anchor, anchor))
         except (ReportInputError, ValueError, KeyError, WorkbenchError) as exc:
             shutil.rmtree(staging / anchor, ignore_errors=True)
-            skipped.append(Skipped(run.path, str(exc)))
+            skipped.append(Skipped(run.path, str(exc), "bad_input"))
     for parent, runs in sorted(sweeps.items()):
         anchor = "-".join(parent.relative_to(results).parts) or "sweep"
         try:
             sections.append(GROUP_BUILDERS[runs[0].experiment](runs, staging / anchor, anchor))
         except (ReportInputError, ValueError, KeyError, WorkbenchError) as exc:
             shutil.rmtree(staging / anchor, ignore_errors=True)
-            skipped.append(Skipped(parent, str(exc)))
+            skipped.append(Skipped(parent, str(exc), "bad_input"))
     for section in sections:
         _copy_config(section, staging)
     sections.sort(key=lambda sec: (ORDER.get(sec.run.experiment, len(ORDER)), sec.anchor))
@@ -162,7 +164,7 @@ def build_report(results: Path, out: Path) -> tuple[list[Section], list[Skipped]
             bench = benchmark_section(results, staging)
         except ReportInputError as exc:
             bench = None
-            skipped.append(Skipped(results / "bench", str(exc)))
+            skipped.append(Skipped(results / "bench", str(exc), "bench"))
         if bench is not None:
             sections.append(bench)
         (staging / "index.html").write_text(render_page(sections, skipped, str(results)), encoding="utf-8")

@@ -1,4 +1,15 @@
-"""The HTML page: every section's claims, figures and tables, then what was skipped."""
+"""The HTML page: every section's claims, figures and tables, then what was skipped.
+
+The page's structure has stable hooks, for readers and tests alike: each run is a
+``<section class="run" id="ANCHOR" data-experiment="NAME">`` with its ``<h2>``; its
+input notes are ``<ul class="notes">`` items of class ``note`` or ``warning``; its
+claims table is ``table.claims`` with a ``<tr data-claim="KEY">`` per claim (cells
+``quantity``, ``paper``, ``measured``); each figure is a ``<figure>`` with one
+``<img>``; each table is a ``<div class="table" data-table="NAME">`` holding the
+``table.data`` and links to its files; the run's config link is ``a.config``. The
+skipped results are ``<section id="skipped">`` items ``<li data-kind="KIND">``
+whose ``<code>`` is the path.
+"""
 
 from __future__ import annotations
 
@@ -39,23 +50,31 @@ window.addEventListener('load', function () {
 def _section_html(section: Section) -> str:
     info = section.run.info
     parts = [
-        f'<h2 id="{html.escape(section.anchor)}">{html.escape(section.title)}</h2>',
+        f'<section class="run" id="{html.escape(section.anchor)}" '
+        f'data-experiment="{html.escape(section.run.experiment)}">',
+        f"<h2>{html.escape(section.title)}</h2>",
         '<p class="meta">'
         f"command <code>{html.escape(section.run.command)}</code> · "
         f"run directory <code>{html.escape(section.anchor)}</code> · "
         f"commit <code>{html.escape(str(info.get('commit', 'unknown')))}</code> · "
         f"seed <code>{html.escape(str(info.get('seed', '')))}</code>"
-        + (f' · <a href="{html.escape(section.config_file)}">config</a>' if section.config_file else "")
+        + (
+            f' · <a class="config" href="{html.escape(section.config_file)}">config</a>'
+            if section.config_file
+            else ""
+        )
         + "</p>",
     ]
     notes = _input_notes(info)
     if notes:
-        items = "".join(f"<li>{html.escape(n)}</li>" for n in notes)
-        parts.append(f'<p class="meta">how the input was read:</p><ul class="meta">{items}</ul>')
+        items = "".join(f'<li class="{kind}">{html.escape(n)}</li>' for kind, n in notes)
+        parts.append(f'<p class="meta">how the input was read:</p><ul class="meta notes">{items}</ul>')
     if section.claims:
         rows = "".join(
-            f"<tr><td>{html.escape(q)}</td><td>{html.escape(p)}</td><td>{html.escape(o)}</td></tr>"
-            for q, p, o in section.claims
+            f'<tr data-claim="{html.escape(c.key)}"><td class="quantity">{html.escape(c.quantity)}</td>'
+            f'<td class="paper">{html.escape(c.paper)}</td>'
+            f'<td class="measured">{html.escape(c.measured)}</td></tr>'
+            for c in section.claims
         )
         parts.append(
             '<table class="claims"><thead><tr><th>quantity</th><th>paper</th>'
@@ -71,28 +90,30 @@ def _section_html(section: Section) -> str:
             f'<a href="{html.escape(f)}">{html.escape(f.rsplit(".", 1)[1])}</a>' for f in table.files
         )
         parts.append(
-            f'<h3>{html.escape(table.caption)}</h3><p class="meta">{links}</p>{to_html(table.frame)}'
+            f'<div class="table" data-table="{html.escape(table.name)}">'
+            f'<h3>{html.escape(table.caption)}</h3><p class="meta">{links}</p>{to_html(table.frame)}</div>'
         )
+    parts.append("</section>")
     return "\n".join(parts)
 
 
-def _input_notes(info: dict) -> list[str]:
+def _input_notes(info: dict) -> list[tuple[str, str]]:
     """The notes a run recorded on reading its input (axes, calibration, bit depth, region), and
-    its warnings on sizes in px that do not fit the input.
+    its warnings on sizes in px that do not fit the input, as (``note`` or ``warning``, text).
 
     A generated sequence's notes (its drift, its beads) are in its run.json, not here.
     """
     stack = info.get("stack")
-    notes = list(stack.get("notes", [])) if isinstance(stack, dict) else []
+    notes = [("note", n) for n in stack.get("notes", [])] if isinstance(stack, dict) else []
     if info.get("recorded"):
         for name, seq_notes in (info.get("sequence_notes") or {}).items():
-            notes += [f"{name}: {n}" for n in seq_notes]
+            notes += [("note", f"{name}: {n}") for n in seq_notes]
     # sizes in px that do not fit the recording (tracking_compare's warnings)
     for name, warning in (info.get("detector_notes") or {}).items():
-        notes.append(f"warning: {name}: {warning}")
+        notes.append(("warning", f"warning: {name}: {warning}"))
     for name, warnings in (info.get("tracker_notes") or {}).items():
-        notes += [f"warning: {name}: {w}" for w in warnings]
-    return [str(n) for n in notes]
+        notes += [("warning", f"warning: {name}: {w}") for w in warnings]
+    return [(kind, str(n)) for kind, n in notes]
 
 
 def render_page(sections: list[Section], skipped: list[Skipped], results_label: str) -> str:
@@ -101,9 +122,11 @@ def render_page(sections: list[Section], skipped: list[Skipped], results_label: 
     body = "\n".join(_section_html(s) for s in sections)
     if skipped:
         items = "".join(
-            f"<li><code>{html.escape(str(s.path))}</code>: {html.escape(s.reason)}</li>" for s in skipped
+            f'<li data-kind="{html.escape(s.kind)}"><code>{html.escape(str(s.path))}</code>: '
+            f"{html.escape(s.reason)}</li>"
+            for s in skipped
         )
-        body += f'\n<h2 id="skipped">Skipped results</h2><ul>{items}</ul>'
+        body += f'\n<section id="skipped"><h2>Skipped results</h2><ul>{items}</ul></section>'
     return (
         '<!DOCTYPE html>\n<html lang="en"><head><meta charset="utf-8">'
         "<title>Micromanipulation workbench: results</title>"

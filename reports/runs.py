@@ -41,12 +41,27 @@ class Run:
         return f"workbench {overrides}".strip()
 
 
+#: Why a results directory was left out (``Skipped.kind``, the page's ``data-kind``).
+SKIP_KINDS = ("unreadable", "schema", "incomplete", "no_section", "bad_input", "bench")
+
+
 @dataclass(frozen=True)
 class Skipped:
-    """A results directory left out of the report, with the reason."""
+    """A results directory left out of the report, with the reason.
+
+    ``kind`` is one of :data:`SKIP_KINDS`: ``unreadable`` (run.json does not parse),
+    ``schema`` (another results schema), ``incomplete`` (tables without run.json),
+    ``no_section`` (an experiment without a report section), ``bad_input`` (the
+    section's builder found its tables lacking) or ``bench`` (an unreadable bench.json).
+    """
 
     path: Path
     reason: str
+    kind: str
+
+    def __post_init__(self) -> None:
+        if self.kind not in SKIP_KINDS:
+            raise ValueError(f"skip kind {self.kind!r}; expected one of {SKIP_KINDS}")
 
 
 @dataclass
@@ -72,12 +87,14 @@ def discover(results: Path) -> Discovery:
         try:
             info = json.loads((run_dir / "run.json").read_text(encoding="utf-8"))
         except (OSError, json.JSONDecodeError) as exc:
-            found.skipped.append(Skipped(run_dir, f"run.json unreadable: {exc}"))
+            found.skipped.append(Skipped(run_dir, f"run.json unreadable: {exc}", "unreadable"))
             continue
         schema = info.get("results_schema")
         if schema != SUPPORTED_SCHEMA:
             found.skipped.append(
-                Skipped(run_dir, f"results schema {schema!r}, this builder reads {SUPPORTED_SCHEMA}")
+                Skipped(
+                    run_dir, f"results schema {schema!r}, this builder reads {SUPPORTED_SCHEMA}", "schema"
+                )
             )
             continue
         found.runs.append(Run(run_dir, info))
@@ -88,5 +105,7 @@ def discover(results: Path) -> Discovery:
     )
     for d in incomplete:
         if d.name != "collected":  # workbench.collect's derived tables: the report recomputes them
-            found.skipped.append(Skipped(d, "tables without run.json (an incomplete or interrupted run)"))
+            found.skipped.append(
+                Skipped(d, "tables without run.json (an incomplete or interrupted run)", "incomplete")
+            )
     return found

@@ -10,15 +10,16 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import NamedTuple
 
 import matplotlib.pyplot as plt
 import pandas as pd
-from workbench.reports.runs import ReportInputError, Run
-from workbench.reports.tables import write_table
 
 from workbench.figures import focus_curves_figure
 from workbench.focus import SUMMARY_COLUMNS, get_measure
 from workbench.focus.registry import ABLATION_MEASURES
+from workbench.reports.runs import ReportInputError, Run
+from workbench.reports.tables import write_table
 
 
 @dataclass
@@ -39,6 +40,15 @@ class Table:
     files: list[str] = field(default_factory=list)
 
 
+class Claim(NamedTuple):
+    """One of the paper's claims beside what was measured; ``key`` names it on the page (``data-claim``)."""
+
+    key: str
+    quantity: str
+    paper: str
+    measured: str
+
+
 @dataclass
 class Section:
     """What the page shows for one run."""
@@ -48,7 +58,7 @@ class Section:
     run: Run
     figures: list[Figure] = field(default_factory=list)
     tables: list[Table] = field(default_factory=list)
-    claims: list[tuple[str, str, str]] = field(default_factory=list)  # (quantity, paper, ours)
+    claims: list[Claim] = field(default_factory=list)
     config_file: str | None = None  # the run's resolved config.yaml, relative to the page
 
 
@@ -146,7 +156,8 @@ def focus_compare_section(run: Run, folder: Path, rel: str) -> Section:
     at_peak = summary.set_index("measure")["peak_frame"]
     off = {m: int(p) for m, p in at_peak.items() if true_frame is not None and p != true_frame}
     section.claims.append(
-        (
+        Claim(
+            "peak_frames",
             "peak frame of every measure",
             "12 for all (Figs. 5-6)",
             "all at the true frame"
@@ -163,10 +174,11 @@ def focus_compare_section(run: Run, folder: Path, rel: str) -> Section:
         text = f"{sharpest['measure']} ({sharpest['width50_steps']:.2f} steps)"
         if "e_phf2" in width.index and sharpest["measure"] != "e_phf2":
             text += f"; E_PHF2 {width['e_phf2']:.2f}"
-        section.claims.append(("sharpest curve (width at 50%)", "E_PHF2", text))
+        section.claims.append(Claim("sharpest", "sharpest curve (width at 50%)", "E_PHF2", text))
     if {"e_phf2", "phf2_energy"} <= set(width.index):
         section.claims.append(
-            (
+            Claim(
+                "ablation_energy_width",
                 "width of E_PHF2's subbands summed as energy (ablation)",
                 "",
                 f"{width['phf2_energy']:.2f} steps; as the entropy (Eq. 7) {width['e_phf2']:.2f}",
@@ -175,7 +187,7 @@ def focus_compare_section(run: Run, folder: Path, rel: str) -> Section:
     if isinstance(snr, int | float):
         sd = run.info.get("snr_db_sd") or 0.0
         section.claims.append(
-            ("SNR of the noisy stack (Eq. 8)", "26 +/- 0.2 dB", f"{snr:.2f} +/- {sd:.2f} dB")
+            Claim("snr_db", "SNR of the noisy stack (Eq. 8)", "26 +/- 0.2 dB", f"{snr:.2f} +/- {sd:.2f} dB")
         )
     return section
 
@@ -195,7 +207,9 @@ def paper_section(run: Run, folder: Path, rel: str) -> Section:
     section = Section(rel, "The paper's set (experiment=paper)", run)
     add_table(section, folder, rel, "steps", "Steps of experiment=paper", steps)
     total = float(steps["wall_s"].sum())
-    section.claims.append(("time to redo the paper's set", "", f"{total:.0f} s over {len(steps)} step(s)"))
+    section.claims.append(
+        Claim("paper_time", "time to redo the paper's set", "", f"{total:.0f} s over {len(steps)} step(s)")
+    )
     return section
 
 
@@ -256,14 +270,20 @@ def depth_section(run: Run, folder: Path, rel: str) -> Section:
         )
     )
     rows = [
-        ("gripper frame P_gripper", "3", str(gripper)),
-        ("particle frame P_particle", "16", str(particle)),
-        ("depth by Eq. 9", "288.6 um", f"{depth['depth_um']:.1f} um"),
+        Claim("gripper_frame", "gripper frame P_gripper", "3", str(gripper)),
+        Claim("particle_frame", "particle frame P_particle", "16", str(particle)),
+        Claim("depth_um", "depth by Eq. 9", "288.6 um", f"{depth['depth_um']:.1f} um"),
     ]
     if "depth_subpeak_um" in depth:
-        rows.append(("depth with sub-step peaks", "", f"{depth['depth_subpeak_um']:.1f} um"))
+        rows.append(
+            Claim("depth_subpeak_um", "depth with sub-step peaks", "", f"{depth['depth_subpeak_um']:.1f} um")
+        )
     if "true_depth_um" in depth:
-        rows.append(("true depth of the synthetic stack", "", f"{depth['true_depth_um']:.1f} um"))
+        rows.append(
+            Claim(
+                "true_depth_um", "true depth of the synthetic stack", "", f"{depth['true_depth_um']:.1f} um"
+            )
+        )
     section.claims.extend(rows)
     table = pd.DataFrame(
         [{"key": k, "value": v} for k, v in sorted(depth.items()) if not isinstance(v, list | dict)]
@@ -300,7 +320,12 @@ def focus_search_section(run: Run, folder: Path, rel: str) -> Section:
         survive = two.groupby("strategy", sort=False)["survived"].mean()
         text = ", ".join(f"{s} {100 * v:.0f}%" for s, v in survive.items())
         section.claims.append(
-            ("search strategy on the two-plane curve", "global search", f"lands on a plane: {text}")
+            Claim(
+                "two_plane_search",
+                "search strategy on the two-plane curve",
+                "global search",
+                f"lands on a plane: {text}",
+            )
         )
     return section
 
@@ -356,7 +381,7 @@ def noise_sweep_section(runs: list[Run], folder: Path, rel: str) -> Section:
     ours = f"top five {top}"
     if not e_phf2.empty:
         ours += f"; E_PHF2 ranks {int(e_phf2['rank'].iloc[0])} of {len(rank)}"
-    section.claims.append((f"best focus measure at {level:g} dB", "E_PHF2", ours))
+    section.claims.append(Claim("best_measure", f"best focus measure at {level:g} dB", "E_PHF2", ours))
     return section
 
 
@@ -428,7 +453,8 @@ def tracking_section(run: Run, folder: Path, rel: str) -> Section:
     if not paper.empty:
         row = paper.iloc[0]
         section.claims.append(
-            (
+            Claim(
+                "enhanced_pcss_paper_drift",
                 "enhanced PCSS on beads drifting at 0.6 mm/s",
                 "follows the particle",
                 f"alpha {row['alpha']:.3f}, JSC {row['jsc']:.3f}, "
@@ -470,17 +496,23 @@ def grasp_section(run: Run, folder: Path, rel: str) -> Section:
         k, n = int(paper["successes"].sum()), int(paper["n"].sum())
         row = paper.iloc[0]
         section.claims.append(
-            (
+            Claim(
+                "grips_at_paper_speed",
                 "grips at 0.6 mm/s",
                 "8 of 10",
                 f"{k} of {n} ({row['ci_low']:.0%}-{row['ci_high']:.0%} Wilson 95%)",
             )
         )
         section.claims.append(
-            ("time from coarse search to grip", "under 50 s", f"median {row['median_time_to_grip_s']:.1f} s")
+            Claim(
+                "time_to_grip",
+                "time from coarse search to grip",
+                "under 50 s",
+                f"median {row['median_time_to_grip_s']:.1f} s",
+            )
         )
     failed = trials[trials["status"] != "success"]["reason"].fillna("unknown").value_counts()
     if len(failed):
         text = ", ".join(f"{r.replace('_', ' ')} {c}" for r, c in failed.items())
-        section.claims.append(("causes of failure", "adhesion of particles", text))
+        section.claims.append(Claim("failure_causes", "causes of failure", "adhesion of particles", text))
     return section

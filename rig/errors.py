@@ -23,41 +23,209 @@ __all__ = [
 
 
 class RigError(WorkbenchError):
-    """Base class of every error raised by a rig device or procedure."""
+    """Base class of every error raised by a rig device or procedure.
+
+    Catch it to handle any rig failure; the command line prints its message as one
+    line and exits with status 2, as for every :class:`workbench.errors.WorkbenchError`.
+
+    Parameters
+    ----------
+    message : str
+        What was commanded and what the limit or expectation was (one line).
+
+    References
+    ----------
+    R.-J. Chang and Y.-C. Chien, "Polymer Microgripper with Autofocusing and Visual
+    Tracking Operations to Grip Particle Moving in Liquid", Actuators 7(2):27, 2018,
+    Section 2 (the rig's devices) and Section 5 (the grasp procedure).
+
+    Examples
+    --------
+    >>> from workbench.rig.errors import LimitReached, RigError
+    >>> issubclass(LimitReached, RigError)
+    True
+    """
 
 
 class DeviceTimeout(RigError, TimeoutError):
-    """A device did not finish (or answer) within its time limit."""
+    """A device did not finish (or answer) within its time limit (s).
+
+    Also a :class:`TimeoutError`; a trial that meets one is classed ``timeout``.
+
+    Parameters
+    ----------
+    message : str
+        What was commanded and what the limit or expectation was (one line).
+
+    References
+    ----------
+    R.-J. Chang and Y.-C. Chien, "Polymer Microgripper with Autofocusing and Visual
+    Tracking Operations to Grip Particle Moving in Liquid", Actuators 7(2):27, 2018,
+    Section 2 (the stages and the focus drive).
+
+    Examples
+    --------
+    >>> issubclass(DeviceTimeout, TimeoutError)
+    True
+    """
 
 
 class LimitReached(RigError, ValueError):
-    """A command was refused because it would cross a limit (travel, speed, reference plane)."""
+    """A command was refused because it would cross a limit (travel, speed, reference plane).
+
+    Raised before anything moves: the device protocols check every command (um,
+    mm/s, V, ms) against the device's limits. A trial that meets one is classed
+    ``move_refused``.
+
+    Parameters
+    ----------
+    message : str
+        What was commanded and what the limit or expectation was (one line).
+
+    References
+    ----------
+    R.-J. Chang and Y.-C. Chien, "Polymer Microgripper with Autofocusing and Visual
+    Tracking Operations to Grip Particle Moving in Liquid", Actuators 7(2):27, 2018,
+    Section 2 (30 mm X-Y and 15 mm Z stroke, at most 3 mm/s).
+
+    Examples
+    --------
+    >>> from workbench.rig.protocols import AxisRange
+    >>> AxisRange(-100.0, 100.0).check("stage x", 250.0)
+    Traceback (most recent call last):
+    ...
+    workbench.rig.errors.LimitReached: stage x target 250.0 um is outside the travel [-100.0, 100.0] um
+    """
 
 
 class NotHomed(RigError, RuntimeError):
-    """A stage was commanded to move before it was homed (its position is not known)."""
+    """A stage was commanded to move before it was homed (its position is not known).
+
+    Parameters
+    ----------
+    message : str
+        What was commanded and what the limit or expectation was (one line).
+
+    References
+    ----------
+    R.-J. Chang and Y.-C. Chien, "Polymer Microgripper with Autofocusing and Visual
+    Tracking Operations to Grip Particle Moving in Liquid", Actuators 7(2):27, 2018,
+    Section 5, step (1) (the gripper is moved in from a known position).
+
+    Examples
+    --------
+    >>> from workbench.rig.sim import make_sim_rig
+    >>> rig, _ = make_sim_rig(seed=0)
+    >>> rig.stage.move_to_um(z=5400.0)
+    Traceback (most recent call last):
+    ...
+    workbench.rig.errors.NotHomed: manipulator stage is not homed; call home() before moving
+    """
 
 
 class Aborted(RigError, RuntimeError):
-    """The operator stopped the procedure (a signal or a stop file)."""
+    """The operator stopped the procedure (a signal or a stop file).
+
+    Raised by :meth:`workbench.rig.grasp.OperatorStop.check`; the procedure then
+    leaves the rig safe and reports the trial as ``aborted``.
+
+    Parameters
+    ----------
+    message : str
+        What was commanded and what the limit or expectation was (one line).
+
+    References
+    ----------
+    R.-J. Chang and Y.-C. Chien, "Polymer Microgripper with Autofocusing and Visual
+    Tracking Operations to Grip Particle Moving in Liquid", Actuators 7(2):27, 2018,
+    Section 5 (the nine steps, any of which the operator may stop).
+
+    Examples
+    --------
+    >>> from workbench.rig.grasp import OperatorStop
+    >>> stop = OperatorStop()
+    >>> stop.request()
+    >>> stop.check("coarse_z")
+    Traceback (most recent call last):
+    ...
+    workbench.rig.errors.Aborted: operator stop during coarse_z
+    """
 
 
 class DeviceError(RigError, RuntimeError):
-    """A device reported a fault (a stage error, a communication error)."""
+    """A device reported a fault (a stage error, a communication error).
+
+    A trial that meets one is classed ``device_error``.
+
+    Parameters
+    ----------
+    message : str
+        What was commanded and what the limit or expectation was (one line).
+
+    References
+    ----------
+    R.-J. Chang and Y.-C. Chien, "Polymer Microgripper with Autofocusing and Visual
+    Tracking Operations to Grip Particle Moving in Liquid", Actuators 7(2):27, 2018,
+    Section 2 (the rig's devices).
+
+    Examples
+    --------
+    >>> str(DeviceError("stage x: communication lost"))
+    'stage x: communication lost'
+    """
 
 
 class FrameDropped(DeviceError):
-    """The camera returned no frame for a snap."""
+    """The camera returned no frame for a snap.
+
+    The procedure skips a dropped frame and takes the next, up to
+    ``GraspSpec.max_dropped_frames`` in a row.
+
+    Parameters
+    ----------
+    message : str
+        What was commanded and what the limit or expectation was (one line).
+
+    References
+    ----------
+    R.-J. Chang and Y.-C. Chien, "Polymer Microgripper with Autofocusing and Visual
+    Tracking Operations to Grip Particle Moving in Liquid", Actuators 7(2):27, 2018,
+    Section 2 (the 640 x 480 px camera at 10 Hz).
+
+    Examples
+    --------
+    >>> issubclass(FrameDropped, DeviceError)
+    True
+    """
 
 
 class GraspFailure(RigError, RuntimeError):
     """The grasp procedure could not go on (lost track, no target, focus not found, out of time).
 
-    Attributes
+    Parameters
     ----------
     reason : str
         One of the failure classes of the trial log (``lost_track``, ``no_target``,
-        ``focus_failed``, ``timeout``, ...).
+        ``focus_failed``, ``timeout``, ...; :data:`workbench.rig.trials.REASONS`).
+    message : str
+        What went wrong, in one line.
+
+    Attributes
+    ----------
+    reason : str
+        The failure class given.
+
+    References
+    ----------
+    R.-J. Chang and Y.-C. Chien, "Polymer Microgripper with Autofocusing and Visual
+    Tracking Operations to Grip Particle Moving in Liquid", Actuators 7(2):27, 2018,
+    Section 5 (the nine steps; the failures of the trials).
+
+    Examples
+    --------
+    >>> exc = GraspFailure("no_target", "no bead in the working space after 7 looks")
+    >>> exc.reason, str(exc)
+    ('no_target', 'no bead in the working space after 7 looks')
     """
 
     def __init__(self, reason: str, message: str) -> None:

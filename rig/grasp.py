@@ -1,7 +1,7 @@
 """The nine-step grasp procedure of Section 5 (Figure 13), as a state machine over the device protocols.
 
-Steps (REFERENCE.md section 5): (1) move the gripper in, capture the tips
-template; (2) coarse Z: global focus search (E_PHF2 on every motor
+Steps (R.-J. Chang and Y.-C. Chien, Actuators 7(2):27, 2018, Section 5): (1) move
+the gripper in, capture the tips template; (2) coarse Z: global focus search (E_PHF2 on every motor
 revolution), two-plane identification by ZNCC against the template and the
 depth of Eq. 9 (:func:`workbench.focus.depth.estimate_depth`), tips moved into
 the particles' plane; (3) select the target (pixel coordinates, nearest the
@@ -45,12 +45,12 @@ from typing import Any
 
 import numpy as np
 import pandas as pd
-from workbench.rig.errors import Aborted, DeviceError, FrameDropped, GraspFailure, LimitReached
-from workbench.rig.protocols import MAX_SPEED_MM_S, Rig
 
 from workbench.errors import ConfigError, WorkbenchError, require_at_least, require_positive
 from workbench.focus import score
 from workbench.focus.depth import estimate_depth, frames_the_rule_reads, template_scores
+from workbench.rig.errors import Aborted, DeviceError, FrameDropped, GraspFailure, LimitReached
+from workbench.rig.protocols import MAX_SPEED_MM_S, Rig
 from workbench.tracking.detect import DetectorSpec, detect
 from workbench.tracking.linking import TrackerSpec, link
 from workbench.tracking.template import match_template
@@ -78,7 +78,107 @@ TARGET_RULES = ("nearest_tips", "pixel", "index")
 
 @dataclass(frozen=True)
 class GraspSpec:
-    """Parameters of the grasp procedure (px, um, V, s, mm/s as named)."""
+    """Parameters of the grasp procedure (px, um, V, s, mm/s as named).
+
+    Pixel coordinates are (x, y) = (column, row) of the camera frame; stage moves
+    are in um, voltages those of the piezo amplifier (0-100 V). The values are
+    checked when the spec is made (:class:`workbench.errors.ConfigError`).
+
+    Parameters
+    ----------
+    tips_px : (float, float)
+        Where the centre of the jaw gap at the tip line is seen after step (1) (px).
+    template_half_px : (int, int)
+        Half width and height of the tips template cut in step (1) (px).
+    open_voltage_v : float
+        Amplifier voltage that opens the jaws for the approach and the release (V).
+    measure : str
+        Focus measure of the coarse and fine searches (``e_phf2``, the paper's E_PHF2).
+    search_start_rev : float
+        Where the coarse search starts, in motor revolutions above the tips' focus.
+    search_positions : int
+        Frames of the coarse search, one motor revolution (22.2 um) apart (>= 2).
+    rule, subpeak : str
+        How the two planes are told apart (``peaks_by_zncc``: the focus maxima judged by
+        ZNCC against the template) and how a peak is refined below one step
+        (:func:`workbench.focus.depth.estimate_depth`, Eq. 9).
+    target : str
+        How step (3) picks the bead: ``nearest_tips``, ``pixel`` (nearest ``target_px``)
+        or ``index`` (``target_index`` in row-major order).
+    target_px : (float, float)
+        Target position for the ``pixel`` rule (px).
+    target_index : int
+        Target for the ``index`` rule (from 0).
+    working_space_px : (float, float, float, float)
+        The working space between the arms, (x0, y0, x1, y1) relative to the tips (px).
+    no_target_retries : int
+        How often step (3) lifts the arms to let beads in when it finds none.
+    retry_wait_s : float
+        How long it waits with the arms lifted (s).
+    r_max_px : float
+        R_max of Eq. 14: the particle's radius bound (px); the pre-position stops 2 R_max
+        short of the target.
+    v_px_s : (float, float)
+        V of Eq. 14: the particle's largest image speed along x and y (px/s).
+    sampling_s : float
+        t of Eq. 14: the sampling period of the procedure (s).
+    delta : float
+        delta of Eq. 15: the relative drop of the focus measure, in (0, 1), below which
+        the fine adjustment takes the peak.
+    fine_step_um, fine_min_step_um : float
+        First and smallest step of the fine adjustment (um of focus travel).
+    fine_max_steps : int
+        Most frames the fine adjustment takes.
+    track_frames : int
+        Frames tracked in step (5).
+    tracker, detector : TrackerSpec, DetectorSpec
+        The linker (enhanced PCSS) and the bead detector of the tracking.
+    max_lost_frames : int
+        Frames in a row the target may go undetected before the track is lost.
+    servo_gain : float
+        Fraction of the remaining error of Eq. 16 commanded each tick (> 0).
+    servo_speed_mm_s : float
+        Stage speed of the visual servo (mm/s, at most 3).
+    pre_position_max_ticks, approach_max_ticks : int
+        Ticks the servo of steps (6) and (7) may take.
+    approach_offset_px : float
+        Where the target should sit along y relative to the tips' centroid at the grip (px).
+    approach_tol_px : float
+        Tolerance of the approach along y (px); along x it is 0.3 R_max.
+    grip_voltage_v : float
+        Amplifier voltage that closes the jaws on the bead (V).
+    lift_um : float
+        How far the gripped bead is lifted before the transport (um).
+    transport_um : (float, float)
+        Transport in X and Y (um; the paper's 400 um each).
+    transport_speed_mm_s, flush_speed_mm_s : float
+        Stage speeds of the transport and of the flush along -Y (mm/s, at most 3).
+    flush_um : float
+        Length of the flush along -Y after the release (um).
+    max_time_s : float
+        Time limit of one run (s on the rig clock).
+    max_dropped_frames : int
+        Dropped camera frames allowed in one run.
+    stage_axes_sign : (float, float)
+        Sign of the stage's x and y against the image's columns and rows.
+
+    References
+    ----------
+    R.-J. Chang and Y.-C. Chien, "Polymer Microgripper with Autofocusing and Visual
+    Tracking Operations to Grip Particle Moving in Liquid", Actuators 7(2):27, 2018,
+    Section 5 (the nine steps, Figure 13), Eq. 14 (the target's window), Eq. 15 (the
+    fine adjustment's stop) and Eq. 16 (the visual servo).
+
+    Examples
+    --------
+    >>> spec = GraspSpec()
+    >>> spec.measure, spec.search_positions, spec.transport_um
+    ('e_phf2', 20, (400.0, 400.0))
+    >>> GraspSpec(delta=1.5)
+    Traceback (most recent call last):
+    ...
+    workbench.errors.ConfigError: delta 1.5 must lie in (0, 1): a relative drop of E_PHF2 (Eq. 15)
+    """
 
     # (1) move in and template
     tips_px: tuple[float, float] = (320.0, 150.0)
@@ -190,6 +290,24 @@ class GraspOutcome:
         From the start of the coarse search to closing the jaws (NaN if never gripped).
     safe : bool
         The rig was left safe.
+    depth_um : float
+        Depth between the tips' and the particles' planes by Eq. 9 (um; NaN before step 2).
+
+    Parameters
+    ----------
+    status, reason, message, phases, time_to_grip_s, safe, depth_um
+        As the attributes of the same names (s, um).
+
+    References
+    ----------
+    R.-J. Chang and Y.-C. Chien, "Polymer Microgripper with Autofocusing and Visual
+    Tracking Operations to Grip Particle Moving in Liquid", Actuators 7(2):27, 2018,
+    Section 5 (the nine steps and the time to grip) and Eq. 9 (the depth).
+
+    Examples
+    --------
+    >>> GraspOutcome(status="failed", reason="no_target").time_to_grip_s
+    nan
     """
 
     status: str
@@ -208,6 +326,21 @@ class OperatorStop:
     ----------
     stop_file : Path, optional
         The procedure aborts as soon as this file exists.
+
+    References
+    ----------
+    R.-J. Chang and Y.-C. Chien, "Polymer Microgripper with Autofocusing and Visual
+    Tracking Operations to Grip Particle Moving in Liquid", Actuators 7(2):27, 2018,
+    Section 5 (the procedure the stop aborts at any step).
+
+    Examples
+    --------
+    >>> stop = OperatorStop()
+    >>> stop.requested
+    False
+    >>> stop.request()
+    >>> stop.requested
+    True
     """
 
     def __init__(self, stop_file: str | Path | None = None) -> None:
@@ -326,13 +459,45 @@ def _xy(table: pd.DataFrame) -> np.ndarray:
 class GraspProcedure:
     """Run the nine steps on a rig.
 
+    :meth:`run` runs them in order and returns a :class:`GraspOutcome`; each step is
+    also a method of its own (``step_move_in``, ``step_coarse_z``, ...). Whatever
+    ends a run early (a failure, a device fault, an operator stop), the rig is left
+    safe.
+
     Parameters
     ----------
     rig : Rig
-    spec : GraspSpec
+        The devices (any backend: :func:`workbench.rig.sim.make_sim_rig`,
+        :func:`workbench.rig.mmcore.make_mmcore_rig`).
+    spec : GraspSpec, optional
+        Parameters of the procedure (px, um, V, s, mm/s; the defaults by default).
     stop : OperatorStop, optional
+        The operator's stop, checked at every tick.
     events : callable, optional
         ``events(phase, kind, data)`` receives every event (target chosen, grip, ...).
+
+    Returns
+    -------
+    GraspOutcome
+        From :meth:`run`: status, failure class, phase times (s), time to grip (s),
+        depth (um) and whether the rig was left safe.
+
+    References
+    ----------
+    R.-J. Chang and Y.-C. Chien, "Polymer Microgripper with Autofocusing and Visual
+    Tracking Operations to Grip Particle Moving in Liquid", Actuators 7(2):27, 2018,
+    Section 5 (the nine steps, Figure 13), Eq. 9 (the depth), Eqs. 14-15 (the fine
+    adjustment) and Eq. 16 (the visual servo).
+
+    Examples
+    --------
+    One grasp on a simulated rig (about a second of computing):
+
+    >>> from workbench.rig.sim import make_sim_rig
+    >>> rig, world = make_sim_rig(seed=0)
+    >>> outcome = GraspProcedure(rig, GraspSpec()).run()
+    >>> outcome.status, outcome.safe, round(outcome.depth_um, 1)
+    ('completed', True, 288.6)
     """
 
     def __init__(
@@ -659,7 +824,13 @@ class GraspProcedure:
 
     # ------------------------------------------------------------------------------------ run
     def run(self) -> GraspOutcome:
-        """Run the nine steps; never raises for a device fault or a stop, always leaves the rig safe."""
+        """Run the nine steps; never raises for a device fault or a stop, always leaves the rig safe.
+
+        Returns
+        -------
+        GraspOutcome
+            What the run did (status ``completed``, ``failed`` or ``aborted``).
+        """
         self.t0 = self.rig.clock.now_s()
         steps = dict(
             zip(

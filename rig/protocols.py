@@ -7,7 +7,7 @@ so every backend gets the same checks for free and the limits hold whatever a
 caller commands. Units are in the names (``z_um``, ``speed_mm_s``,
 ``voltage_v``); stage coordinates are in um, Z up-positive.
 
-Hardware numbers (REFERENCE.md section 1, the paper's Section 2): XYZ stages
+Hardware numbers (R.-J. Chang and Y.-C. Chien, Actuators 7(2):27, 2018, Section 2): XYZ stages
 with 0.1 um resolution, 30 mm (X, Y) and 15 mm (Z) stroke and at most 3 mm/s;
 a focus drive stepping 1.8 deg per step with 22.20 um of focus travel per
 motor revolution; a piezo gripper driven at 0-100 V whose jaws open for 20-90
@@ -21,9 +21,9 @@ from abc import ABC, abstractmethod
 from dataclasses import dataclass
 
 import numpy as np
-from workbench.rig.errors import DeviceError, LimitReached, NotHomed
 
 from workbench import constants as K
+from workbench.rig.errors import DeviceError, LimitReached, NotHomed
 
 __all__ = [
     "MAX_SPEED_MM_S",
@@ -54,7 +54,24 @@ def _finite(name: str, value: float) -> float:
 
 @dataclass(frozen=True)
 class AxisRange:
-    """Travel of one axis, ``low_um <= position <= high_um``."""
+    """Travel of one axis, ``low_um <= position <= high_um``.
+
+    Parameters
+    ----------
+    low_um, high_um : float
+        Ends of the travel (um, stage coordinates).
+
+    References
+    ----------
+    R.-J. Chang and Y.-C. Chien, "Polymer Microgripper with Autofocusing and Visual
+    Tracking Operations to Grip Particle Moving in Liquid", Actuators 7(2):27, 2018,
+    Section 2 (30 mm X-Y and 15 mm Z stroke).
+
+    Examples
+    --------
+    >>> AxisRange(-15_000.0, 15_000.0).check("stage x", 1200.0)
+    1200.0
+    """
 
     low_um: float
     high_um: float
@@ -73,7 +90,26 @@ class AxisRange:
 
 
 class Clock(ABC):
-    """Time of the rig, in s. The simulated rig's clock is virtual: sleeping advances the world."""
+    """Time of the rig, in s. The simulated rig's clock is virtual: sleeping advances the world.
+
+    A backend fills in ``_do_now_s`` and ``_do_sleep_s``; :meth:`sleep_s` refuses a
+    negative or non-finite duration (:class:`workbench.rig.errors.LimitReached`).
+
+    References
+    ----------
+    R.-J. Chang and Y.-C. Chien, "Polymer Microgripper with Autofocusing and Visual
+    Tracking Operations to Grip Particle Moving in Liquid", Actuators 7(2):27, 2018,
+    Section 5 (the procedure samples every 0.1 s).
+
+    Examples
+    --------
+    >>> from workbench.rig.sim import make_sim_rig
+    >>> rig, _ = make_sim_rig(seed=0)
+    >>> t0 = rig.clock.now_s()
+    >>> rig.clock.sleep_s(0.5)
+    >>> round(rig.clock.now_s() - t0, 6)
+    0.5
+    """
 
     def now_s(self) -> float:
         """Seconds since the clock started."""
@@ -99,10 +135,27 @@ class Clock(ABC):
 class Camera(ABC):
     """A grey camera: snap one frame; exposure in ms.
 
+    A backend fills in :attr:`shape` and the ``_do_*`` hooks; :meth:`snap` refuses a
+    frame of another shape and :meth:`set_exposure_ms` an exposure outside (0, 10000] ms.
+
     Attributes
     ----------
     pixel_um : (float, float)
         Calibration in um per px along x (columns) and y (rows) at the sample.
+
+    References
+    ----------
+    R.-J. Chang and Y.-C. Chien, "Polymer Microgripper with Autofocusing and Visual
+    Tracking Operations to Grip Particle Moving in Liquid", Actuators 7(2):27, 2018,
+    Section 2 (a 640 x 480 px, 8-bit grey camera, about 2.49 um per px).
+
+    Examples
+    --------
+    >>> from workbench.rig.sim import make_sim_rig
+    >>> rig, _ = make_sim_rig(seed=0)
+    >>> frame = rig.camera.snap()
+    >>> frame.shape, frame.dtype.name
+    ((480, 640), 'uint8')
     """
 
     pixel_um: tuple[float, float] = K.PIXEL_UM
@@ -161,6 +214,34 @@ class XYZStage(ABC):
     floor) and at speeds above :data:`MAX_SPEED_MM_S`; a stage must be homed
     before it moves (:class:`NotHomed`). Each axis moves at most
     :attr:`speed_mm_s`.
+
+    Parameters
+    ----------
+    x, y, z : AxisRange
+        Travel of each axis (um, stage coordinates, Z up-positive).
+    speed_mm_s : float
+        Speed of the moves, per axis (mm/s, at most :data:`MAX_SPEED_MM_S` = 3 mm/s).
+
+    References
+    ----------
+    R.-J. Chang and Y.-C. Chien, "Polymer Microgripper with Autofocusing and Visual
+    Tracking Operations to Grip Particle Moving in Liquid", Actuators 7(2):27, 2018,
+    Section 2 (0.1 um resolution, 30 mm X-Y and 15 mm Z stroke, at most 3 mm/s)
+    and Section 2.1 (the flexible arms and their reference plane).
+
+    Examples
+    --------
+    >>> from workbench.rig.sim import make_sim_rig
+    >>> rig, _ = make_sim_rig(seed=0)
+    >>> rig.stage.home()
+    >>> x, y, z = rig.stage.position_um()
+    >>> rig.stage.move_to_um(z=z - 100.0)
+    >>> round(rig.stage.position_um()[2] - z, 6)
+    -100.0
+    >>> rig.stage.set_speed_mm_s(5.0)
+    Traceback (most recent call last):
+    ...
+    workbench.rig.errors.LimitReached: stage speed 5.0 mm/s must lie in (0, 3.0] mm/s
     """
 
     max_speed_mm_s: float = MAX_SPEED_MM_S
@@ -282,7 +363,28 @@ class XYZStage(ABC):
 
 
 class Platform(ABC):
-    """The object platform (an XY stage carrying the liquid well), driven at a constant velocity."""
+    """The object platform (an XY stage carrying the liquid well), driven at a constant velocity.
+
+    Parameters
+    ----------
+    x, y : AxisRange
+        Travel of each axis (um, platform coordinates).
+
+    References
+    ----------
+    R.-J. Chang and Y.-C. Chien, "Polymer Microgripper with Autofocusing and Visual
+    Tracking Operations to Grip Particle Moving in Liquid", Actuators 7(2):27, 2018,
+    Section 5 (the platform carries the particles at 0.6 mm/s).
+
+    Examples
+    --------
+    >>> from workbench.rig.sim import make_sim_rig
+    >>> rig, _ = make_sim_rig(seed=0)
+    >>> rig.platform.set_velocity_mm_s(0.6)
+    >>> rig.platform.velocity_mm_s()
+    (0.6, 0.0)
+    >>> rig.platform.stop()
+    """
 
     max_speed_mm_s: float = MAX_SPEED_MM_S
 
@@ -343,6 +445,27 @@ class FocusDrive(ABC):
         Motor steps per revolution (1.8 deg per step: 200).
     um_per_rev : float
         Focus travel per motor revolution, the paper's ``M_object_len`` = 22.20 um (Eq. 9).
+
+    Parameters
+    ----------
+    z : AxisRange
+        Travel of the focal plane (um, up-positive).
+
+    References
+    ----------
+    R.-J. Chang and Y.-C. Chien, "Polymer Microgripper with Autofocusing and Visual
+    Tracking Operations to Grip Particle Moving in Liquid", Actuators 7(2):27, 2018,
+    Section 2 (1.8 deg per step, 22.20 um of focus travel per revolution) and Eq. 9.
+
+    Examples
+    --------
+    >>> from workbench.rig.sim import make_sim_rig
+    >>> rig, _ = make_sim_rig(seed=0)
+    >>> rig.focus.steps_to_um(200)
+    22.2
+    >>> rig.focus.move_to_um(100.0)  # the stepper lands on whole steps of 0.111 um
+    >>> round(rig.focus.position_um(), 6)
+    100.011
     """
 
     steps_per_rev: int = 200
@@ -416,6 +539,27 @@ class JawModel:
     The paper (Section 2.1) grips 20-90 um objects with 0-100 V; the default
     is the linear map between those ends: ``opening = closed_um + (open_um -
     closed_um) * V / 100``. A calibrated curve replaces it on a real gripper.
+
+    Parameters
+    ----------
+    closed_um : float
+        Jaw opening at 0 V (um).
+    open_um : float
+        Jaw opening at 100 V (um).
+
+    References
+    ----------
+    R.-J. Chang and Y.-C. Chien, "Polymer Microgripper with Autofocusing and Visual
+    Tracking Operations to Grip Particle Moving in Liquid", Actuators 7(2):27, 2018,
+    Section 2.1 (the PU gripper holds 20-90 um objects at 0-100 V).
+
+    Examples
+    --------
+    >>> jaws = JawModel()
+    >>> jaws.opening_um(50.0)
+    55.0
+    >>> jaws.voltage_for_opening_v(55.0)
+    50.0
     """
 
     closed_um: float = 20.0
@@ -433,7 +577,28 @@ class JawModel:
 
 
 class GripperAmplifier(ABC):
-    """The piezo amplifier driving the gripper (PI E-503 in the paper): 0-100 V, clamped."""
+    """The piezo amplifier driving the gripper (PI E-503 in the paper): 0-100 V, clamped.
+
+    Parameters
+    ----------
+    jaws : JawModel, optional
+        Jaw opening (um) against voltage (V); the linear 20-90 um over 0-100 V by default.
+
+    References
+    ----------
+    R.-J. Chang and Y.-C. Chien, "Polymer Microgripper with Autofocusing and Visual
+    Tracking Operations to Grip Particle Moving in Liquid", Actuators 7(2):27, 2018,
+    Section 2.1 (0-100 V open the jaws for 20-90 um objects).
+
+    Examples
+    --------
+    >>> from workbench.rig.sim import make_sim_rig
+    >>> rig, _ = make_sim_rig(seed=0)
+    >>> rig.gripper.set_voltage_v(150.0)  # clamped
+    100.0
+    >>> rig.gripper.opening_um()
+    90.0
+    """
 
     V_MIN: float = 0.0
     V_MAX: float = 100.0
@@ -490,6 +655,29 @@ class Rig:
         The lowest Z counted as "raised" (um, stage coordinates).
     safe_voltage_v : float
         The jaws' defined state after a stop (V; 0 V = the jaws at rest).
+
+    Parameters
+    ----------
+    camera, stage, platform, focus, gripper, clock
+        The devices, as the attributes of the same names.
+    safe_raise_um, safe_z_um, safe_voltage_v : float
+        As the attributes of the same names (um, um, V).
+
+    References
+    ----------
+    R.-J. Chang and Y.-C. Chien, "Polymer Microgripper with Autofocusing and Visual
+    Tracking Operations to Grip Particle Moving in Liquid", Actuators 7(2):27, 2018,
+    Section 2 (the devices) and Section 5 (the procedure that drives them).
+
+    Examples
+    --------
+    >>> from workbench.rig.sim import make_sim_rig
+    >>> rig, _ = make_sim_rig(seed=0)
+    >>> rig.stage.home()
+    >>> rig.make_safe()
+    []
+    >>> rig.is_safe()
+    True
     """
 
     camera: Camera

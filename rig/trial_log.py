@@ -126,7 +126,32 @@ class TrialLog:
     Parameters
     ----------
     path : str or Path
-        The SQLite file (``results/trials.sqlite`` by default in the configs).
+        The SQLite file (``results/trials.sqlite`` by default in the configs); its folder
+        is made if missing. Keep it on a local disk (WAL mode).
+
+    Attributes
+    ----------
+    recovered : int
+        Trials of this host's dead processes marked ``aborted`` on opening.
+
+    References
+    ----------
+    R.-J. Chang and Y.-C. Chien, "Polymer Microgripper with Autofocusing and Visual
+    Tracking Operations to Grip Particle Moving in Liquid", Actuators 7(2):27, 2018,
+    Section 5 (the grasp trials the log records).
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> from pathlib import Path
+    >>> with tempfile.TemporaryDirectory() as tmp, TrialLog(Path(tmp) / "trials.sqlite") as log:
+    ...     tid = log.start("run1", {"speed_mm_s": 0.6}, seed=0, trial=1, backend="sim")
+    ...     log.finish(tid, status="success", reason="", message="", phases={"move_in": (0.0, 1.5)},
+    ...                sim_time_s=30.0, wall_s=1.0, time_to_grip_s=16.4, depth_um=288.6, safe=True)
+    ...     row = log.trials().iloc[0]
+    ...     duration = float(log.phases(tid)["duration_s"].iloc[0])
+    >>> str(row["status"]), float(row["speed_mm_s"]), duration
+    ('success', 0.6, 1.5)
     """
 
     def __init__(self, path: str | Path) -> None:

@@ -39,11 +39,11 @@ from typing import Any
 
 import numpy as np
 import pandas as pd
+
+from workbench.errors import ConfigError
 from workbench.rig.grasp import GraspOutcome, GraspProcedure, GraspSpec, OperatorStop
 from workbench.rig.protocols import Rig
 from workbench.rig.trial_log import TrialLog
-
-from workbench.errors import ConfigError
 
 __all__ = [
     "REASONS",
@@ -89,7 +89,49 @@ SUMMARY_COLUMNS = [
 
 
 def wilson_interval(successes: int, n: int, z: float = Z95) -> tuple[float, float]:
-    """Wilson score interval of a binomial proportion (95% for the default ``z``); (nan, nan) for n = 0."""
+    """Wilson score interval of a binomial proportion (95% for the default ``z``); (nan, nan) for n = 0.
+
+    ``(p + z^2/2n -+ z sqrt(p(1-p)/n + z^2/4n^2)) / (1 + z^2/n)`` with ``p = successes / n``,
+    clipped to [0, 1].
+
+    Parameters
+    ----------
+    successes : int
+        Successful trials (0 <= successes <= n).
+    n : int
+        Trials.
+    z : float
+        Standard normal quantile of the interval (1.95996 for 95%; dimensionless).
+
+    Returns
+    -------
+    (float, float)
+        Lower and upper ends of the interval, as fractions in [0, 1].
+
+    Raises
+    ------
+    ValueError
+        When ``successes`` lies outside [0, n].
+
+    References
+    ----------
+    E. B. Wilson, "Probable inference, the law of succession, and statistical
+    inference", Journal of the American Statistical Association 22(158):209-212, 1927.
+
+    R.-J. Chang and Y.-C. Chien, "Polymer Microgripper with Autofocusing and Visual
+    Tracking Operations to Grip Particle Moving in Liquid", Actuators 7(2):27, 2018,
+    Section 5 (8 grips in 10 trials at 0.6 mm/s).
+
+    Examples
+    --------
+    The paper's 8 of 10:
+
+    >>> lo, hi = wilson_interval(8, 10)
+    >>> round(lo, 3), round(hi, 3)
+    (0.49, 0.943)
+    >>> wilson_interval(0, 0)
+    (nan, nan)
+    """
     if n <= 0:
         return math.nan, math.nan
     if not 0 <= successes <= n:
@@ -103,7 +145,33 @@ def wilson_interval(successes: int, n: int, z: float = Z95) -> tuple[float, floa
 
 @dataclass(frozen=True)
 class Condition:
-    """One trial condition (``seed`` seeds its trials)."""
+    """One trial condition (``seed`` seeds its trials).
+
+    Parameters
+    ----------
+    speed_mm_s : float
+        Platform speed (mm/s, >= 0; the paper's 0.6).
+    concentration_per_mm2 : float
+        Bead concentration (beads per mm^2 of the well floor, >= 0).
+    adhesion : float
+        Probability that two beads touching in the working space stick (in [0, 1]).
+    jitter_px : float
+        Standard deviation of the beads' convection jitter at rest (px per sampling
+        period, >= 0).
+    seed : int
+        Seeds the condition's trials (trial k draws from ``SeedSequence([seed, k])``).
+
+    References
+    ----------
+    R.-J. Chang and Y.-C. Chien, "Polymer Microgripper with Autofocusing and Visual
+    Tracking Operations to Grip Particle Moving in Liquid", Actuators 7(2):27, 2018,
+    Section 5 (beads carried at 0.6 mm/s; the failures by adhesion).
+
+    Examples
+    --------
+    >>> Condition(speed_mm_s=0.6).label()
+    '0.6 mm/s, 13/mm^2, adhesion 0.2, jitter 0.3 px, seed 0'
+    """
 
     speed_mm_s: float = 0.6
     concentration_per_mm2: float = 13.0
@@ -134,7 +202,38 @@ def conditions_grid(
     jitters_px: Sequence[float],
     seeds: Sequence[int],
 ) -> list[Condition]:
-    """Every combination of the listed values, in that nesting order."""
+    """Every combination of the listed values, in that nesting order.
+
+    Parameters
+    ----------
+    speeds_mm_s : sequence of float
+        Platform speeds (mm/s).
+    concentrations_per_mm2 : sequence of float
+        Bead concentrations (beads per mm^2).
+    adhesions : sequence of float
+        Adhesion probabilities (in [0, 1]).
+    jitters_px : sequence of float
+        Jitter standard deviations (px).
+    seeds : sequence of int
+        Seeds.
+
+    Returns
+    -------
+    list of Condition
+        The outer product, speeds outermost and seeds innermost.
+
+    References
+    ----------
+    R.-J. Chang and Y.-C. Chien, "Polymer Microgripper with Autofocusing and Visual
+    Tracking Operations to Grip Particle Moving in Liquid", Actuators 7(2):27, 2018,
+    Section 5 (the grasp trials at the platform's speed).
+
+    Examples
+    --------
+    >>> grid = conditions_grid([0.3, 0.6], [13.0], [0.2], [0.3], [0, 1])
+    >>> len(grid), grid[-1].speed_mm_s, grid[-1].seed
+    (4, 0.6, 1)
+    """
     return [
         Condition(float(v), float(c), float(a), float(j), int(s))
         for v, c, a, j, s in itertools.product(
@@ -200,7 +299,40 @@ class Judge:
 
 @dataclass(frozen=True)
 class TrialResult:
-    """One trial's row as the runner returns it."""
+    """One trial's row as the runner returns it.
+
+    Parameters
+    ----------
+    trial_id : int
+        Its row id in the trial log.
+    condition : Condition
+        Its condition.
+    trial : int
+        Its index within the condition (from 1).
+    status : str
+        ``success``, ``failed`` or ``aborted``.
+    reason : str
+        ``""`` on success, else one of :data:`REASONS`.
+    time_to_grip_s : float
+        From the start of the coarse search to closing the jaws (s on the rig clock; NaN
+        if never gripped).
+    sim_time_s : float
+        Duration of the trial on the rig clock (s).
+    wall_s : float
+        Duration of the trial on the wall clock (s).
+
+    References
+    ----------
+    R.-J. Chang and Y.-C. Chien, "Polymer Microgripper with Autofocusing and Visual
+    Tracking Operations to Grip Particle Moving in Liquid", Actuators 7(2):27, 2018,
+    Section 5 (the trials and their time to grip).
+
+    Examples
+    --------
+    >>> r = TrialResult(1, Condition(), 1, "success", "", 16.4, 30.1, 1.2)
+    >>> r.status, r.condition.speed_mm_s
+    ('success', 0.6)
+    """
 
     trial_id: int
     condition: Condition
@@ -229,15 +361,23 @@ def run_trials(
 ) -> list[TrialResult]:
     """Run ``n_trials`` trials for each condition; every trial is logged as it starts and as it ends.
 
+    Each trial builds a fresh rig from ``SeedSequence([condition.seed, trial])``, starts
+    the platform at the condition's speed (mm/s), runs the grasp procedure and judges
+    it against the world's truth where the backend has one.
+
     Parameters
     ----------
     conditions : iterable of Condition
+        The conditions, run in order.
     n_trials : int
-        Trials per condition.
+        Trials per condition (>= 1).
     make_rig : callable
-        ``make_rig(condition, seed_sequence) -> (rig, truth)``.
+        ``make_rig(condition, seed_sequence) -> (rig, truth)``; ``truth`` is the simulated
+        world (or ``None`` on a backend without truth).
     log : TrialLog
+        Where each trial's row, events and phase timings are committed as they happen.
     grasp : GraspSpec, optional
+        Parameters of the procedure (the defaults by default).
     backend : str
         Name stored in the log (``sim``, ``mmcore``).
     run_id : str, optional
@@ -246,6 +386,35 @@ def run_trials(
         Checked between and within trials; once requested, the remaining trials are not started.
     progress : bool
         Show a progress bar (rich) on the terminal.
+
+    Returns
+    -------
+    list of TrialResult
+        One per trial run, in order (fewer when a stop was requested).
+
+    References
+    ----------
+    R.-J. Chang and Y.-C. Chien, "Polymer Microgripper with Autofocusing and Visual
+    Tracking Operations to Grip Particle Moving in Liquid", Actuators 7(2):27, 2018,
+    Section 5 (the grasp procedure and its trials).
+
+    Examples
+    --------
+    One trial on a simulated rig (about a second of computing):
+
+    >>> import tempfile
+    >>> from pathlib import Path
+    >>> from workbench.rig.sim import WorldSpec, make_sim_rig
+    >>> from workbench.rig.trial_log import TrialLog
+    >>> def make_rig(cond, seed):
+    ...     return make_sim_rig(with_condition(WorldSpec(), cond), seed=seed)
+    >>> with tempfile.TemporaryDirectory() as tmp, TrialLog(Path(tmp) / "trials.sqlite") as log:
+    ...     results = run_trials([Condition()], 1, make_rig, log, progress=False)
+    ...     table = summarise(log.trials())
+    >>> len(results), int(table.loc[0, "n"])
+    (1, 1)
+    >>> results[0].status in ("success", "failed")
+    True
     """
     conds = list(conditions)
     if n_trials < 1:
@@ -362,6 +531,34 @@ def summarise(trials: pd.DataFrame) -> pd.DataFrame:
     ----------
     trials : DataFrame
         The trial log's rows (columns of :meth:`workbench.rig.trial_log.TrialLog.trials`).
+
+    Returns
+    -------
+    DataFrame
+        One row per condition, columns :data:`SUMMARY_COLUMNS`: the condition (mm/s,
+        beads per mm^2, probability, px, seed), ``n``, ``successes``, ``rate`` and its
+        Wilson 95% interval ``ci_low``/``ci_high`` (fractions), the median time to grip of
+        the successes (s) and a count per failure class ``n_<reason>``.
+
+    References
+    ----------
+    E. B. Wilson, "Probable inference, the law of succession, and statistical
+    inference", Journal of the American Statistical Association 22(158):209-212, 1927.
+
+    R.-J. Chang and Y.-C. Chien, "Polymer Microgripper with Autofocusing and Visual
+    Tracking Operations to Grip Particle Moving in Liquid", Actuators 7(2):27, 2018,
+    Section 5 (8 grips in 10 trials at 0.6 mm/s).
+
+    Examples
+    --------
+    >>> import pandas as pd
+    >>> rows = pd.DataFrame({"speed_mm_s": 0.6, "concentration_per_mm2": 13.0, "adhesion": 0.2,
+    ...                      "jitter_px": 0.3, "seed": 0, "time_to_grip_s": [20.0] * 8 + [None] * 2,
+    ...                      "status": ["success"] * 8 + ["failed"] * 2,
+    ...                      "reason": [""] * 8 + ["adhesion"] * 2})
+    >>> row = summarise(rows).iloc[0]
+    >>> int(row["successes"]), int(row["n"]), round(float(row["ci_low"]), 3), int(row["n_adhesion"])
+    (8, 10, 0.49, 2)
     """
     keys = ["speed_mm_s", "concentration_per_mm2", "adhesion", "jitter_px", "seed"]
     rows = []

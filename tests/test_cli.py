@@ -196,20 +196,102 @@ def test_a_hydra_composition_error_folds_into_one_line(overrides, message):
     assert "\n" not in line and "_schema" not in line and "provider=" not in line
 
 
+def _listed_options(group: str) -> str:
+    """The options Hydra lists for a config group: its YAML files and any non-schema ConfigStore node."""
+    from hydra.core.config_store import ConfigStore
+
+    stored = {n.removesuffix(".yaml") for n in ConfigStore.instance().list(group)}
+    return ", ".join(sorted(set(_options(group)) | {n for n in stored if not n.endswith("_schema")}))
+
+
+def _schema_name(group: str) -> str:
+    """The structured config that types a group (its name appears in OmegaConf's messages)."""
+    from omegaconf import OmegaConf
+
+    return OmegaConf.get_type(_compose([])[group]).__name__
+
+
+#: The errors the CLI folds, as Hydra and OmegaConf raise them, and the one line each must become.
+REAL_ERRORS = {
+    "unknown option": (
+        ["noise=paper26db"],
+        lambda: (
+            "In 'config': Could not find 'noise/paper26db'; "
+            f"Available options in 'noise': {_listed_options('noise')}"
+        ),
+    ),
+    "unknown key": (
+        ["noise.bogus=1"],
+        lambda: (
+            "Could not override 'noise.bogus'. To append to your config use +noise.bogus=1 "
+            f"(noise.bogus: Key 'bogus' not in '{_schema_name('noise')}')"
+        ),
+    ),
+    "wrong type": (
+        ["seed=abc"],
+        lambda: (
+            "Error merging override seed=abc (seed: Value 'abc' of type 'str' could not be converted "
+            "to Integer)"
+        ),
+    ),
+    "missing mandatory value": (["dataset=tiff_stack"], lambda: "Missing mandatory value: dataset.path"),
+    "override does not parse": (
+        ["seed=[1"],
+        lambda: "override 'seed=[1' does not parse: no viable alternative at input '[1'",
+    ),
+}
+
+
+def _real_error(overrides: list[str], tmp_path: Path) -> BaseException:
+    """Compose ``overrides`` through Hydra's compose API and run the experiment as the CLI does;
+    return the Hydra or OmegaConf error raised on the way."""
+    from hydra.errors import HydraException
+    from omegaconf.errors import OmegaConfBaseException
+
+    with pytest.raises((HydraException, OmegaConfBaseException)) as caught:
+        run_experiment(_compose(overrides), tmp_path / "run")
+    assert not (tmp_path / "run").exists()
+    return caught.value
+
+
+@pytest.mark.parametrize("case", list(REAL_ERRORS))
+def test_a_real_hydra_or_omegaconf_error_folds_into_its_line(case, tmp_path):
+    overrides, expected = REAL_ERRORS[case]
+    line = config_error_line(_real_error(overrides, tmp_path))
+    assert line == expected()
+
+
+def test_a_missing_value_found_on_resolving_folds_as_when_the_experiment_reads_it():
+    """OmegaConf names the key by its last part when the whole config is resolved."""
+    from omegaconf import OmegaConf
+    from omegaconf.errors import MissingMandatoryValue
+
+    with pytest.raises(MissingMandatoryValue) as caught:
+        OmegaConf.to_container(_compose(["dataset=tiff_stack"]), resolve=True, throw_on_missing=True)
+    assert "full_key: dataset.path" in str(caught.value)  # the several-line report the CLI folds
+    assert config_error_line(caught.value) == "Missing mandatory value: dataset.path"
+
+
 @pytest.mark.parametrize(
-    ("overrides", "message"),
+    ("overrides", "expected"),
     [
-        (["experiment=bogus"], "Could not find 'experiment/bogus'; Available options in 'experiment': depth"),
-        (["dataset=tiff_stack"], "Missing mandatory value: dataset.path"),
+        *REAL_ERRORS.values(),
+        (
+            ["experiment=bogus"],
+            lambda: (
+                "In 'config': Could not find 'experiment/bogus'; Available options in 'experiment': "
+                + _listed_options("experiment")
+            ),
+        ),
     ],
+    ids=[*REAL_ERRORS, "unknown experiment"],
 )
-def test_cli_hydra_error_is_one_line_exit_2_and_no_output(tmp_path, overrides, message):
+def test_cli_hydra_error_is_one_line_exit_2_and_no_output(tmp_path, overrides, expected):
     run_dir = tmp_path / "run"
     result = _cli(*overrides, f"hydra.run.dir={run_dir}")
     assert result.returncode == 2, result.stderr
-    lines = result.stderr.strip().splitlines()
-    assert len(lines) == 1 and lines[0].startswith("workbench: error: ")
-    assert message in lines[0]
+    assert result.stderr.splitlines() == [f"workbench: error: {expected()}"]
+    assert result.stdout == ""
     assert not run_dir.exists()
 
 

@@ -158,15 +158,17 @@ def config_error_line(exc: BaseException) -> str:
 def _fold_report(text: str) -> str:
     """One error report as one line.
 
-    ``full_key: K`` becomes a ``K: `` prefix, a list of available options is joined
-    by commas (without the structured-config ``*_schema`` nodes, which are not
-    options to choose), and the config search path and ``object_type`` lines,
-    which say nothing about what was wrong, are dropped.
+    ``full_key: K`` becomes a ``K: `` prefix (or replaces the key's last part where
+    the message ends with it, as OmegaConf's ``Missing mandatory value: path`` does),
+    a list of available options is joined by commas (without the structured-config
+    ``*_schema`` nodes, which are not options to choose), and the config search path
+    and the ``object_type`` and ``reference_type`` lines, which say nothing about
+    what was wrong, are dropped.
     """
     key, lines, options = None, [], None
     for raw in text.splitlines():
         line = raw.strip()
-        if not line or line.startswith(("object_type=", "See https://hydra.cc")):
+        if not line or line.startswith(("object_type=", "reference_type=", "See https://hydra.cc")):
             continue
         if line.startswith("Config search path:"):
             break
@@ -186,7 +188,11 @@ def _fold_report(text: str) -> str:
     if options is not None:
         folded = f"{folded} {', '.join(options)}"
     if key and key not in folded:
-        folded = f"{key}: {folded}"
+        last = key.rsplit(".", 1)[-1]
+        if folded.endswith(f": {last}"):  # the message names the key by its last part only
+            folded = folded.removesuffix(last) + key
+        else:
+            folded = f"{key}: {folded}"
     return folded
 
 

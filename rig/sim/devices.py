@@ -12,6 +12,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+
 from workbench.rig.errors import DeviceError, DeviceTimeout, FrameDropped
 from workbench.rig.protocols import (
     AxisRange,
@@ -208,9 +209,35 @@ def make_sim_rig(
     The seed spawns three independent streams: the world (beads, jitter,
     adhesion), the injected faults and the camera noise.
 
+    Parameters
+    ----------
+    spec : WorldSpec, optional
+        What the world is made of (um, s, mm/s, px as named; the defaults by default).
+    seed : int or numpy.random.SeedSequence
+        Seeds the world, its faults and its camera noise.
+    max_duration_s : float
+        Longest trial the beads are laid out for (s on the virtual clock).
+
     Returns
     -------
-    (rig, world) : the devices, and the world (the truth, for scoring trials).
+    rig : Rig
+        The simulated devices (camera, stage, platform, focus drive, gripper, clock).
+    world : World
+        Their shared world (the truth, for scoring trials).
+
+    References
+    ----------
+    R.-J. Chang and Y.-C. Chien, "Polymer Microgripper with Autofocusing and Visual
+    Tracking Operations to Grip Particle Moving in Liquid", Actuators 7(2):27, 2018,
+    Section 2 (the rig) and Section 5 (the grasp procedure it runs).
+
+    Examples
+    --------
+    >>> rig, world = make_sim_rig(WorldSpec(shape=(120, 160)), seed=7)
+    >>> rig.camera.snap().shape
+    (120, 160)
+    >>> rig.clock.now_s() > 0.0  # a snap lasts the exposure time, on the virtual clock
+    True
     """
     spec = spec or WorldSpec()
     ss = seed if isinstance(seed, np.random.SeedSequence) else np.random.SeedSequence(seed)

@@ -7,12 +7,13 @@ x along image columns (the platform's direction of motion, orthogonal to the
 gripper axis), y along image rows (the gripper axis; the gripper comes in from
 the top edge), z up from the well floor. A world point (x, y) is seen at pixel
 ``(cx + x / pixel_um_x, cy + y / pixel_um_y)`` with ``(cx, cy)`` the frame
-centre (pixel centres at integers, REFERENCE.md conventions).
+centre (pixel centres at integers, as in :mod:`workbench.synth`).
 
 What is modelled (a modelling choice at each point; every number is a
 :class:`WorldSpec` field)
 ---------------------------------------------------------------------------
-* **Beads** (30-50 um polystyrene, REFERENCE.md section 1) suspended just
+* **Beads** (30-50 um polystyrene, the particles of R.-J. Chang and Y.-C. Chien,
+  Actuators 7(2):27, 2018) suspended just
   above the floor (equator at d/2 plus a small per-bead offset, which is why
   the paper needs a fine Z adjustment). Free beads move with the liquid, i.e.
   with the platform, plus a convection jitter redrawn every sampling period for
@@ -67,11 +68,11 @@ from concurrent.futures import Future, ThreadPoolExecutor
 from dataclasses import dataclass, field
 
 import numpy as np
-from workbench.rig.protocols import JawModel
-from workbench.rig.sim.render import HALF_RES_KERNEL_PX, renderer_for
 
 from workbench import constants as K
 from workbench.errors import ConfigError, require_at_least, require_positive, require_range
+from workbench.rig.protocols import JawModel
+from workbench.rig.sim.render import HALF_RES_KERNEL_PX, renderer_for
 from workbench.synth.motion import place_beads
 from workbench.synth.optics import Optics
 
@@ -96,6 +97,28 @@ class FaultSpec:
     uneven_illumination : float
         Amplitude of an extra left-to-right illumination gradient (0 = none; 0.5 =
         the right edge 50% brighter than the left).
+
+    Parameters
+    ----------
+    drop_frame_p, timeout_p, stage_error_p : float
+        As the attributes of the same names (probabilities in [0, 1], per command).
+    uneven_illumination : float
+        As the attribute (a fraction of the brightness, > -1).
+
+    References
+    ----------
+    R.-J. Chang and Y.-C. Chien, "Polymer Microgripper with Autofocusing and Visual
+    Tracking Operations to Grip Particle Moving in Liquid", Actuators 7(2):27, 2018,
+    Section 2 (the devices whose faults these stand in for).
+
+    Examples
+    --------
+    >>> FaultSpec()
+    FaultSpec(drop_frame_p=0.0, timeout_p=0.0, stage_error_p=0.0, uneven_illumination=0.0)
+    >>> FaultSpec(drop_frame_p=2.0)
+    Traceback (most recent call last):
+    ...
+    workbench.errors.ConfigError: fault drop_frame_p = 2.0 must be a probability in [0, 1]
     """
 
     drop_frame_p: float = 0.0
@@ -116,7 +139,88 @@ class FaultSpec:
 
 @dataclass(frozen=True)
 class WorldSpec:
-    """Everything the simulated world is made of (um, s, mm/s, px where named)."""
+    """Everything the simulated world is made of (um, s, mm/s, px where named).
+
+    World coordinates are um from the image centre (x along columns, y along rows, z up
+    from the well floor); stage Z is the stage's own coordinate (um).
+
+    Parameters
+    ----------
+    speed_mm_s : float
+        Platform speed, the liquid's flow (mm/s, in [0, 3]; the paper's 0.6).
+    concentration_per_mm2 : float
+        Bead concentration on the floor (beads per mm^2, >= 0).
+    diameter_um : (float, float)
+        Range of the bead diameters (um; 30-50 um polystyrene).
+    bead_z_sd_um : float
+        Standard deviation of a bead's height above d/2 (um).
+    pair_fraction : float
+        Fraction of beads starting as adhering pairs at 13 beads/mm^2 (scaled with the
+        concentration).
+    adhesion : float
+        Probability that two beads newly touching in the working space stick.
+    jitter_px, jitter_px_per_mm_s : float
+        Standard deviation of the convection jitter per sampling period: ``jitter_px +
+        jitter_px_per_mm_s * speed_mm_s`` (px, px per mm/s).
+    leak : float
+        Fraction of the platform velocity a bead inside the arms' notch drifts at.
+    platform_travel_um : float
+        Platform travel along x (um).
+    sampling_s : float
+        Sampling period of the jitter (s).
+    floor_stage_z_um : float
+        Stage Z at which the tips touch the well floor (um).
+    start_height_um : float
+        Height of the tips above the floor at the start (um).
+    tips_px_at_origin : (float, float)
+        Where the centre of the jaw gap is seen with the stage at x = y = 0 (px).
+    notch_half_width_um, arm_width_um, arm_length_um : float
+        Half width of the notch between the flexible arms, the arms' width and length (um).
+    arm_reach_um : float
+        How far the arms reach below the tips (um): they touch the floor with the tips this
+        high.
+    z_ref_um : float
+        Height of the tips at the reference plane (um), below which the stage refuses Z.
+    jaw_width_um, grip_depth_um : float
+        Width of a jaw and depth of the gap that holds a bead (um).
+    grip_z_tolerance_um : float
+        How far a bead's equator may lie from the tips' height to be gripped (um).
+    jaw_adhesion : float
+        Probability that a released bead stays stuck to a jaw.
+    flush_speed_mm_s : float
+        Stage speed that shakes a stuck bead off (mm/s).
+    jaws : JawModel
+        Jaw opening (um) against amplifier voltage (V).
+    focus_speed_um_s : float
+        Speed of the focus drive (um/s).
+    stage_speed_mm_s : float
+        Initial speed of the manipulator stage (mm/s).
+    optics : Optics
+        Objective, calibration and PSF (:class:`workbench.synth.optics.Optics`).
+    shape : (int, int)
+        Frame shape (rows, columns; px).
+    background, vignetting, floor_texture : float
+        Brightfield background grey level (on [0, 1]), the illumination's relative
+        fall-off at the frame corners, and the floor texture's standard deviation (a
+        fraction of the background).
+    noise_variance : float
+        Variance of the camera's Gaussian noise on [0, 1] (the paper's 0.0008).
+    faults : FaultSpec
+        Injected device faults.
+
+    References
+    ----------
+    R.-J. Chang and Y.-C. Chien, "Polymer Microgripper with Autofocusing and Visual
+    Tracking Operations to Grip Particle Moving in Liquid", Actuators 7(2):27, 2018,
+    Section 2 (the rig and its gripper), Section 3.2 (the noise of Eq. 8) and Section 5
+    (the beads and the procedure).
+
+    Examples
+    --------
+    >>> spec = WorldSpec()
+    >>> spec.speed_mm_s, spec.concentration_per_mm2, spec.diameter_um, spec.shape
+    (0.6, 13.0, (30.0, 50.0), (480, 640))
+    """
 
     # platform and liquid
     speed_mm_s: float = K.PLATFORM_SPEED_MM_S
@@ -189,6 +293,24 @@ class World:
         Draws the injected faults (a separate stream, so faults do not change the beads).
     noise_rng : numpy.random.Generator
         Draws the camera noise.
+    max_duration_s : float
+        Longest trial the beads are laid out for (s): beads upstream of the field of view
+        far enough to reach it at the platform's speed.
+
+    References
+    ----------
+    R.-J. Chang and Y.-C. Chien, "Polymer Microgripper with Autofocusing and Visual
+    Tracking Operations to Grip Particle Moving in Liquid", Actuators 7(2):27, 2018,
+    Section 5 (the beads, the gripper and the procedure the world stands in for).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> world = World(WorldSpec(), np.random.default_rng(0))
+    >>> world.frame().shape
+    (480, 640)
+    >>> [float(v) for v in world.tips_px()]
+    [320.0, 150.0]
     """
 
     #: Draw the next frame's camera noise on a worker thread while the caller works on this one.

@@ -7,13 +7,17 @@ import json
 import re
 import shutil
 import subprocess
+from html.parser import HTMLParser
 from pathlib import Path
 
+import numpy as np
+import pandas as pd
 import pytest
 from hydra import compose, initialize_config_dir
-from workbench.reports.build import build_report, main
 
 from workbench.cli import CONFIG_DIR, run_experiment
+from workbench.focus import SUMMARY_COLUMNS, get_measure
+from workbench.reports.build import build_report, main
 
 SMALL = [
     "dataset.camera.width_px=160",
@@ -60,34 +64,199 @@ def _digest(folder: Path) -> dict[str, str]:
     }
 
 
+class _Page(HTMLParser):
+    """The page's structure: its run sections (by id), their claims, notes, images, tables and links,
+    and the skipped items (see the hooks listed in workbench.reports.page)."""
+
+    def __init__(self, text: str) -> None:
+        super().__init__()
+        self.sections: dict[str, dict] = {}
+        self.skipped: list[dict] = []
+        self.images: list[str] = []
+        self.toc: list[str] = []
+        self._section: dict | None = None
+        self._in_skipped = False
+        self._table: list | None = None
+        self._row: list | None = None
+        self._cell: list[str] | None = None
+        self._capture: list[str] | None = None  # the text of the element being read
+        self._capture_into: tuple | None = None
+        self.feed(text)
+
+    def handle_starttag(self, tag, attrs):
+        a = dict(attrs)
+        classes = (a.get("class") or "").split()
+        if tag == "section" and "run" in classes:
+            self._section = {"experiment": a["data-experiment"], "h2": "", "claims": {}, "notes": [],
+                             "images": [], "tables": {}, "config": None}  # fmt: skip
+            self.sections[a["id"]] = self._section
+        elif tag == "section" and a.get("id") == "skipped":
+            self._in_skipped = True
+        elif tag == "a" and (a.get("href") or "").startswith("#") and self._section is None:
+            self.toc.append(a["href"][1:])
+        elif self._section is None and not self._in_skipped:
+            return
+        elif tag == "h2" and self._section is not None:
+            self._start_capture(("h2",))
+        elif tag == "img":
+            self.images.append(a["src"])
+            self._section["images"].append(a["src"])
+        elif tag == "a" and "config" in classes:
+            self._section["config"] = a["href"]
+        elif tag == "li" and self._in_skipped:
+            self.skipped.append({"kind": a["data-kind"], "path": ""})
+        elif tag == "code" and self._in_skipped and self.skipped:
+            self._start_capture(("skipped_path",))
+        elif tag == "li" and classes and classes[0] in ("note", "warning"):
+            self._start_capture(("note", classes[0]))
+        elif tag == "div" and "table" in classes:
+            self._section["tables"][a["data-table"]] = self._table = []
+        elif tag == "tr" and "data-claim" in a:
+            self._row = []
+            self._section["claims"][a["data-claim"]] = self._row
+        elif tag == "tr" and self._table is not None:
+            self._row = []
+            self._table.append(self._row)
+        elif tag in ("td", "th") and self._row is not None:
+            self._cell = []
+
+    def _start_capture(self, into: tuple) -> None:
+        self._capture, self._capture_into = [], into
+
+    def handle_data(self, data):
+        if self._cell is not None:
+            self._cell.append(data)
+        if self._capture is not None:
+            self._capture.append(data)
+
+    def handle_endtag(self, tag):
+        if tag in ("td", "th") and self._cell is not None:
+            self._row.append("".join(self._cell).strip())
+            self._cell = None
+        elif tag == "tr":
+            self._row = None
+        elif tag == "div" and self._table is not None:
+            self._table = None
+        elif tag == "section":
+            self._section, self._in_skipped = None, False
+        elif self._capture is not None and tag in ("h2", "code", "li"):
+            text, into = "".join(self._capture).strip(), self._capture_into
+            self._capture = None
+            if into[0] == "h2":
+                self._section["h2"] = text
+            elif into[0] == "skipped_path":
+                self.skipped[-1]["path"] = text
+            else:
+                self._section["notes"].append((into[1], text))
+
+
+def _page(out: Path) -> _Page:
+    return _Page((out / "index.html").read_text(encoding="utf-8"))
+
+
+def _numbers(text: str) -> list[float]:
+    """The numbers a text shows (not the digits of a name such as e_thf1 or E_PHF2)."""
+    return [float(v) for v in re.findall(r"(?<![\w.])-?\d+(?:\.\d+)?(?!\w)", text)]
+
+
+def _data_table(rows: list[list[str]]) -> pd.DataFrame:
+    """A ``table.data`` of the page as text cells (header row first; the link paragraph has no rows)."""
+    header, *body = rows
+    return pd.DataFrame(body, columns=header)
+
+
+def _shown(value: object) -> str:
+    """How the page shows a stored value (floats to 4 significant digits, NaN empty)."""
+    if isinstance(value, float):
+        return "" if np.isnan(value) else f"{value:.4g}"
+    return str(value)
+
+
 def test_report_shows_the_good_run_and_lists_the_rest_as_skipped(results, tmp_path):
-    sections, skipped = build_report(results, tmp_path / "out")
+    out = tmp_path / "out"
+    sections, skipped = build_report(results, out)
     assert [s.anchor for s in sections] == ["focus_compare-small", "depth_estimation-default"]
-    depth = sections[1]
-    assert ("depth by Eq. 9", "288.6 um", "288.6 um") in depth.claims
-    assert [f.file.rsplit("/", 1)[1] for f in depth.figures] == [
+    page = _page(out)
+    # one section element per run, in the same order, each in the table of contents
+    assert list(page.sections) == ["focus_compare-small", "depth_estimation-default"]
+    assert page.toc == list(page.sections)
+    assert [v["experiment"] for v in page.sections.values()] == ["focus_compare", "depth_estimation"]
+    assert all(v["h2"] for v in page.sections.values())
+
+    # every image the page shows is a figure of a section, and resolves to a PNG beside the page
+    assert len(page.images) == sum(len(s.figures) for s in sections) == 4
+    for src in page.images:
+        assert (out / src).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n", src
+    assert [Path(f).name for f in page.sections["focus_compare-small"]["images"]] == [
+        "fig5_common.png",
+        "fig6_wavelet.png",
+    ]
+    assert [Path(f).name for f in page.sections["depth_estimation-default"]["images"]] == [
         "fig7_focus_curve.png",
         "fig8_template_scores.png",
     ]
-    reasons = {p.name: r for p, r in ((s.path, s.reason) for s in skipped)}
-    assert "results schema 0" in reasons["old"]
-    assert "incomplete" in reasons["interrupted"]
-    assert "no report section" in reasons["run"]
-    assert "lacks column" in reasons["broken"]
-    page = (tmp_path / "out" / "index.html").read_text()
-    assert "Skipped results" in page and "focus_compare/old" in page
-    assert page.count("<img ") == 4
-    assert 'href="focus_compare-small/config.yaml"' in page
-    for name in (
-        "fig5_common.png",
-        "fig6_wavelet.png",
-        "focus_summary.csv",
-        "focus_summary.md",
-        "focus_summary.tex",
-    ):
-        assert (tmp_path / "out" / "focus_compare-small" / name).stat().st_size > 0
-    tex = (tmp_path / "out" / "focus_compare-small" / "focus_summary.tex").read_text()
-    assert r"\begin{tabular}" in tex and "E\\_PHF2" in tex
+
+    # the depth claims show the stored depth.json (and the paper's numbers beside them)
+    depth = json.loads((results / "depth_estimation" / "default" / "depth.json").read_text())
+    claims = page.sections["depth_estimation-default"]["claims"]
+    assert set(claims) >= {"gripper_frame", "particle_frame", "depth_um"}
+    assert [c.key for c in sections[1].claims] == list(claims)
+    assert _numbers(claims["depth_um"][2]) == [round(depth["depth_um"], 1)]
+    assert _numbers(claims["depth_um"][1]) == [288.6]
+    assert _numbers(claims["gripper_frame"][2]) == [depth["gripper_frame"]]
+    assert _numbers(claims["particle_frame"][2]) == [depth["particle_frame"]]
+    assert (_numbers(claims["gripper_frame"][1]), _numbers(claims["particle_frame"][1])) == ([3], [16])
+    depth_table = _data_table(page.sections["depth_estimation-default"]["tables"]["depth"])
+    shown = dict(zip(depth_table["key"], depth_table["value"], strict=True))
+    scalars = {k: v for k, v in depth.items() if not isinstance(v, list | dict)}
+    assert set(shown) == set(scalars)
+    for key, value in scalars.items():
+        if isinstance(value, float):
+            assert float(shown[key]) == pytest.approx(value, rel=5e-4), key
+        else:
+            assert shown[key] == str(value), key
+
+    # the focus summary: the page's table, and its CSV, Markdown and LaTeX files, hold the stored rows
+    stored = pd.read_csv(results / "focus_compare" / "small" / "focus_summary.csv")
+    table = _data_table(page.sections["focus_compare-small"]["tables"]["focus_summary"])
+    assert len(table) == len(stored) > 0
+    section_dir = out / "focus_compare-small"
+    written = pd.read_csv(section_dir / "focus_summary.csv")
+    assert list(table.columns) == list(written.columns)
+    assert set(written.columns) <= set(stored.columns)
+    labels = [get_measure(m).label for m in stored["measure"]]
+    assert table["measure"].tolist() == written["measure"].tolist() == labels
+    for column in written.columns.drop("measure"):
+        np.testing.assert_array_equal(written[column].to_numpy(), stored[column].to_numpy(), err_msg=column)
+        assert table[column].tolist() == [_shown(v) for v in stored[column]], column
+    md = (section_dir / "focus_summary.md").read_text().splitlines()
+    assert len(md) == len(stored) + 2 and md[0].count("|") == len(written.columns) + 1
+    tex = (section_dir / "focus_summary.tex").read_text()
+    assert r"\begin{tabular}{" + "l" * len(written.columns) + "}" in tex
+    tex_rows = [line for line in tex.splitlines() if line.endswith(r"\\")]
+    assert len(tex_rows) == len(stored) + 1
+    assert [r.split(" & ", 1)[0] for r in tex_rows[1:]] == [lab.replace("_", r"\_") for lab in labels]
+
+    # the config link resolves to the run's resolved config
+    link = page.sections["focus_compare-small"]["config"]
+    assert (out / link).read_bytes() == (results / "focus_compare" / "small" / "config.yaml").read_bytes()
+
+    # what was skipped, and why: on the page by path and kind; each reason names the offending data
+    by_name = {s.path.name: s for s in skipped}
+    assert {n: s.kind for n, s in by_name.items()} == {
+        "old": "schema",
+        "interrupted": "incomplete",
+        "run": "no_section",
+        "broken": "bad_input",
+    }
+    assert re.search(r"\b0\b", by_name["old"].reason)  # the schema it records
+    assert "not_an_experiment" in by_name["run"].reason
+    missing = [c for c in SUMMARY_COLUMNS if c not in ("stack", "measure")]
+    assert all(c in by_name["broken"].reason for c in missing)
+    assert sorted((s["kind"], s["path"]) for s in page.skipped) == sorted(
+        (s.kind, str(s.path)) for s in skipped
+    )
+    assert not (out / "focus_compare-broken").exists()  # a skipped run leaves nothing in the report
 
 
 def test_rebuilding_with_no_new_results_changes_no_bytes(results, tmp_path):
@@ -110,7 +279,10 @@ def test_stale_files_are_removed_on_rebuild(results, tmp_path):
 
 def test_cli_refuses_a_missing_results_folder(tmp_path, capsys):
     assert main(["--results", str(tmp_path / "none"), "--out", str(tmp_path / "out")]) == 2
-    assert "does not exist" in capsys.readouterr().err
+    err = capsys.readouterr().err.splitlines()
+    assert (
+        len(err) == 1 and err[0].startswith("workbench-report: error: ") and str(tmp_path / "none") in err[0]
+    )
     assert not (tmp_path / "out").exists()
 
 
@@ -141,7 +313,8 @@ def test_tracking_runs_on_recorded_sequences_get_a_section(tmp_path):
     sections, skipped = build_report(root, tmp_path / "out")
     assert skipped == []
     assert [s.anchor for s in sections] == ["tracking_compare-scored", "tracking_compare-untruthed"]
-    scored = pd.read_csv(tmp_path / "out" / "tracking_compare-scored" / "tracking_metrics.csv")
+    out = tmp_path / "out"
+    scored = pd.read_csv(out / "tracking_compare-scored" / "tracking_metrics.csv")
     assert scored["alpha"].iloc[0] > 0.85
     untruthed = pd.read_csv(tmp_path / "out" / "tracking_compare-untruthed" / "tracking_metrics.csv")
     assert list(untruthed.columns) == [
@@ -155,9 +328,36 @@ def test_tracking_runs_on_recorded_sequences_get_a_section(tmp_path):
     assert [f.file.rsplit("/", 1)[1] for f in sections[1].figures] == [
         "tracks_overlay.png"
     ]  # no truth: tracks
-    page = (tmp_path / "out" / "index.html").read_text()
-    assert page.count("<li>rec: 12-bit levels (dataset.bit_depth) scaled by 4095 to [0, 1]</li>") == 2
-    assert page.count("<li>warning: rec: tracker pcss follows drifts up to 0.37 mm/s") == 1
+    page = _page(out)
+    assert list(page.sections) == ["tracking_compare-scored", "tracking_compare-untruthed"]
+    for section in sections:
+        shown = page.sections[section.anchor]
+        assert len(shown["images"]) == len(section.figures)
+        assert all((out / src).is_file() for src in shown["images"])
+        table = _data_table(shown["tables"]["tracking_metrics"])
+        stored = pd.read_csv(out / section.anchor / "tracking_metrics.csv")
+        assert list(table.columns) == list(stored.columns) and len(table) == len(stored)
+        assert table["n_tracks" if "n_tracks" in table else "alpha"].tolist() == [
+            _shown(v) for v in stored["n_tracks" if "n_tracks" in stored else "alpha"]
+        ]
+        # the notes the run recorded on reading the recording, and its warnings, each shown once
+        info = json.loads(
+            (root / "tracking_compare" / section.anchor.split("-", 1)[1] / "run.json").read_text()
+        )
+        notes = [t for kind, t in shown["notes"] if kind == "note"]
+        warnings = [t for kind, t in shown["notes"] if kind == "warning"]
+        recorded = [f"{name}: {n}" for name, seq in info["sequence_notes"].items() for n in seq]
+        assert notes == recorded
+        assert any("12" in n and "4095" in n for n in notes)  # the 12-bit levels, scaled by 4095
+        tracker_warnings = [w for ws in (info.get("tracker_notes") or {}).values() for w in ws]
+        assert len(warnings) == len(tracker_warnings) + len(info.get("detector_notes") or {})
+        assert all(any(w in shown_w for shown_w in warnings) for w in tracker_warnings)
+    untruthed = page.sections["tracking_compare-untruthed"]["notes"]
+    drift = [t for kind, t in untruthed if kind == "warning"]
+    assert (
+        len(drift) == 1 and "pcss" in drift[0] and 0.37 in _numbers(drift[0])
+    )  # the reach of 30 px in 0.2 s
+    assert not [t for kind, t in page.sections["tracking_compare-scored"]["notes"] if kind == "warning"]
 
 
 def test_focus_runs_without_e_phf2_or_with_the_ablations_get_their_claims(tmp_path):
@@ -168,16 +368,32 @@ def test_focus_runs_without_e_phf2_or_with_the_ablations_get_their_claims(tmp_pa
         run_experiment(cfg, root / "focus_compare" / name)
     sections, skipped = build_report(root, tmp_path / "out")  # a run without E_PHF2 used to crash it
     assert skipped == []
-    claims = {s.anchor: {q: o for q, _, o in s.claims} for s in sections}
-    assert re.fullmatch(
-        r"tenenbaum \([0-9.]+ steps\)", claims["focus_compare-tenenbaum"]["sharpest curve (width at 50%)"]
-    )
-    ablation = claims["focus_compare-ablation"]
-    assert ablation["sharpest curve (width at 50%)"].startswith(("e_phf2 ", "e_thf1 "))  # not an ablation
-    assert re.fullmatch(
-        r"[0-9.]+ steps; as the entropy \(Eq\. 7\) [0-9.]+",
-        ablation["width of E_PHF2's subbands summed as energy (ablation)"],
-    )
+    from workbench.focus.registry import ABLATION_MEASURES
+
+    page = _page(tmp_path / "out")
+    assert {s.anchor: [c.key for c in s.claims] for s in sections} == {
+        a: list(v["claims"]) for a, v in page.sections.items()
+    }
+    claims = {a: {k: cells[2] for k, cells in v["claims"].items()} for a, v in page.sections.items()}
+    widths = {
+        name: pd.read_csv(root / "focus_compare" / name / "focus_summary.csv").set_index("measure")[
+            "width50_steps"
+        ]
+        for name in ("tenenbaum", "ablation")
+    }
+    # the sharpest curve is named with its width, as stored; without E_PHF2 there is no E_PHF2 to add
+    sharpest = claims["focus_compare-tenenbaum"]["sharpest"]
+    assert sharpest.split()[0] == "tenenbaum"
+    assert _numbers(sharpest) == [round(widths["tenenbaum"]["tenenbaum"], 2)]
+    assert "ablation_energy_width" not in claims["focus_compare-tenenbaum"]
+    # the ablations do not compete for the sharpest curve; their width stands beside E_PHF2's
+    ablation, w = claims["focus_compare-ablation"], widths["ablation"]
+    contenders = w[~w.index.isin(ABLATION_MEASURES)].dropna()
+    best = contenders.idxmin()
+    assert best in ("e_phf2", "e_thf1") and ablation["sharpest"].split()[0] == best
+    assert _numbers(ablation["sharpest"])[0] == round(contenders[best], 2)
+    energy = _numbers(ablation["ablation_energy_width"])  # the energy sum's width, then the entropy's
+    assert (energy[0], energy[-1]) == (round(w["phf2_energy"], 2), round(w["e_phf2"], 2))
 
 
 def _chromium() -> str | None:
@@ -252,10 +468,25 @@ def test_bench_json_becomes_a_table_and_stays_in_the_report(results, tmp_path):
     out = tmp_path / "out"
     build_report(stored, out)
     assert (out / "bench.json").read_bytes() == (stored / "bench" / "bench.json").read_bytes()
-    table = (out / "bench" / "bench.csv").read_text()
-    assert "e_phf2 frame 640x480" in table and "pywt WaveletPacket2D" in table
-    page = (out / "index.html").read_text()
-    assert "Test CPU, 2 cores" in page and "ratio &gt;= 10" in page
+    table = pd.read_csv(out / "bench" / "bench.csv")
+    assert len(table) == 1
+    for key, value in entries[0].items():
+        if key in table.columns:
+            assert table[key].iloc[0] == value or (value is None and pd.isna(table[key].iloc[0])), key
+    page = _page(out)
+    bench = page.sections["bench"]
+    assert "Test CPU" in bench["h2"] and 2 in _numbers(bench["h2"])  # the machine of bench_machine.json
+    shown = _data_table(bench["tables"]["bench"])
+    assert len(shown) == 1
+    assert shown.loc[0, ["name", "reference", "target"]].tolist() == [
+        entries[0]["name"],
+        entries[0]["reference"],
+        entries[0]["target"],
+    ]
+    assert float(shown.loc[0, "ratio"]) == entries[0]["ratio"]
+    assert float(shown.loc[0, "median_s"]) == entries[0]["median_s"]
     (stored / "bench" / "bench.json").write_text("{not json")
     _, skipped = build_report(stored, out)
-    assert any("bench.json" in s.reason for s in skipped)
+    assert [s.path for s in skipped if s.kind == "bench"] == [stored / "bench"]
+    assert [s["path"] for s in _page(out).skipped if s["kind"] == "bench"] == [str(stored / "bench")]
+    assert "bench" not in _page(out).sections
