@@ -33,10 +33,10 @@ from typing import Any
 
 import numpy as np
 import pandas as pd
+
 from workbench.rig.grasp import GraspProcedure, GraspSpec
 from workbench.rig.sim import WorldSpec, make_sim_rig
 from workbench.rig.trials import Judge
-
 from workbench.synth import Optics, default_scene
 from workbench.synth.render import render
 

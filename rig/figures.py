@@ -9,6 +9,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 import pandas as pd
 from matplotlib.figure import Figure
+
 from workbench.rig.trials import wilson_interval
 
 _MARKERS = "osD^v<>ph"

@@ -42,6 +42,8 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
+
+from workbench import constants as K
 from workbench.rig.errors import DeviceError, DeviceTimeout, RigError
 from workbench.rig.protocols import (
     AxisRange,
@@ -54,8 +56,6 @@ from workbench.rig.protocols import (
     Rig,
     XYZStage,
 )
-
-from workbench import constants as K
 
 __all__ = ["DEMO_DEVICES", "MMCoreSpec", "make_mmcore_rig"]
 

@@ -11,12 +11,12 @@ from pathlib import Path
 import pandas as pd
 import pytest
 from hydra import compose, initialize_config_dir
-from workbench.rig.trial_log import TrialLog
 
 from workbench.cli import CONFIG_DIR
 from workbench.collect import collect_table
 from workbench.collect import main as collect_main
 from workbench.errors import DataReadError
+from workbench.rig.trial_log import TrialLog
 from workbench.runinfo import PROJECT_ROOT
 
 SMALL = [

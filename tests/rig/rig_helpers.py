@@ -5,6 +5,7 @@ from __future__ import annotations
 import importlib.util
 
 import numpy as np
+
 from workbench.rig.sim import WorldSpec, make_sim_rig
 
 HAVE_MMCORE = importlib.util.find_spec("pymmcore_plus") is not None and (

@@ -6,6 +6,7 @@ import math
 
 import numpy as np
 import pytest
+
 from workbench.rig.errors import LimitReached, NotHomed
 from workbench.rig.protocols import MAX_SPEED_MM_S
 

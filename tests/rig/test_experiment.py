@@ -133,14 +133,20 @@ def test_the_machine_s_micro_manager_file_can_come_from_the_environment(monkeypa
         (["experiment.grasp.servo_speed_mm_s=10"], r"servo_speed_mm_s 10.0 must lie in \(0, 3\] mm/s"),
         (["experiment.grasp.target=largest"], "unknown target rule 'largest'"),
         (["experiment.grasp.tracker.kind=kalman"], "unknown tracker 'kalman'"),
-        (["experiment.grasp.target_px=[1]"], r"experiment.grasp: target_px \[1.0\] must be two finite numbers \[x, y\]"),
+        (
+            ["experiment.grasp.target_px=[1]"],
+            r"experiment.grasp: target_px \[1.0\] must be two finite numbers \[x, y\]",
+        ),
         (["experiment.seeds=[]"], "experiment.seeds is empty: no trial condition to run"),
         (["rig.diameter_um=[50,30]"], r"rig.diameter_um = \[50, 30\] must be \[low, high\]"),
         (
             ["experiment.grasp.tips_px=[700,150]"],
             r"tips_px \[700, 150\] lies outside the camera's 640 x 480 px frame",
         ),
-        (["experiment.grasp.target=pixel", "experiment.grasp.target_px=[320,-5]"], r"target_px \[320, -5\] lies outside"),
+        (
+            ["experiment.grasp.target=pixel", "experiment.grasp.target_px=[320,-5]"],
+            r"target_px \[320, -5\] lies outside",
+        ),
     ],
 )
 def test_bad_trial_conditions_fail_before_any_trial_is_logged(tmp_path, overrides, message):

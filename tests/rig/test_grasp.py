@@ -8,6 +8,7 @@ import signal
 
 import numpy as np
 import pytest
+
 from workbench.rig.grasp import PHASES, GraspProcedure, GraspSpec, OperatorStop
 from workbench.rig.sim import FaultSpec, WorldSpec, make_sim_rig
 from workbench.rig.trial_log import TrialLog

@@ -8,6 +8,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from rig_helpers import HAVE_MMCORE, NO_MMCORE, mm_rig, sim_rig
+
 from workbench.rig.errors import LimitReached
 from workbench.rig.protocols import MAX_SPEED_MM_S
 

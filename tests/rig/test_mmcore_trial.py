@@ -6,6 +6,7 @@ import numpy as np
 import pandas as pd
 import pytest
 from rig_helpers import mm_rig
+
 from workbench.rig.trial_log import TrialLog
 from workbench.rig.trials import REASONS, Condition, run_trials
 
@@ -40,6 +41,7 @@ def test_one_trial_on_the_demo_devices_ends_classified_and_safe(mm_core, tmp_pat
 def test_a_user_configuration_file_names_the_devices(tmp_path, mm_core):
     """A Micro-Manager .cfg with the lab's labels, loaded by MMCore itself (demo adapters stand in)."""
     import mm_test_adapters
+
     from workbench.rig.mmcore import MMCoreSpec, load_core, make_mmcore_rig
 
     cfg = tmp_path / "lab.cfg"

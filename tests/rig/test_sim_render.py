@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+
 from workbench.rig.sim import WorldSpec, make_sim_rig
 from workbench.rig.sim.render import PAD_PX, Renderer
 

@@ -5,11 +5,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from rig_helpers import sim_rig
-from workbench.rig.errors import LimitReached
-from workbench.rig.sim import WorldSpec, make_sim_rig
 
 from workbench.focus import score
 from workbench.imaging import as_float_image
+from workbench.rig.errors import LimitReached
+from workbench.rig.sim import WorldSpec, make_sim_rig
 
 
 def _bead_between_jaws(rig, world, d_um=40.0):

@@ -13,6 +13,7 @@ import time
 from contextlib import closing
 
 import pytest
+
 from workbench.rig.trial_log import TrialLog
 
 

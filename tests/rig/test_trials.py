@@ -6,6 +6,7 @@ import math
 
 import pandas as pd
 import pytest
+
 from workbench.rig.grasp import GraspOutcome
 from workbench.rig.trials import SUMMARY_COLUMNS, Judge, conditions_grid, summarise, wilson_interval
 
