@@ -7,12 +7,12 @@ start with Hydra's own message. Physical units are in the field names.
 The schemas of library parameter sets are derived from the library's dataclasses
 and function signatures by :func:`workbench.params.schema`, never written out
 again here; only options that exist for the command line alone (which experiment,
-which measures, where results go) are dataclasses of their own.
+which measures, where results go) are dataclasses of their own. The rig's groups
+come from its plugin (:mod:`workbench.rig.plugin`).
 """
 
 from __future__ import annotations
 
-import importlib
 import math
 import warnings
 from dataclasses import dataclass, field
@@ -22,13 +22,23 @@ from typing import Any
 from hydra.core.config_store import ConfigStore
 from omegaconf import MISSING, OmegaConf
 
+from workbench import constants as K
+from workbench.focus.depth import estimate_depth
 from workbench.focus.registry import PAPER_MEASURES
+from workbench.focus.search import DriveSpec
+from workbench.io.sequences import open_sequence
 from workbench.io.stacks import read_stack
-from workbench.params import Extra, schema
+from workbench.params import Extra, keyword_defaults, schema
 from workbench.synth.camera import Camera
 from workbench.synth.noise import NoiseSpec
 from workbench.synth.optics import Optics
+from workbench.synth.sequence import SequenceSpec, synth_sequence
 from workbench.synth.stack import default_scene, synth_focus_stack
+from workbench.synth.two_plane import synth_two_plane_stack
+from workbench.tracking.detect import DetectorSpec
+from workbench.tracking.linking import TrackerSpec
+
+# ------------------------------------------------------------- imaging, focus stacks and noise
 
 #: ``dataset.optics`` and ``dataset.camera``: the library's :class:`Optics` and :class:`Camera`.
 OpticsConfig = schema(Optics, name="OpticsConfig")
@@ -72,6 +82,199 @@ TiffStackConfig = schema(
 
 #: ``noise``: additive Gaussian noise, the library's :class:`NoiseSpec` (Eq. 8).
 NoiseConfig = schema(NoiseSpec, name="NoiseConfig")
+
+
+# ---------------------------------------------------------- two planes, depth and focus search
+
+#: ``dataset=synth_two_plane``: tips and particles in focus at different frames (Section 3.3), the
+#: keyword parameters of :func:`synth_two_plane_stack` (the paper's 20 frames, tips at 3, beads at
+#: 16) with the optics and camera as nested nodes; ``scene_seed`` null = the run's seed.
+SynthTwoPlaneConfig = schema(
+    synth_two_plane_stack,
+    name="SynthTwoPlaneConfig",
+    exclude=("rng", "optics", "camera"),
+    extra=(*synthetic("synth_two_plane"), *IMAGING),
+)
+
+
+#: ``experiment=depth_estimation``: two-plane identification and depth (Eq. 9, Figures 7-8); the
+#: identification's parameters are those of :func:`workbench.focus.depth.estimate_depth`.
+#:
+#: The tips template is, in order of precedence: the image file ``template`` (a TIFF or image; same
+#: dtype as the frames), a crop ``template_box_px`` = [x0, y0, width, height] of frame
+#: ``template_frame`` of the (noisy) stack, or, for ``synth_two_plane``, a separate noisy capture at
+#: the tips' plane cropped around the jaws. ``step_um`` null = the stack's own z step.
+DepthEstimationConfig = schema(
+    estimate_depth,
+    name="DepthEstimationConfig",
+    exclude=("step_um",),
+    extra=(
+        ("name", str, "depth_estimation"),
+        ("measure", str, "e_phf2"),
+        ("template", str | None, None),
+        ("template_frame", int | None, None),
+        ("template_box_px", list[int] | None, None),
+        ("step_um", float | None, None),
+        ("pyramid_levels", int, 2),
+        ("save_stack", bool, False),
+    ),
+)
+
+
+#: ``experiment.drive`` of ``focus_search``: the library's :class:`DriveSpec` (a stepper behind a
+#: gear on the fine focus; positions are focal-plane heights above the well floor, um), and the
+#: start position (``start_um`` null = mid-travel).
+DriveConfig = schema(DriveSpec, name="DriveConfig", extra=(("start_um", float | None, None),))
+
+
+@dataclass
+class FocusSearchConfig:
+    """``experiment=focus_search``: peak-search strategies on the virtual focus drive.
+
+    Every strategy, with every refinement, runs for each measure at each SNR
+    (``snr_db``; null = no noise) on the single-plane scene of the ``dataset`` group
+    (true focus at ``dataset.focus_um``) and, with ``two_peak``, on the same scene with
+    the tips ``two_peak_offset_um`` above the beads (two maxima) to see which strategies
+    survive. [range_min_um, range_max_um] is the search range (focal-plane heights, um;
+    it must lie inside the drive's travel). ``hill_start_um`` null = mid-range.
+    ``found_within_um``: a two-peak search "survives" when it ends this close to either plane.
+    """
+
+    name: str = "focus_search"
+    strategies: list[str] = field(
+        default_factory=lambda: ["global", "coarse_to_fine", "hill_climb", "fibonacci", "golden", "brent"]
+    )
+    measures: list[str] = field(default_factory=lambda: ["e_phf2", "normalized_variance", "lapm", "teng"])
+    snr_db: list[float | None] = field(default_factory=lambda: [None, 26.0, 15.0])
+    refine: list[str] = field(default_factory=lambda: ["none", "parabolic"])
+    range_min_um: float = -234.2
+    range_max_um: float = 454.2
+    scan_step_um: float = K.M_OBJECT_LEN_UM
+    coarse_step_um: float = 88.8
+    tol_um: float = 2.0
+    hill_start_um: float | None = None
+    hill_step_um: float = 44.4
+    two_peak: bool = True
+    two_peak_offset_um: float = 288.6
+    found_within_um: float = 11.1
+    drive: DriveConfig = field(default_factory=DriveConfig)
+
+
+@dataclass
+class FocusNoiseSweepConfig:
+    """``experiment=focus_noise_sweep``: measures x SNR x scenes for one seed.
+
+    The SNR comes from the ``noise`` group (``noise=snr noise.snr_db=...``, or
+    ``noise=none``), one level per run, so that Hydra's multirun sweeps it with ``seed``;
+    or, faster, from ``snr_levels`` (a list; ``null`` in it = no noise): then one run
+    renders each clean scene stack once and reuses it for every level.
+    ``python -m workbench.collect DIR`` joins the runs of a sweep into one table.
+
+    ``scenes``: ``beads`` (beads only), ``tips`` (tips only), ``both`` (tips in the
+    beads' plane, ``n_beads`` beads), ``sparse`` and ``dense`` (both, with
+    ``sparse_beads`` / ``dense_beads`` beads). ``crop_px`` = [height, width] renders a
+    smaller frame (same optics and scene density) for quick sweeps.
+    """
+
+    name: str = "focus_noise_sweep"
+    scenes: list[str] = field(default_factory=lambda: ["beads", "tips", "both", "sparse", "dense"])
+    snr_levels: list[float | None] | None = None
+    n_beads: int = 25
+    sparse_beads: int = 8
+    dense_beads: int = 80
+    crop_px: list[int] | None = None
+    write_curves: bool = True
+    figures: bool = True
+
+
+# ---------------------------------------------------------------------------------- tracking
+
+#: ``dataset=synth_sequence``: a generated tracking sequence, the library's :class:`SequenceSpec`
+#: and the scene options of :func:`synth_sequence`, with the optics and camera as nested nodes.
+#: ``scene_seed`` null = the run's seed; ``target`` is the truth particle whose track the
+#: grasp question follows (null = the one nearest the centre).
+SynthSequenceConfig = schema(
+    SequenceSpec,
+    name="SynthSequenceConfig",
+    extra=(
+        *synthetic("synth_sequence"),
+        ("name", str, "synth_sequence"),
+        ("target", int | None, None),
+        *keyword_defaults(synth_sequence, ("background", "vignetting", "floor_texture")),
+        *IMAGING,
+    ),
+)
+
+#: ``dataset=tiff_sequence``: a recorded sequence (TIFF, image folder or video) and its truth, the
+#: keyword parameters of :func:`workbench.io.open_sequence`, with the calibration as two keys.
+#:
+#: * ``dt_s``, ``pixel_um_x``, ``pixel_um_y``: frame interval (s) and calibration (um/px); null:
+#:   the file's metadata (OME TimeIncrement, PhysicalSizeX/Y; ImageJ finterval, resolution), else
+#:   the paper's 0.1 s and 2.494 x 2.491 um/px.
+#: * ``select``: the plane of each axis other than the frames' (OME-TIFF, ImageJ hyperstack), e.g.
+#:   ``{C: 0}``; typed Any so that ``dataset.select={C:1}`` replaces it.
+#: * ``bead_diameter_um``: the particles' diameters [low, high] (um), to check the detector's sizes
+#:   (px) against; null: unknown.
+#: * ``drift_mm_s``: the fastest drift the recording may hold (mm/s), to check the trackers' search
+#:   radii (px per frame) against; default the paper's platform speed; 0 checks nothing.
+TiffSequenceConfig = schema(
+    open_sequence,
+    name="TiffSequenceConfig",
+    exclude=("min_frames", "select", "pixel_um"),
+    extra=(
+        ("kind", str, "tiff_sequence"),
+        ("path", str, MISSING),
+        ("pixel_um_x", float | None, None),
+        ("pixel_um_y", float | None, None),
+        ("target", int | None, None),
+        ("select", Any, None),
+        ("bead_diameter_um", list[float] | None, list(K.BEAD_DIAMETER_UM)),
+        ("drift_mm_s", float, K.PLATFORM_SPEED_MM_S),
+    ),
+)
+
+#: ``experiment.detector``: the library's :class:`DetectorSpec`.
+DetectorConfig = schema(DetectorSpec, name="DetectorConfig")
+
+#: ``tracker`` (``configs/tracker/*.yaml``): the library's :class:`TrackerSpec`, PCSS pattern
+#: options nested under ``pattern``.
+TrackerConfig = schema(TrackerSpec, name="TrackerConfig")
+
+
+@dataclass
+class TrackingCompareConfig:
+    """``experiment=tracking_compare``: trackers x sequences with Chenouard scores.
+
+    ``trackers`` is filled from the ``tracker`` group by the experiment's
+    defaults list; ``only`` picks a subset by name. ``sequences`` maps a
+    sequence name to overrides of the ``dataset`` (a synth_sequence), plus two
+    keys of its own: ``sweep`` (a list naming the figures it belongs to:
+    ``drift``, ``density``), ``snr_db`` (target SNR, replacing the noise group)
+    and ``drop_detections`` (fraction of detections removed at random before
+    linking, seeded: a detector that misses beads). ``save_sequences`` also
+    writes each generated sequence as ``sequence_<name>.tif`` with
+    ``truth_<name>.csv``, readable back with ``dataset=tiff_sequence``.
+    """
+
+    name: str = "tracking_compare"
+    trackers: dict[str, TrackerConfig] = field(default_factory=dict)
+    only: list[str] = field(default_factory=list)
+    sequences: dict[str, Any] = field(default_factory=dict)
+    only_sequences: list[str] = field(default_factory=list)
+    detector: DetectorConfig = field(default_factory=DetectorConfig)
+    eps_px: float = 5.0
+    #: detectors compared in detection_metrics.csv (with truth); [] skips the comparison
+    detector_variants: list[str] = field(
+        default_factory=lambda: ["hough_raw", "hough_centroid", "hough_edges", "edges", "zncc"]
+    )
+    overlay_sequence: str = "paper_drift"
+    overlay_tracker: str = "enhanced_pcss"
+    overlay_frame: int = 10
+    save_sequences: bool = False
+    print_table: bool = True
+
+
+# ------------------------------------------------------- measures, experiments and the top level
 
 
 @dataclass
@@ -129,9 +332,24 @@ class WorkbenchConfig:
     rig: Any = None
 
 
-#: Modules that hold the schemas of further config groups; each defines
-#: ``register(cs: ConfigStore) -> None``. Add a line here when a stage adds a group.
-SCHEMA_MODULES: tuple[str, ...] = ("workbench.focus.config", "workbench.tracking.config")
+#: The schema of each option file, by ``group/option``: ``configs/<group>/<option>.yaml`` starts
+#: from ``<option>_schema`` (the ``tracker`` and ``noise`` groups share one schema per group).
+SCHEMAS: dict[str, type] = {
+    "dataset/synth_stack": SynthStackConfig,
+    "dataset/tiff_stack": TiffStackConfig,
+    "dataset/synth_two_plane": SynthTwoPlaneConfig,
+    "dataset/synth_sequence": SynthSequenceConfig,
+    "dataset/tiff_sequence": TiffSequenceConfig,
+    "noise/noise": NoiseConfig,
+    "focus/focus": FocusConfig,
+    "tracker/tracker": TrackerConfig,
+    "experiment/focus_compare": FocusCompareConfig,
+    "experiment/paper": PaperConfig,
+    "experiment/depth_estimation": DepthEstimationConfig,
+    "experiment/focus_search": FocusSearchConfig,
+    "experiment/focus_noise_sweep": FocusNoiseSweepConfig,
+    "experiment/tracking_compare": TrackingCompareConfig,
+}
 
 #: Entry-point group of plugins: packages outside ``workbench`` (the ``rig``, for
 #: one) that add config groups and experiments. Each entry point names a
@@ -150,17 +368,12 @@ def register_configs() -> None:
     """Store the schemas in Hydra's ConfigStore, then let each installed plugin register (idempotent)."""
     warnings.filterwarnings("ignore", message=JOBLIB_SCHEMA_MATCH, category=UserWarning)
     cs = ConfigStore.instance()
-    for module in SCHEMA_MODULES:
-        importlib.import_module(module).register(cs)
     for plugin in entry_points(group=PLUGIN_GROUP):
         plugin.load()(cs)
     cs.store(name="workbench_schema", node=WorkbenchConfig)
-    cs.store(group="dataset", name="synth_stack_schema", node=SynthStackConfig)
-    cs.store(group="dataset", name="tiff_stack_schema", node=TiffStackConfig)
-    cs.store(group="noise", name="noise_schema", node=NoiseConfig)
-    cs.store(group="focus", name="focus_schema", node=FocusConfig)
-    cs.store(group="experiment", name="focus_compare_schema", node=FocusCompareConfig)
-    cs.store(group="experiment", name="paper_schema", node=PaperConfig)
+    for group, node in SCHEMAS.items():
+        name, _, option = group.partition("/")
+        cs.store(group=name, name=f"{option}_schema", node=node)
 
 
 def non_finite_value(cfg: Any) -> str | None:

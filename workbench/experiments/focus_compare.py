@@ -153,25 +153,17 @@ def _figures(out: RunOutput, curves: Any, measures: list[str], stack: FocusStack
     common = [m for m in measures if get_measure(m).paper_set == "common" or m in ("e_thf1", "e_phf2")]
     wavelet = [m for m in measures if get_measure(m).paper_set == "wavelet"]
     others = [m for m in measures if get_measure(m).paper_set is None]
-    if any(get_measure(m).paper_set == "common" for m in common):
-        fig = focus_curves_figure(
-            curves,
-            common,
-            title="Wavelet entropies and common focus functions (Fig. 5)",
-            true_frame=stack.true_frame,
-        )
-        out.save_figure("fig5_common.png", fig)
-    if wavelet:
-        fig = focus_curves_figure(
-            curves,
-            wavelet,
-            title="Wavelet-based focus functions (Fig. 6)",
-            true_frame=stack.true_frame,
-        )
-        out.save_figure("fig6_wavelet.png", fig)
-    if others:
-        fig = focus_curves_figure(curves, others, title="Other focus measures", true_frame=stack.true_frame)
-        out.save_figure("focus_other.png", fig)
+    panels = [
+        ("fig5_common.png", common, "Wavelet entropies and common focus functions (Fig. 5)"),
+        ("fig6_wavelet.png", wavelet, "Wavelet-based focus functions (Fig. 6)"),
+        ("focus_other.png", others, "Other focus measures"),
+    ]
+    if not any(get_measure(m).paper_set == "common" for m in common):
+        panels.pop(0)  # the two entropies alone are not the paper's Figure 5
+    for filename, members, title in panels:
+        if members:
+            fig = focus_curves_figure(curves, members, title=title, true_frame=stack.true_frame)
+            out.save_figure(filename, fig)
 
 
 def _print_table(summary: Any, snr_mean: float, snr_sd: float, notes: tuple[str, ...] = ()) -> None:

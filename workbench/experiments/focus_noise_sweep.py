@@ -1,7 +1,7 @@
 """``experiment=focus_noise_sweep``: every measure x SNR level x scene, for one seed (issue 3, item 3).
 
 Scenes (``experiment.scenes``): beads only, tips only, both, sparse and dense beads
-(see :class:`workbench.focus.config.FocusNoiseSweepConfig`), all with the Figure 4
+(see :class:`workbench.config.FocusNoiseSweepConfig`), all with the Figure 4
 geometry of the ``dataset`` group (``synth_stack``: 29 frames, 22.2 um apart, best
 focus at frame 12). Each clean stack is rendered once per run; each SNR level adds its
 own noise (stream ``rng_for(seed, 100 + level index)``) and every measure of the
