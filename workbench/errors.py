@@ -24,7 +24,20 @@ class InvalidStackError(WorkbenchError, ValueError):
 
 
 class UnknownMeasureError(WorkbenchError, KeyError):
-    """A focus measure name is not in the registry."""
+    """A focus measure name is not in the registry.
+
+    A :class:`KeyError` (a lookup by name failed) whose message is one plain line
+    naming the unknown measure and listing the known ones.
+
+    Examples
+    --------
+    >>> import workbench as wb
+    >>> try:
+    ...     wb.focus.score("e_phf3", [[0.5]])
+    ... except wb.focus.UnknownMeasureError as exc:
+    ...     print(str(exc)[:40])
+    unknown focus measure 'e_phf3'; known me
+    """
 
     def __str__(self) -> str:  # KeyError quotes its message; keep it one plain line
         return str(self.args[0]) if self.args else ""
