@@ -56,13 +56,16 @@ def register(**parts: str) -> None:
         _PARTS[name] = text
 
 
-def fill_text(doc: str) -> str:
+def fill_text(doc: str, **parts: str) -> str:
     """``doc`` with each ``{{name}}`` line replaced by the registered section, indented like it.
 
     Parameters
     ----------
     doc : str
         A docstring.
+    **parts : str
+        Sections for this docstring only (name -> text, e.g. one that names the
+        function documented); they take precedence over the registered ones.
 
     Returns
     -------
@@ -73,14 +76,22 @@ def fill_text(doc: str) -> str:
     ------
     KeyError
         A ``{{name}}`` that no section is registered under.
+
+    Examples
+    --------
+    >>> print(fill_text("Returns\\n    {{result}}", result="float\\n    The value."))
+    Returns
+        float
+            The value.
     """
+    known = {**_PARTS, **{name: text.strip("\n") for name, text in parts.items()}}
 
     def section(match: re.Match[str]) -> str:
         name = match.group("name")
-        if name not in _PARTS:
-            raise KeyError(f"no docstring part {name!r} is registered; known: {sorted(_PARTS)}")
+        if name not in known:
+            raise KeyError(f"no docstring part {name!r} is registered; known: {sorted(known)}")
         indent = match.group("indent")
-        return "\n".join(indent + line if line else "" for line in _PARTS[name].splitlines())
+        return "\n".join(indent + line if line else "" for line in known[name].splitlines())
 
     return _TOKEN.sub(section, doc)
 

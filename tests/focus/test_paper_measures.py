@@ -31,19 +31,10 @@ def _entropy_direct(coefficients: np.ndarray) -> float:
 
 
 def test_paper_set_is_the_eleven_in_order():
-    assert PAPER == [
-        "e_thf1",
-        "e_phf2",
-        "normalized_variance",
-        "histogram_entropy",
-        "energy_laplacian",
-        "tenenbaum",
-        "smd",
-        "m_w",
-        "m1",
-        "m2",
-        "m3",
-    ]
+    expected = (
+        "e_thf1 e_phf2 normalized_variance histogram_entropy energy_laplacian tenenbaum smd m_w m1 m2 m3"
+    )
+    assert PAPER == expected.split()
     assert set(PAPER) <= set(focus.available_measures())
 
 

@@ -19,6 +19,7 @@ from numpy.typing import ArrayLike
 from scipy.signal import find_peaks, savgol_filter
 from scipy.stats import spearmanr
 
+from workbench.docstrings import fill
 from workbench.errors import InvalidStackError
 from workbench.focus.stack import normalise_curve
 
@@ -144,6 +145,7 @@ def peak_to_floor(values: ArrayLike) -> float:
     return float(v.max()) / lo if lo > 0.0 else math.nan
 
 
+@fill
 def summarise_curve(values: ArrayLike, *, true_frame: float | None = None) -> dict[str, float]:
     """Every criterion of one curve, keyed by the ``focus_summary.csv`` column names.
 
@@ -164,8 +166,7 @@ def summarise_curve(values: ArrayLike, *, true_frame: float | None = None) -> di
 
     References
     ----------
-    .. [1] Y. Sun, S. Duthaler and B. J. Nelson, "Autofocusing in computer microscopy:
-       selecting the optimal focus algorithm", Microsc. Res. Tech. 65:139, 2004.
+    {{ref_sun_1}}
 
     Examples
     --------
@@ -191,6 +192,7 @@ def summarise_curve(values: ArrayLike, *, true_frame: float | None = None) -> di
     }
 
 
+@fill
 def summarise_curves(
     curves: pd.DataFrame,
     *,
@@ -216,15 +218,11 @@ def summarise_curves(
 
     References
     ----------
-    .. [1] Y. Sun, S. Duthaler and B. J. Nelson, "Autofocusing in computer microscopy:
-       selecting the optimal focus algorithm", Microsc. Res. Tech. 65:139, 2004.
+    {{ref_sun_1}}
 
     Examples
     --------
-    >>> import numpy as np
-    >>> from scipy import ndimage
-    >>> import workbench as wb
-    >>> sharp = np.random.default_rng(0).random((32, 32))
+    {{example_stack}}
     >>> stack = np.stack([ndimage.gaussian_filter(sharp, s) for s in (2.0, 1.0, 0.0, 1.0, 2.0)])
     >>> summary = wb.focus.summarise_curves(wb.focus.curve(stack, ["e_phf2", "smd"]), true_frame=3)
     >>> summary[["measure", "peak_frame", "error_steps"]].to_numpy().tolist()
@@ -269,6 +267,7 @@ SUN_CRITERIA: dict[str, bool] = {
 }
 
 
+@fill
 def subpeak_gaussian(values: ArrayLike) -> float:
     """Sub-step peak frame (from 1) of a Gaussian through the maximum and its two neighbours.
 
@@ -289,8 +288,7 @@ def subpeak_gaussian(values: ArrayLike) -> float:
 
     References
     ----------
-    .. [1] Y. Sun, S. Duthaler and B. J. Nelson, "Autofocusing in computer microscopy:
-       selecting the optimal focus algorithm", Microsc. Res. Tech. 65:139, 2004.
+    {{ref_sun_1}}
 
     Examples
     --------
@@ -355,6 +353,7 @@ def summarise_curve_extended(
     return row
 
 
+@fill
 def combined_score(
     summary: pd.DataFrame,
     *,
@@ -392,8 +391,7 @@ def combined_score(
 
     References
     ----------
-    .. [1] Y. Sun, S. Duthaler and B. J. Nelson, "Autofocusing in computer microscopy:
-       selecting the optimal focus algorithm", Microsc. Res. Tech. 65:139, 2004.
+    {{ref_sun_1}}
 
     Examples
     --------
@@ -434,6 +432,7 @@ def combined_score(
     return out
 
 
+@fill
 def summarise_focus(
     curves: pd.DataFrame,
     *,
@@ -467,15 +466,11 @@ def summarise_focus(
 
     References
     ----------
-    .. [1] Y. Sun, S. Duthaler and B. J. Nelson, "Autofocusing in computer microscopy:
-       selecting the optimal focus algorithm", Microsc. Res. Tech. 65:139, 2004.
+    {{ref_sun_1}}
 
     Examples
     --------
-    >>> import numpy as np
-    >>> from scipy import ndimage
-    >>> import workbench as wb
-    >>> sharp = np.random.default_rng(0).random((32, 32))
+    {{example_stack}}
     >>> stack = np.stack([ndimage.gaussian_filter(sharp, s) for s in (2.0, 1.0, 0.0, 1.0, 2.0)])
     >>> curves = wb.focus.curve(stack, ["e_phf2", "tenenbaum"], z_um=np.arange(5) * 22.2)
     >>> summary = wb.focus.summarise_focus(curves, true_frame=3)

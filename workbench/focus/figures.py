@@ -58,20 +58,8 @@ def template_scores_figure(
     """ZNCC of each frame against the tips template (in the manner of Figure 8)."""
     fig, ax = plt.subplots(figsize=(6.4, 4.0), layout="constrained")
     ax.plot(frames, scores, marker="s", markersize=4, linewidth=1.2, color="C1", label="ZNCC (Eq. 12)")
-    ax.plot(
-        [gripper_frame],
-        [scores[gripper_frame - 1]],
-        "o",
-        color="C3",
-        label=f"gripper (frame {gripper_frame})",
-    )
-    ax.plot(
-        [particle_frame],
-        [scores[particle_frame - 1]],
-        "o",
-        color="C2",
-        label=f"particles (frame {particle_frame})",
-    )
+    for frame, color, what in ((gripper_frame, "C3", "gripper"), (particle_frame, "C2", "particles")):
+        ax.plot([frame], [scores[frame - 1]], "o", color=color, label=f"{what} (frame {frame})")
     ax.set_xlabel("Z position (frame = focus-drive revolution)")
     ax.set_ylabel("best ZNCC against the tips template")
     ax.set_title("Template matching score through the global search (Fig. 8)")

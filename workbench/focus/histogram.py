@@ -31,6 +31,11 @@ def level_entropy(counts: np.ndarray) -> float:
     return float(-np.sum(p * np.log2(p)) + 0.0)
 
 
+def grey_level_entropy(g: FloatImage) -> float:
+    """:func:`level_entropy` of the 256 grey levels ``rint(255 g)`` of a float image in [0, 1]."""
+    return level_entropy(np.bincount(grey_levels(g).ravel(), minlength=N_LEVELS))
+
+
 def level_counts(levels: np.ndarray, n_levels: int) -> np.ndarray:
     """How often each integer ``0 .. n_levels - 1`` occurs in a uint8 or uint16 array (float64 counts).
 
@@ -57,11 +62,7 @@ def histogram_entropy(g: FloatImage) -> float:
     binned onto the same 256 levels. This is not
     ``skimage.measure.shannon_entropy``, which counts unique values. Flat image: 0.
 
-    Parameters
-    ----------
-    image : array_like, shape (H, W)
-        Grey image: uint8, uint16 or float in [0, 1]. ``g`` below is the image as float64 on
-        [0, 1] (integers divided by their range).
+    {{parameters}}
 
     Returns
     -------
@@ -70,32 +71,21 @@ def histogram_entropy(g: FloatImage) -> float:
 
     References
     ----------
-    .. [1] L. Firestone, K. Cook, K. Culp, N. Talsania and K. Preston, "Comparison of
-       autofocus methods for automated microscopy", Cytometry 12:195, 1991.
-    .. [2] R.-J. Chang and Y.-C. Chien, "Polymer Microgripper with Autofocusing and
-       Visual Tracking Operations to Grip Particle Moving in Liquid", Actuators 7(2):27,
-       2018, Section 3.2 (one of the measures compared).
+    {{ref_firestone_1}}
+    {{ref_chang_compared_2}}
 
-    Examples
-    --------
-    >>> import numpy as np
-    >>> from scipy import ndimage
-    >>> from workbench.focus import histogram_entropy
-    >>> sharp = np.random.default_rng(0).integers(0, 256, (32, 32), dtype=np.uint8)
-    >>> blurred = ndimage.uniform_filter(sharp, 5)
+    {{examples}}
     >>> print(f"{histogram_entropy(sharp):.4g}")
     7.776
-    >>> bool(histogram_entropy(sharp) > histogram_entropy(blurred))
-    True
-    >>> bool(np.isclose(histogram_entropy(sharp), histogram_entropy(sharp / 255.0)))
-    True
+    {{example_sharper}}
+    {{example_dtypes}}
     """
-    return level_entropy(np.bincount(grey_levels(g).ravel(), minlength=N_LEVELS))
+    return grey_level_entropy(g)
 
 
 @uint8_path("histogram_entropy")
 def _histogram_entropy_uint8(frame: np.ndarray) -> float:
-    """Histogram entropy of an 8-bit frame straight from its 256 levels."""
+    """Histogram entropy (and HISE) of an 8-bit frame straight from its 256 levels."""
     return level_entropy(level_counts(frame, N_LEVELS))
 
 
@@ -109,11 +99,7 @@ def hise(g: FloatImage) -> float:
     MATLAB's ``entropy`` (used by ``fmeasure.m``) bins ``im2uint8(g)`` into 256 levels: the
     same quantity as the paper's ``histogram_entropy``. Flat image: 0.
 
-    Parameters
-    ----------
-    image : array_like, shape (H, W)
-        Grey image: uint8, uint16 or float in [0, 1]. ``g`` below is the image as float64 on
-        [0, 1] (integers divided by their range).
+    {{parameters}}
 
     Returns
     -------
@@ -122,40 +108,25 @@ def hise(g: FloatImage) -> float:
 
     References
     ----------
-    .. [1] E. Krotkov, "Focusing", Int. J. Comput. Vis. 1:223, 1987.
-    .. [2] S. Pertuz, D. Puig and M. A. Garcia, "Analysis of focus measure operators for
-       shape-from-focus", Pattern Recognit. 46:1415, 2013.
+    {{ref_krotkov_1}}
+    {{ref_pertuz_2}}
 
-    Examples
-    --------
-    >>> import numpy as np
-    >>> from scipy import ndimage
-    >>> from workbench.focus import hise
-    >>> sharp = np.random.default_rng(0).integers(0, 256, (32, 32), dtype=np.uint8)
-    >>> blurred = ndimage.uniform_filter(sharp, 5)
+    {{examples}}
     >>> print(f"{hise(sharp):.4g}")
     7.776
-    >>> bool(hise(sharp) > hise(blurred))
-    True
+    {{example_sharper}}
     """
-    return level_entropy(np.bincount(grey_levels(g).ravel(), minlength=N_LEVELS))
+    return grey_level_entropy(g)
 
 
-@uint8_path("hise")
-def _hise_uint8(frame: np.ndarray) -> float:
-    """HISE of an 8-bit frame straight from its 256 levels."""
-    return level_entropy(level_counts(frame, N_LEVELS))
+uint8_path("hise")(_histogram_entropy_uint8)  # the same quantity, the same 8-bit path
 
 
 @focus_measure("hisr", label="HISR", family="histogram", source="Firestone et al. 1991; Pertuz et al. 2013")
 def hisr(g: FloatImage) -> float:
     """Histogram range: ``max(g) - min(g)`` in [0, 1] grey units. Flat image: 0.
 
-    Parameters
-    ----------
-    image : array_like, shape (H, W)
-        Grey image: uint8, uint16 or float in [0, 1]. ``g`` below is the image as float64 on
-        [0, 1] (integers divided by their range).
+    {{parameters}}
 
     Returns
     -------
@@ -164,21 +135,12 @@ def hisr(g: FloatImage) -> float:
 
     References
     ----------
-    .. [1] L. Firestone, K. Cook, K. Culp, N. Talsania and K. Preston, "Comparison of
-       autofocus methods for automated microscopy", Cytometry 12:195, 1991.
-    .. [2] S. Pertuz, D. Puig and M. A. Garcia, "Analysis of focus measure operators for
-       shape-from-focus", Pattern Recognit. 46:1415, 2013.
+    {{ref_firestone_1}}
+    {{ref_pertuz_2}}
 
-    Examples
-    --------
-    >>> import numpy as np
-    >>> from scipy import ndimage
-    >>> from workbench.focus import hisr
-    >>> sharp = np.random.default_rng(0).integers(0, 256, (32, 32), dtype=np.uint8)
-    >>> blurred = ndimage.uniform_filter(sharp, 5)
+    {{examples}}
     >>> print(f"{hisr(sharp):.4g}")
     1
-    >>> bool(hisr(sharp) > hisr(blurred))
-    True
+    {{example_sharper}}
     """
     return float(np.max(g) - np.min(g))

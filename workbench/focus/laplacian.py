@@ -29,38 +29,20 @@ def energy_laplacian(g: FloatImage) -> float:
     Summed over the interior where the 3x3 kernel fits (1-px border dropped).
     Flat image: 0.
 
-    Parameters
-    ----------
-    image : array_like, shape (H, W)
-        Grey image: uint8, uint16 or float in [0, 1]. ``g`` below is the image as float64 on
-        [0, 1] (integers divided by their range).
+    {{parameters}}
 
-    Returns
-    -------
-    float
-        Energy Laplace; larger is sharper.
+    {{returns}}
 
     References
     ----------
-    .. [1] M. Subbarao, T.-S. Choi and A. Nikzad, "Focusing techniques", Opt. Eng.
-       32:2824, 1993.
-    .. [2] Y. Sun, S. Duthaler and B. J. Nelson, "Autofocusing in computer microscopy:
-       selecting the optimal focus algorithm", Microsc. Res. Tech. 65:139, 2004.
-    .. [3] R.-J. Chang and Y.-C. Chien, "Polymer Microgripper with Autofocusing and
-       Visual Tracking Operations to Grip Particle Moving in Liquid", Actuators 7(2):27,
-       2018, Section 3.2 (one of the measures compared).
+    {{ref_subbarao_1}}
+    {{ref_sun_2}}
+    {{ref_chang_compared_3}}
 
-    Examples
-    --------
-    >>> import numpy as np
-    >>> from scipy import ndimage
-    >>> from workbench.focus import energy_laplacian
-    >>> sharp = np.random.default_rng(0).integers(0, 256, (32, 32), dtype=np.uint8)
-    >>> blurred = ndimage.uniform_filter(sharp, 5)
+    {{examples}}
     >>> print(f"{energy_laplacian(sharp):.4g}")
     3.599e+04
-    >>> bool(energy_laplacian(sharp) > energy_laplacian(blurred))
-    True
+    {{example_sharper}}
     """
     response = cv2.filter2D(g, cv2.CV_64F, LAPLACIAN_KERNEL, borderType=cv2.BORDER_REFLECT)
     return float(np.sum(np.square(response[1:-1, 1:-1])))
@@ -91,35 +73,19 @@ def filter_replicate(g: FloatImage, kernel: np.ndarray) -> FloatImage:
 def lape(g: FloatImage) -> float:
     """Energy of Laplacian: ``mean((g * L)^2)`` with MATLAB's ``fspecial('laplacian', 0.2)``. Flat: 0.
 
-    Parameters
-    ----------
-    image : array_like, shape (H, W)
-        Grey image: uint8, uint16 or float in [0, 1]. ``g`` below is the image as float64 on
-        [0, 1] (integers divided by their range).
+    {{parameters}}
 
-    Returns
-    -------
-    float
-        LAPE; larger is sharper.
+    {{returns}}
 
     References
     ----------
-    .. [1] M. Subbarao, T.-S. Choi and A. Nikzad, "Focusing techniques", Opt. Eng.
-       32:2824, 1993.
-    .. [2] S. Pertuz, D. Puig and M. A. Garcia, "Analysis of focus measure operators for
-       shape-from-focus", Pattern Recognit. 46:1415, 2013.
+    {{ref_subbarao_1}}
+    {{ref_pertuz_2}}
 
-    Examples
-    --------
-    >>> import numpy as np
-    >>> from scipy import ndimage
-    >>> from workbench.focus import lape
-    >>> sharp = np.random.default_rng(0).integers(0, 256, (32, 32), dtype=np.uint8)
-    >>> blurred = ndimage.uniform_filter(sharp, 5)
+    {{examples}}
     >>> print(f"{lape(sharp):.4g}")
     1.073
-    >>> bool(lape(sharp) > lape(blurred))
-    True
+    {{example_sharper}}
     """
     return float(np.mean(np.square(filter_replicate(g, FSPECIAL_LAPLACIAN))))
 
@@ -128,35 +94,20 @@ def lape(g: FloatImage) -> float:
 def lapm(g: FloatImage) -> float:
     """Modified Laplacian: ``mean(|g * [-1 2 -1]| + |g * [-1 2 -1]^T|)``. Flat image: 0.
 
-    Parameters
-    ----------
-    image : array_like, shape (H, W)
-        Grey image: uint8, uint16 or float in [0, 1]. ``g`` below is the image as float64 on
-        [0, 1] (integers divided by their range).
+    {{parameters}}
 
-    Returns
-    -------
-    float
-        LAPM; larger is sharper.
+    {{returns}}
 
     References
     ----------
     .. [1] S. K. Nayar and Y. Nakagawa, "Shape from focus", IEEE Trans. Pattern Anal.
        Mach. Intell. 16:824, 1994.
-    .. [2] S. Pertuz, D. Puig and M. A. Garcia, "Analysis of focus measure operators for
-       shape-from-focus", Pattern Recognit. 46:1415, 2013.
+    {{ref_pertuz_2}}
 
-    Examples
-    --------
-    >>> import numpy as np
-    >>> from scipy import ndimage
-    >>> from workbench.focus import lapm
-    >>> sharp = np.random.default_rng(0).integers(0, 256, (32, 32), dtype=np.uint8)
-    >>> blurred = ndimage.uniform_filter(sharp, 5)
+    {{examples}}
     >>> print(f"{lapm(sharp):.4g}")
     1.148
-    >>> bool(lapm(sharp) > lapm(blurred))
-    True
+    {{example_sharper}}
     """
     lx = filter_replicate(g, SECOND_DIFFERENCE)
     ly = filter_replicate(g, SECOND_DIFFERENCE.T)
@@ -172,36 +123,19 @@ def lapv(g: FloatImage) -> float:
     ``fmeasure.m`` uses ``std2(.)^2``, the sample variance (divide by N - 1): the same
     curve up to the factor N / (N - 1).
 
-    Parameters
-    ----------
-    image : array_like, shape (H, W)
-        Grey image: uint8, uint16 or float in [0, 1]. ``g`` below is the image as float64 on
-        [0, 1] (integers divided by their range).
+    {{parameters}}
 
-    Returns
-    -------
-    float
-        LAPV; larger is sharper.
+    {{returns}}
 
     References
     ----------
-    .. [1] J. L. Pech-Pacheco, G. Cristobal, J. Chamorro-Martinez and J. Fernandez-
-       Valdivia, "Diatom autofocusing in brightfield microscopy: a comparative study",
-       Proc. ICPR 2000, vol. 3, p. 314.
-    .. [2] S. Pertuz, D. Puig and M. A. Garcia, "Analysis of focus measure operators for
-       shape-from-focus", Pattern Recognit. 46:1415, 2013.
+    {{ref_pech_pacheco_1}}
+    {{ref_pertuz_2}}
 
-    Examples
-    --------
-    >>> import numpy as np
-    >>> from scipy import ndimage
-    >>> from workbench.focus import lapv
-    >>> sharp = np.random.default_rng(0).integers(0, 256, (32, 32), dtype=np.uint8)
-    >>> blurred = ndimage.uniform_filter(sharp, 5)
+    {{examples}}
     >>> print(f"{lapv(sharp):.4g}")
     1.073
-    >>> bool(lapv(sharp) > lapv(blurred))
-    True
+    {{example_sharper}}
     """
     return float(np.var(filter_replicate(g, FSPECIAL_LAPLACIAN)))
 
@@ -210,16 +144,9 @@ def lapv(g: FloatImage) -> float:
 def lapd(g: FloatImage) -> float:
     """Diagonal Laplacian: ``mean(|Lx| + |Ly| + |Ld1| + |Ld2|)`` of the four second differences. Flat: 0.
 
-    Parameters
-    ----------
-    image : array_like, shape (H, W)
-        Grey image: uint8, uint16 or float in [0, 1]. ``g`` below is the image as float64 on
-        [0, 1] (integers divided by their range).
+    {{parameters}}
 
-    Returns
-    -------
-    float
-        LAPD; larger is sharper.
+    {{returns}}
 
     References
     ----------
@@ -227,20 +154,12 @@ def lapd(g: FloatImage) -> float:
        focus for holographic reconstructions with regard to focus operators,
        neighborhood-size, and height value interpolation", IEEE Trans. Image Process.
        18:151, 2009.
-    .. [2] S. Pertuz, D. Puig and M. A. Garcia, "Analysis of focus measure operators for
-       shape-from-focus", Pattern Recognit. 46:1415, 2013.
+    {{ref_pertuz_2}}
 
-    Examples
-    --------
-    >>> import numpy as np
-    >>> from scipy import ndimage
-    >>> from workbench.focus import lapd
-    >>> sharp = np.random.default_rng(0).integers(0, 256, (32, 32), dtype=np.uint8)
-    >>> blurred = ndimage.uniform_filter(sharp, 5)
+    {{examples}}
     >>> print(f"{lapd(sharp):.4g}")
     1.993
-    >>> bool(lapd(sharp) > lapd(blurred))
-    True
+    {{example_sharper}}
     """
     total = np.abs(filter_replicate(g, SECOND_DIFFERENCE))
     total += np.abs(filter_replicate(g, SECOND_DIFFERENCE.T))

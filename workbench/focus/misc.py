@@ -27,35 +27,20 @@ def acmo(g: FloatImage) -> float:
     the quantised image (``fmeasure.m`` works on ``im2uint8``; here in [0, 1] units, i.e.
     its value / 255). Flat image: 0.
 
-    Parameters
-    ----------
-    image : array_like, shape (H, W)
-        Grey image: uint8, uint16 or float in [0, 1]. ``g`` below is the image as float64 on
-        [0, 1] (integers divided by their range).
+    {{parameters}}
 
-    Returns
-    -------
-    float
-        ACMO; larger is sharper.
+    {{returns}}
 
     References
     ----------
     .. [1] M. V. Shirvaikar, "An optimal measure for camera focus and exposure", Proc.
        36th Southeastern Symp. System Theory, 2004, p. 472.
-    .. [2] S. Pertuz, D. Puig and M. A. Garcia, "Analysis of focus measure operators for
-       shape-from-focus", Pattern Recognit. 46:1415, 2013.
+    {{ref_pertuz_2}}
 
-    Examples
-    --------
-    >>> import numpy as np
-    >>> from scipy import ndimage
-    >>> from workbench.focus import acmo
-    >>> sharp = np.random.default_rng(0).integers(0, 256, (32, 32), dtype=np.uint8)
-    >>> blurred = ndimage.uniform_filter(sharp, 5)
+    {{examples}}
     >>> print(f"{acmo(sharp):.4g}")
     0.2586
-    >>> bool(acmo(sharp) > acmo(blurred))
-    True
+    {{example_sharper}}
     """
     counts = np.bincount(grey_levels(g).ravel(), minlength=N_LEVELS)
     p = counts / g.size
@@ -76,39 +61,22 @@ def bren(g: FloatImage, *, min_squared: float = 0.0) -> float:
     maximum, and leaves grey values in the last two rows/columns; Brenner's published
     measure is the first difference at a distance of two pixels. Flat image: 0.
 
-    Parameters
-    ----------
-    image : array_like, shape (H, W)
-        Grey image: uint8, uint16 or float in [0, 1]. ``g`` below is the image as float64 on
-        [0, 1] (integers divided by their range).
-    min_squared : float, optional
-        Threshold T on the squared differences (squared [0, 1] grey units); default 0.
+    {{parameters}}
+    {{min_squared}}
 
-    Returns
-    -------
-    float
-        BREN; larger is sharper.
+    {{returns}}
 
     References
     ----------
     .. [1] J. F. Brenner et al., "An automated microscope for cytologic research: a
        preliminary evaluation", J. Histochem. Cytochem. 24:100, 1976.
-    .. [2] A. Santos et al., "Evaluation of autofocus functions in molecular cytogenetic
-       analysis", J. Microsc. 188:264, 1997.
-    .. [3] S. Pertuz, D. Puig and M. A. Garcia, "Analysis of focus measure operators for
-       shape-from-focus", Pattern Recognit. 46:1415, 2013.
+    {{ref_santos_2}}
+    {{ref_pertuz_3}}
 
-    Examples
-    --------
-    >>> import numpy as np
-    >>> from scipy import ndimage
-    >>> from workbench.focus import bren
-    >>> sharp = np.random.default_rng(0).integers(0, 256, (32, 32), dtype=np.uint8)
-    >>> blurred = ndimage.uniform_filter(sharp, 5)
+    {{examples}}
     >>> print(f"{bren(sharp):.4g}")
     0.274
-    >>> bool(bren(sharp) > bren(blurred))
-    True
+    {{example_sharper}}
     """
     base = g[:-2, :-2]
     dh = np.abs(g[:-2, 2:] - base)
@@ -129,35 +97,20 @@ def cont(g: FloatImage) -> float:
     pixel scores its own grey level times the number of outside neighbours; the border
     is replicated here as for the other filters. Flat image: 0.
 
-    Parameters
-    ----------
-    image : array_like, shape (H, W)
-        Grey image: uint8, uint16 or float in [0, 1]. ``g`` below is the image as float64 on
-        [0, 1] (integers divided by their range).
+    {{parameters}}
 
-    Returns
-    -------
-    float
-        CONT; larger is sharper.
+    {{returns}}
 
     References
     ----------
     .. [1] H. Nanda and R. Cutler, "Practical calibrations for a real-time digital
        omnidirectional camera", Proc. IEEE CVPR 2001, technical sketches.
-    .. [2] S. Pertuz, D. Puig and M. A. Garcia, "Analysis of focus measure operators for
-       shape-from-focus", Pattern Recognit. 46:1415, 2013.
+    {{ref_pertuz_2}}
 
-    Examples
-    --------
-    >>> import numpy as np
-    >>> from scipy import ndimage
-    >>> from workbench.focus import cont
-    >>> sharp = np.random.default_rng(0).integers(0, 256, (32, 32), dtype=np.uint8)
-    >>> blurred = ndimage.uniform_filter(sharp, 5)
+    {{examples}}
     >>> print(f"{cont(sharp):.4g}")
     2.687
-    >>> bool(cont(sharp) > cont(blurred))
-    True
+    {{example_sharper}}
     """
     padded = np.pad(g, 1, mode="edge")
     rows, cols = g.shape
@@ -184,11 +137,7 @@ def curv(g: FloatImage) -> float:
     arithmetic, which clips every negative response to 0. Flat image of grey level L:
     ``1.2 L`` (the surface has no constant term, so ``p2 = p3 = 0.6 L`` fit a flat patch).
 
-    Parameters
-    ----------
-    image : array_like, shape (H, W)
-        Grey image: uint8, uint16 or float in [0, 1]. ``g`` below is the image as float64 on
-        [0, 1] (integers divided by their range).
+    {{parameters}}
 
     Returns
     -------
@@ -197,22 +146,13 @@ def curv(g: FloatImage) -> float:
 
     References
     ----------
-    .. [1] F. S. Helmli and S. Scherer, "Adaptive shape from focus with an error
-       estimation in light microscopy", Proc. ISPA 2001, p. 188.
-    .. [2] S. Pertuz, D. Puig and M. A. Garcia, "Analysis of focus measure operators for
-       shape-from-focus", Pattern Recognit. 46:1415, 2013.
+    {{ref_helmli_1}}
+    {{ref_pertuz_2}}
 
-    Examples
-    --------
-    >>> import numpy as np
-    >>> from scipy import ndimage
-    >>> from workbench.focus import curv
-    >>> sharp = np.random.default_rng(0).integers(0, 256, (32, 32), dtype=np.uint8)
-    >>> blurred = ndimage.uniform_filter(sharp, 5)
+    {{examples}}
     >>> print(f"{curv(sharp):.4g}")
     0.7943
-    >>> bool(curv(sharp) > curv(blurred))
-    True
+    {{example_sharper}}
     """
     s1x = filter_replicate(g, _M1)
     s1y = filter_replicate(g, _M1.T)
@@ -231,13 +171,8 @@ def helm(g: FloatImage, *, window_px: int = LOCAL_WINDOW_PX) -> float:
     ``U`` is 0 the ratio is undefined and ``R = 1`` (``fmeasure.m`` sets ``R = 1`` where
     ``g = 0``). Flat image: 1.
 
-    Parameters
-    ----------
-    image : array_like, shape (H, W)
-        Grey image: uint8, uint16 or float in [0, 1]. ``g`` below is the image as float64 on
-        [0, 1] (integers divided by their range).
-    window_px : int, optional
-        Side of the square local window (px); default 15, Pertuz's ``WSize``.
+    {{parameters}}
+    {{window_px}}
 
     Returns
     -------
@@ -246,22 +181,13 @@ def helm(g: FloatImage, *, window_px: int = LOCAL_WINDOW_PX) -> float:
 
     References
     ----------
-    .. [1] F. S. Helmli and S. Scherer, "Adaptive shape from focus with an error
-       estimation in light microscopy", Proc. ISPA 2001, p. 188.
-    .. [2] S. Pertuz, D. Puig and M. A. Garcia, "Analysis of focus measure operators for
-       shape-from-focus", Pattern Recognit. 46:1415, 2013.
+    {{ref_helmli_1}}
+    {{ref_pertuz_2}}
 
-    Examples
-    --------
-    >>> import numpy as np
-    >>> from scipy import ndimage
-    >>> from workbench.focus import helm
-    >>> sharp = np.random.default_rng(0).integers(0, 256, (32, 32), dtype=np.uint8)
-    >>> blurred = ndimage.uniform_filter(sharp, 5)
+    {{examples}}
     >>> print(f"{helm(sharp):.4g}")
     3.824
-    >>> bool(helm(sharp) > helm(blurred))
-    True
+    {{example_sharper}}
     """
     if int(window_px) != window_px or window_px < 1:
         raise ConfigError(f"local window {window_px!r} px must be a positive integer")
@@ -285,40 +211,23 @@ def sfil(g: FloatImage, *, sigma_px: float = GAUSS_SIGMA_PX, truncate: float = G
     (``R(:,:,7)`` twice), so 270 deg is never considered; all eight angles are used
     here. Flat image: 0.
 
-    Parameters
-    ----------
-    image : array_like, shape (H, W)
-        Grey image: uint8, uint16 or float in [0, 1]. ``g`` below is the image as float64 on
-        [0, 1] (integers divided by their range).
-    sigma_px : float, optional
-        Gaussian scale (px); default 2.8, Pertuz's 15-px window.
-    truncate : float, optional
-        Kernel half-width in Gaussian scales; default 2.5.
+    {{parameters}}
+    {{sigma_px}}
+    {{truncate}}
 
-    Returns
-    -------
-    float
-        SFIL; larger is sharper.
+    {{returns}}
 
     References
     ----------
     .. [1] R. Minhas, A. A. Mohammed, Q. M. J. Wu and M. A. Sid-Ahmed, "3D shape from
        focus and depth map computation using steerable filters", Proc. ICIAR 2009, LNCS
        5627, p. 573.
-    .. [2] S. Pertuz, D. Puig and M. A. Garcia, "Analysis of focus measure operators for
-       shape-from-focus", Pattern Recognit. 46:1415, 2013.
+    {{ref_pertuz_2}}
 
-    Examples
-    --------
-    >>> import numpy as np
-    >>> from scipy import ndimage
-    >>> from workbench.focus import sfil
-    >>> sharp = np.random.default_rng(0).integers(0, 256, (32, 32), dtype=np.uint8)
-    >>> blurred = ndimage.uniform_filter(sharp, 5)
+    {{examples}}
     >>> print(f"{sfil(sharp):.4g}")
     0.01373
-    >>> bool(sfil(sharp) > sfil(blurred))
-    True
+    {{example_sharper}}
     """
     rx, ry = gaussian_gradient(g, sigma_px, truncate)
     best = rx.copy()  # theta = 0
@@ -335,35 +244,19 @@ def sfrq(g: FloatImage) -> float:
     the differences that exist. ``fmeasure.m`` instead averages the per-pixel magnitude
     ``sqrt(Ix^2 + Iy^2)`` (and leaves grey values in its last row/column). Flat: 0.
 
-    Parameters
-    ----------
-    image : array_like, shape (H, W)
-        Grey image: uint8, uint16 or float in [0, 1]. ``g`` below is the image as float64 on
-        [0, 1] (integers divided by their range).
+    {{parameters}}
 
-    Returns
-    -------
-    float
-        SFRQ; larger is sharper.
+    {{returns}}
 
     References
     ----------
-    .. [1] A. M. Eskicioglu and P. S. Fisher, "Image quality measures and their
-       performance", IEEE Trans. Commun. 43:2959, 1995.
-    .. [2] S. Pertuz, D. Puig and M. A. Garcia, "Analysis of focus measure operators for
-       shape-from-focus", Pattern Recognit. 46:1415, 2013.
+    {{ref_eskicioglu_1}}
+    {{ref_pertuz_2}}
 
-    Examples
-    --------
-    >>> import numpy as np
-    >>> from scipy import ndimage
-    >>> from workbench.focus import sfrq
-    >>> sharp = np.random.default_rng(0).integers(0, 256, (32, 32), dtype=np.uint8)
-    >>> blurred = ndimage.uniform_filter(sharp, 5)
+    {{examples}}
     >>> print(f"{sfrq(sharp):.4g}")
     0.588
-    >>> bool(sfrq(sharp) > sfrq(blurred))
-    True
+    {{example_sharper}}
     """
     rf2 = float(np.mean(np.square(g[:, 1:] - g[:, :-1])))
     cf2 = float(np.mean(np.square(g[1:, :] - g[:-1, :])))
@@ -379,33 +272,18 @@ def vola(g: FloatImage) -> float:
     with the image itself, adding ``g^2 - g^2`` and ``g (g - g(y+1))`` terms in the last
     rows. Flat image: 0 up to the two missing rows (``level^2 / H``).
 
-    Parameters
-    ----------
-    image : array_like, shape (H, W)
-        Grey image: uint8, uint16 or float in [0, 1]. ``g`` below is the image as float64 on
-        [0, 1] (integers divided by their range).
+    {{parameters}}
 
-    Returns
-    -------
-    float
-        VOLA; larger is sharper.
+    {{returns}}
 
     References
     ----------
     .. [1] D. Vollath, "Automatic focusing by correlative methods", J. Microsc. 147:279,
        1987.
-    .. [2] A. Santos et al., "Evaluation of autofocus functions in molecular cytogenetic
-       analysis", J. Microsc. 188:264, 1997.
-    .. [3] S. Pertuz, D. Puig and M. A. Garcia, "Analysis of focus measure operators for
-       shape-from-focus", Pattern Recognit. 46:1415, 2013.
+    {{ref_santos_2}}
+    {{ref_pertuz_3}}
 
-    Examples
-    --------
-    >>> import numpy as np
-    >>> from scipy import ndimage
-    >>> from workbench.focus import vola
-    >>> sharp = np.random.default_rng(0).integers(0, 256, (32, 32), dtype=np.uint8)
-    >>> blurred = ndimage.uniform_filter(sharp, 5)
+    {{examples}}
     >>> print(f"{vola(sharp):.4g}")
     0.008533
     >>> # on white noise F4 is near 0 (no correlation between neighbours); on textures

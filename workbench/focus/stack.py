@@ -17,6 +17,7 @@ import pandas as pd
 from numpy.typing import ArrayLike
 
 from workbench.datatypes import FocusStack
+from workbench.docstrings import fill
 from workbench.errors import ConfigError, InvalidStackError
 from workbench.focus.registry import get_measure, paper_measures
 from workbench.imaging import (
@@ -75,6 +76,7 @@ class StackScores:
         return rows["value"].to_numpy()
 
 
+@fill
 def normalise_curve(values: ArrayLike) -> np.ndarray:
     """Scale a curve to [0, 1] by its min and max; a constant curve maps to all zeros.
 
@@ -90,8 +92,7 @@ def normalise_curve(values: ArrayLike) -> np.ndarray:
 
     References
     ----------
-    .. [1] Y. Sun, S. Duthaler and B. J. Nelson, "Autofocusing in computer microscopy:
-       selecting the optimal focus algorithm", Microsc. Res. Tech. 65:139, 2004.
+    {{ref_sun_1}}
 
     Examples
     --------
@@ -255,6 +256,7 @@ class StackScorer:
         return StackScores(pd.concat(blocks, ignore_index=True)[CURVE_COLUMNS], timings)
 
 
+@fill
 def score_stack(
     stack: StackLike | Sequence[ImageLike],
     measures: Sequence[str],
@@ -296,9 +298,7 @@ def score_stack(
 
     References
     ----------
-    .. [1] R.-J. Chang and Y.-C. Chien, "Polymer Microgripper with Autofocusing and
-       Visual Tracking Operations to Grip Particle Moving in Liquid", Actuators
-       7(2):27, 2018, Section 3.2.
+    {{ref_chang_1}}
 
     Examples
     --------
@@ -324,6 +324,7 @@ def score_stack(
     return scorer.result(z_um)
 
 
+@fill
 def curve(
     stack: StackLike | FocusStack | Any,
     measures: str | Sequence[str] | None = None,
@@ -383,10 +384,7 @@ def curve(
 
     Examples
     --------
-    >>> import numpy as np
-    >>> from scipy import ndimage
-    >>> import workbench as wb
-    >>> sharp = np.random.default_rng(0).random((32, 32))
+    {{example_stack}}
     >>> stack = np.stack([ndimage.gaussian_filter(sharp, s) for s in (3.0, 1.5, 0.0, 1.5, 3.0)])
     >>> table = wb.focus.curve(stack, ["e_phf2", "tenenbaum"], z_um=np.arange(5) * 22.2)
     >>> table.shape
