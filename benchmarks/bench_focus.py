@@ -31,7 +31,6 @@ from __future__ import annotations
 
 import argparse
 import sys
-import tempfile
 from pathlib import Path
 
 import numpy as np
@@ -45,7 +44,7 @@ from workbench.synth import Camera, Optics, default_scene, synth_focus_stack
 from workbench.synth.render import render
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from harness import Entry, entry, time_call, time_experiment
+from harness import Entry, entry, time_call, time_streams
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -154,30 +153,20 @@ def _write_long_tiff(path: Path, n_frames: int) -> None:
 
 def stream_entries(quick: bool) -> list[Entry]:
     """Peak memory and time of focus_compare on recorded stacks of two lengths."""
-    lengths = (40, 160) if quick else (500, 2000)
-    entries = []
-    with tempfile.TemporaryDirectory(prefix="bench-stream-") as tmp:
-        for n in lengths:
-            path = Path(tmp) / f"long_{n}.tif"
-            _write_long_tiff(path, n)
-            overrides = [
-                "dataset=tiff_stack",
-                f"dataset.path={path}",
-                "focus=e_phf2",
-                "experiment.print_table=false",
-            ]
-            t = time_experiment(overrides, Path(tmp) / f"run_{n}")
-            entries.append(
-                entry(
-                    f"stream {n} frames: focus_compare e_phf2 26 dB",
-                    t,
-                    frames=n,
-                    ms_per_frame=1e3 * t.median_s / n,
-                    stack_mb=round(n * 640 * 480 * 8 / 2**20, 1),
-                )
-            )
-            path.unlink()
-    return entries
+
+    def overrides(path: Path) -> list[str]:
+        return ["dataset=tiff_stack", f"dataset.path={path}", "focus=e_phf2", "experiment.print_table=false"]
+
+    return [
+        entry(
+            f"stream {n} frames: focus_compare e_phf2 26 dB",
+            t,
+            frames=n,
+            ms_per_frame=1e3 * t.median_s / n,
+            stack_mb=round(n * 640 * 480 * 8 / 2**20, 1),
+        )
+        for n, t in time_streams(quick, "bench-stream-", _write_long_tiff, overrides)
+    ]
 
 
 def run(quick: bool = False) -> list[Entry]:

@@ -49,7 +49,7 @@ from workbench.tracking.pcss import PatternSpec
 from workbench.tracking.scores import score_tracks
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from harness import Entry, Timing, entry, time_call, time_experiment
+from harness import Entry, Timing, entry, time_call, time_streams
 
 ROOT = Path(__file__).resolve().parents[1]
 DENSITIES = (40, 150)
@@ -284,28 +284,21 @@ def stream_entries(quick: bool) -> list[Entry]:
     truth (one detection pass and one linking pass over the file). ``loaded_mb`` is what the
     frames would take loaded whole, as uint8.
     """
-    import tempfile
 
-    lengths = (40, 160) if quick else (500, 2000)
-    entries = []
-    with tempfile.TemporaryDirectory(prefix="bench-track-stream-") as tmp:
-        for n in lengths:
-            path = Path(tmp) / f"long_{n}.tif"
-            _write_long_recording(path, n)
-            overrides = ["experiment=tracking_compare", "dataset=tiff_sequence", f"dataset.path={path}",
-                         "experiment.only=[enhanced_pcss]", "experiment.print_table=false"]  # fmt: skip
-            t = time_experiment(overrides, Path(tmp) / f"run_{n}")
-            entries.append(
-                entry(
-                    f"stream {n} frames: tracking_compare enhanced_pcss, 40 beads",
-                    t,
-                    frames=n,
-                    ms_per_frame=round(1e3 * t.median_s / n, 2),
-                    loaded_mb=round(n * 640 * 480 / 2**20, 1),
-                )
-            )
-            path.unlink()
-    return entries
+    def overrides(path: Path) -> list[str]:
+        return ["experiment=tracking_compare", "dataset=tiff_sequence", f"dataset.path={path}",
+                "experiment.only=[enhanced_pcss]", "experiment.print_table=false"]  # fmt: skip
+
+    return [
+        entry(
+            f"stream {n} frames: tracking_compare enhanced_pcss, 40 beads",
+            t,
+            frames=n,
+            ms_per_frame=round(1e3 * t.median_s / n, 2),
+            loaded_mb=round(n * 640 * 480 / 2**20, 1),
+        )
+        for n, t in time_streams(quick, "bench-track-stream-", _write_long_recording, overrides)
+    ]
 
 
 def _write(table: pd.DataFrame, out: Path) -> Path:

@@ -18,6 +18,7 @@ from __future__ import annotations
 import gc
 import resource
 import statistics
+import tempfile
 import time
 from collections.abc import Callable
 from dataclasses import asdict, dataclass, field
@@ -132,6 +133,29 @@ def time_experiment(overrides: list[str], run_dir: Path) -> Timing:
     with initialize_config_dir(config_dir=CONFIG_DIR, version_base="1.3"):
         cfg = compose("config", overrides=overrides)
     return time_call(lambda: run_experiment(cfg, run_dir), warmup=0, repeats=1)
+
+
+def time_streams(
+    quick: bool,
+    prefix: str,
+    write: Callable[[Path, int], None],
+    overrides: Callable[[Path], list[str]],
+) -> list[tuple[int, Timing]]:
+    """Time an experiment on recordings of two lengths (40 and 160 frames quick, else 500 and 2000).
+
+    Each recording is written by ``write(path, n_frames)`` into a temporary folder
+    named from ``prefix``, timed by :func:`time_experiment` with ``overrides(path)``,
+    and deleted before the next is written. Returns ``(n_frames, timing)`` pairs.
+    """
+    lengths = (40, 160) if quick else (500, 2000)
+    timings = []
+    with tempfile.TemporaryDirectory(prefix=prefix) as tmp:
+        for n in lengths:
+            path = Path(tmp) / f"long_{n}.tif"
+            write(path, n)
+            timings.append((n, time_experiment(overrides(path), Path(tmp) / f"run_{n}")))
+            path.unlink()
+    return timings
 
 
 def entry(

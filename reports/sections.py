@@ -10,7 +10,7 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import NamedTuple
+from typing import NamedTuple, TypeVar
 
 import matplotlib.pyplot as plt
 import pandas as pd
@@ -65,15 +65,22 @@ class Section:
 Builder = Callable[[Run, Path, str], Section]
 BUILDERS: dict[str, Builder] = {}
 
+_F = TypeVar("_F")
 
-def builder(experiment: str) -> Callable[[Builder], Builder]:
-    """Register the section builder of an experiment."""
 
-    def decorate(fn: Builder) -> Builder:
-        BUILDERS[experiment] = fn
+def _register_in(table: dict[str, _F], experiment: str) -> Callable[[_F], _F]:
+    """A decorator that files a builder under ``experiment`` in ``table``."""
+
+    def decorate(fn: _F) -> _F:
+        table[experiment] = fn
         return fn
 
     return decorate
+
+
+def builder(experiment: str) -> Callable[[Builder], Builder]:
+    """Register the section builder of an experiment."""
+    return _register_in(BUILDERS, experiment)
 
 
 def save_figure(fig: plt.Figure, folder: Path, name: str) -> None:
@@ -336,12 +343,7 @@ GROUP_BUILDERS: dict[str, GroupBuilder] = {}
 
 def group_builder(experiment: str) -> Callable[[GroupBuilder], GroupBuilder]:
     """Register a builder that makes one section of all the runs of a sweep (a multirun folder)."""
-
-    def decorate(fn: GroupBuilder) -> GroupBuilder:
-        GROUP_BUILDERS[experiment] = fn
-        return fn
-
-    return decorate
+    return _register_in(GROUP_BUILDERS, experiment)
 
 
 @group_builder("focus_noise_sweep")

@@ -9,6 +9,7 @@ was commanded and what the limit or expectation was.
 from __future__ import annotations
 
 from workbench.errors import WorkbenchError
+from workbench.rig.docparts import fill_module
 
 __all__ = [
     "Aborted",
@@ -28,15 +29,9 @@ class RigError(WorkbenchError):
     Catch it to handle any rig failure; the command line prints its message as one
     line and exits with status 2, as for every :class:`workbench.errors.WorkbenchError`.
 
-    Parameters
-    ----------
-    message : str
-        What was commanded and what the limit or expectation was (one line).
+    {{rig_error_parameters}}
 
-    References
-    ----------
-    R.-J. Chang and Y.-C. Chien, "Polymer Microgripper with Autofocusing and Visual
-    Tracking Operations to Grip Particle Moving in Liquid", Actuators 7(2):27, 2018,
+    {{rig_references_chang_chien_2018}}
     Section 2 (the rig's devices) and Section 5 (the grasp procedure).
 
     Examples
@@ -52,15 +47,9 @@ class DeviceTimeout(RigError, TimeoutError):
 
     Also a :class:`TimeoutError`; a trial that meets one is classed ``timeout``.
 
-    Parameters
-    ----------
-    message : str
-        What was commanded and what the limit or expectation was (one line).
+    {{rig_error_parameters}}
 
-    References
-    ----------
-    R.-J. Chang and Y.-C. Chien, "Polymer Microgripper with Autofocusing and Visual
-    Tracking Operations to Grip Particle Moving in Liquid", Actuators 7(2):27, 2018,
+    {{rig_references_chang_chien_2018}}
     Section 2 (the stages and the focus drive).
 
     Examples
@@ -77,15 +66,9 @@ class LimitReached(RigError, ValueError):
     mm/s, V, ms) against the device's limits. A trial that meets one is classed
     ``move_refused``.
 
-    Parameters
-    ----------
-    message : str
-        What was commanded and what the limit or expectation was (one line).
+    {{rig_error_parameters}}
 
-    References
-    ----------
-    R.-J. Chang and Y.-C. Chien, "Polymer Microgripper with Autofocusing and Visual
-    Tracking Operations to Grip Particle Moving in Liquid", Actuators 7(2):27, 2018,
+    {{rig_references_chang_chien_2018}}
     Section 2 (30 mm X-Y and 15 mm Z stroke, at most 3 mm/s).
 
     Examples
@@ -101,15 +84,9 @@ class LimitReached(RigError, ValueError):
 class NotHomed(RigError, RuntimeError):
     """A stage was commanded to move before it was homed (its position is not known).
 
-    Parameters
-    ----------
-    message : str
-        What was commanded and what the limit or expectation was (one line).
+    {{rig_error_parameters}}
 
-    References
-    ----------
-    R.-J. Chang and Y.-C. Chien, "Polymer Microgripper with Autofocusing and Visual
-    Tracking Operations to Grip Particle Moving in Liquid", Actuators 7(2):27, 2018,
+    {{rig_references_chang_chien_2018}}
     Section 5, step (1) (the gripper is moved in from a known position).
 
     Examples
@@ -129,15 +106,9 @@ class Aborted(RigError, RuntimeError):
     Raised by :meth:`workbench.rig.grasp.OperatorStop.check`; the procedure then
     leaves the rig safe and reports the trial as ``aborted``.
 
-    Parameters
-    ----------
-    message : str
-        What was commanded and what the limit or expectation was (one line).
+    {{rig_error_parameters}}
 
-    References
-    ----------
-    R.-J. Chang and Y.-C. Chien, "Polymer Microgripper with Autofocusing and Visual
-    Tracking Operations to Grip Particle Moving in Liquid", Actuators 7(2):27, 2018,
+    {{rig_references_chang_chien_2018}}
     Section 5 (the nine steps, any of which the operator may stop).
 
     Examples
@@ -157,15 +128,9 @@ class DeviceError(RigError, RuntimeError):
 
     A trial that meets one is classed ``device_error``.
 
-    Parameters
-    ----------
-    message : str
-        What was commanded and what the limit or expectation was (one line).
+    {{rig_error_parameters}}
 
-    References
-    ----------
-    R.-J. Chang and Y.-C. Chien, "Polymer Microgripper with Autofocusing and Visual
-    Tracking Operations to Grip Particle Moving in Liquid", Actuators 7(2):27, 2018,
+    {{rig_references_chang_chien_2018}}
     Section 2 (the rig's devices).
 
     Examples
@@ -181,15 +146,9 @@ class FrameDropped(DeviceError):
     The procedure skips a dropped frame and takes the next, up to
     ``GraspSpec.max_dropped_frames`` in a row.
 
-    Parameters
-    ----------
-    message : str
-        What was commanded and what the limit or expectation was (one line).
+    {{rig_error_parameters}}
 
-    References
-    ----------
-    R.-J. Chang and Y.-C. Chien, "Polymer Microgripper with Autofocusing and Visual
-    Tracking Operations to Grip Particle Moving in Liquid", Actuators 7(2):27, 2018,
+    {{rig_references_chang_chien_2018}}
     Section 2 (the 640 x 480 px camera at 10 Hz).
 
     Examples
@@ -215,10 +174,7 @@ class GraspFailure(RigError, RuntimeError):
     reason : str
         The failure class given.
 
-    References
-    ----------
-    R.-J. Chang and Y.-C. Chien, "Polymer Microgripper with Autofocusing and Visual
-    Tracking Operations to Grip Particle Moving in Liquid", Actuators 7(2):27, 2018,
+    {{rig_references_chang_chien_2018}}
     Section 5 (the nine steps; the failures of the trials).
 
     Examples
@@ -231,3 +187,6 @@ class GraspFailure(RigError, RuntimeError):
     def __init__(self, reason: str, message: str) -> None:
         super().__init__(message)
         self.reason = reason
+
+
+fill_module(globals())

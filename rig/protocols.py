@@ -23,6 +23,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from workbench import constants as K
+from workbench.rig.docparts import fill_module
 from workbench.rig.errors import DeviceError, LimitReached, NotHomed
 
 __all__ = [
@@ -61,10 +62,7 @@ class AxisRange:
     low_um, high_um : float
         Ends of the travel (um, stage coordinates).
 
-    References
-    ----------
-    R.-J. Chang and Y.-C. Chien, "Polymer Microgripper with Autofocusing and Visual
-    Tracking Operations to Grip Particle Moving in Liquid", Actuators 7(2):27, 2018,
+    {{rig_references_chang_chien_2018}}
     Section 2 (30 mm X-Y and 15 mm Z stroke).
 
     Examples
@@ -95,10 +93,7 @@ class Clock(ABC):
     A backend fills in ``_do_now_s`` and ``_do_sleep_s``; :meth:`sleep_s` refuses a
     negative or non-finite duration (:class:`workbench.rig.errors.LimitReached`).
 
-    References
-    ----------
-    R.-J. Chang and Y.-C. Chien, "Polymer Microgripper with Autofocusing and Visual
-    Tracking Operations to Grip Particle Moving in Liquid", Actuators 7(2):27, 2018,
+    {{rig_references_chang_chien_2018}}
     Section 5 (the procedure samples every 0.1 s).
 
     Examples
@@ -143,10 +138,7 @@ class Camera(ABC):
     pixel_um : (float, float)
         Calibration in um per px along x (columns) and y (rows) at the sample.
 
-    References
-    ----------
-    R.-J. Chang and Y.-C. Chien, "Polymer Microgripper with Autofocusing and Visual
-    Tracking Operations to Grip Particle Moving in Liquid", Actuators 7(2):27, 2018,
+    {{rig_references_chang_chien_2018}}
     Section 2 (a 640 x 480 px, 8-bit grey camera, about 2.49 um per px).
 
     Examples
@@ -205,7 +197,25 @@ class Camera(ABC):
 # --------------------------------------------------------------------------------------------- stages
 
 
-class XYZStage(ABC):
+class _Moving(ABC):
+    """A device whose moves take time (the stage, the focus drive): it says when it is still."""
+
+    def is_moving(self) -> bool:
+        """True while a move is under way."""
+        return bool(self._do_is_moving())
+
+    def wait(self, timeout_s: float = 30.0) -> None:
+        """Block until the current move ends (:class:`DeviceTimeout` after ``timeout_s``)."""
+        self._do_wait(_finite("timeout (s)", timeout_s))
+
+    @abstractmethod
+    def _do_is_moving(self) -> bool: ...
+
+    @abstractmethod
+    def _do_wait(self, timeout_s: float) -> None: ...
+
+
+class XYZStage(_Moving):
     """The manipulator's XYZ stage (the gripper rides on it).
 
     Moves are refused (:class:`LimitReached`) outside the travel, below the
@@ -222,10 +232,7 @@ class XYZStage(ABC):
     speed_mm_s : float
         Speed of the moves, per axis (mm/s, at most :data:`MAX_SPEED_MM_S` = 3 mm/s).
 
-    References
-    ----------
-    R.-J. Chang and Y.-C. Chien, "Polymer Microgripper with Autofocusing and Visual
-    Tracking Operations to Grip Particle Moving in Liquid", Actuators 7(2):27, 2018,
+    {{rig_references_chang_chien_2018}}
     Section 2 (0.1 um resolution, 30 mm X-Y and 15 mm Z stroke, at most 3 mm/s)
     and Section 2.1 (the flexible arms and their reference plane).
 
@@ -324,14 +331,6 @@ class XYZStage(ABC):
         dx, dy, dz = (_finite("stage step (um)", v) for v in (dx, dy, dz))
         self.move_to_um(cx + dx, cy + dy, cz + dz if dz != 0.0 else None, wait=wait)
 
-    def is_moving(self) -> bool:
-        """True while a move is under way."""
-        return bool(self._do_is_moving())
-
-    def wait(self, timeout_s: float = 30.0) -> None:
-        """Block until the current move ends (:class:`DeviceTimeout` after ``timeout_s``)."""
-        self._do_wait(_finite("timeout (s)", timeout_s))
-
     def stop(self) -> None:
         """Stop at once where the stage is."""
         self._do_stop()
@@ -350,12 +349,6 @@ class XYZStage(ABC):
     def _do_move_to_um(self, x_um: float, y_um: float, z_um: float) -> None: ...
 
     @abstractmethod
-    def _do_is_moving(self) -> bool: ...
-
-    @abstractmethod
-    def _do_wait(self, timeout_s: float) -> None: ...
-
-    @abstractmethod
     def _do_stop(self) -> None: ...
 
     @abstractmethod
@@ -370,10 +363,7 @@ class Platform(ABC):
     x, y : AxisRange
         Travel of each axis (um, platform coordinates).
 
-    References
-    ----------
-    R.-J. Chang and Y.-C. Chien, "Polymer Microgripper with Autofocusing and Visual
-    Tracking Operations to Grip Particle Moving in Liquid", Actuators 7(2):27, 2018,
+    {{rig_references_chang_chien_2018}}
     Section 5 (the platform carries the particles at 0.6 mm/s).
 
     Examples
@@ -436,7 +426,7 @@ class Platform(ABC):
     def _do_stop(self) -> None: ...
 
 
-class FocusDrive(ABC):
+class FocusDrive(_Moving):
     """The microscope's focus drive: a stepper moving the focal plane (Z, up-positive, um).
 
     Attributes
@@ -451,10 +441,7 @@ class FocusDrive(ABC):
     z : AxisRange
         Travel of the focal plane (um, up-positive).
 
-    References
-    ----------
-    R.-J. Chang and Y.-C. Chien, "Polymer Microgripper with Autofocusing and Visual
-    Tracking Operations to Grip Particle Moving in Liquid", Actuators 7(2):27, 2018,
+    {{rig_references_chang_chien_2018}}
     Section 2 (1.8 deg per step, 22.20 um of focus travel per revolution) and Eq. 9.
 
     Examples
@@ -511,25 +498,11 @@ class FocusDrive(ABC):
         """Move by ``revolutions`` motor revolutions (22.2 um each by default)."""
         self.move_by_um(self.revolutions_to_um(_finite("focus revolutions", revolutions)), wait=wait)
 
-    def is_moving(self) -> bool:
-        """True while the drive turns."""
-        return bool(self._do_is_moving())
-
-    def wait(self, timeout_s: float = 30.0) -> None:
-        """Block until the drive stops."""
-        self._do_wait(_finite("timeout (s)", timeout_s))
-
     @abstractmethod
     def _do_position_um(self) -> float: ...
 
     @abstractmethod
     def _do_move_to_um(self, z_um: float) -> None: ...
-
-    @abstractmethod
-    def _do_is_moving(self) -> bool: ...
-
-    @abstractmethod
-    def _do_wait(self, timeout_s: float) -> None: ...
 
 
 @dataclass(frozen=True)
@@ -547,10 +520,7 @@ class JawModel:
     open_um : float
         Jaw opening at 100 V (um).
 
-    References
-    ----------
-    R.-J. Chang and Y.-C. Chien, "Polymer Microgripper with Autofocusing and Visual
-    Tracking Operations to Grip Particle Moving in Liquid", Actuators 7(2):27, 2018,
+    {{rig_references_chang_chien_2018}}
     Section 2.1 (the PU gripper holds 20-90 um objects at 0-100 V).
 
     Examples
@@ -584,10 +554,7 @@ class GripperAmplifier(ABC):
     jaws : JawModel, optional
         Jaw opening (um) against voltage (V); the linear 20-90 um over 0-100 V by default.
 
-    References
-    ----------
-    R.-J. Chang and Y.-C. Chien, "Polymer Microgripper with Autofocusing and Visual
-    Tracking Operations to Grip Particle Moving in Liquid", Actuators 7(2):27, 2018,
+    {{rig_references_chang_chien_2018}}
     Section 2.1 (0-100 V open the jaws for 20-90 um objects).
 
     Examples
@@ -663,10 +630,7 @@ class Rig:
     safe_raise_um, safe_z_um, safe_voltage_v : float
         As the attributes of the same names (um, um, V).
 
-    References
-    ----------
-    R.-J. Chang and Y.-C. Chien, "Polymer Microgripper with Autofocusing and Visual
-    Tracking Operations to Grip Particle Moving in Liquid", Actuators 7(2):27, 2018,
+    {{rig_references_chang_chien_2018}}
     Section 2 (the devices) and Section 5 (the procedure that drives them).
 
     Examples
@@ -734,3 +698,6 @@ class Rig:
             and z >= self.safe_z_um - 1e-6
             and abs(self.gripper.voltage_v() - self.safe_voltage_v) < 1e-9
         )
+
+
+fill_module(globals())

@@ -37,6 +37,8 @@ from typing import Any
 
 import pandas as pd
 
+from workbench.rig.docparts import fill_module
+
 __all__ = ["CONDITION_COLUMNS", "TrialLog"]
 
 #: The columns that make up a trial's condition.
@@ -88,6 +90,9 @@ def _alive(pid: int) -> bool:
         return True
 
 
+_INSERT_EVENT = "INSERT INTO events (trial_id, seq, t_s, phase, kind, data) VALUES (?, ?, ?, ?, ?, ?)"
+
+
 def _num(value: Any) -> float | None:
     if value is None:
         return None
@@ -134,10 +139,7 @@ class TrialLog:
     recovered : int
         Trials of this host's dead processes marked ``aborted`` on opening.
 
-    References
-    ----------
-    R.-J. Chang and Y.-C. Chien, "Polymer Microgripper with Autofocusing and Visual
-    Tracking Operations to Grip Particle Moving in Liquid", Actuators 7(2):27, 2018,
+    {{rig_references_chang_chien_2018}}
     Section 5 (the grasp trials the log records).
 
     Examples
@@ -218,39 +220,22 @@ class TrialLog:
 
     def event(self, trial_id: int, t_s: float, phase: str, kind: str, data: dict[str, Any]) -> None:
         """Append an event (committed at once)."""
-        self._seq[trial_id] = self._seq.get(trial_id, 0) + 1
+        row = self._event_row(trial_id, t_s, phase, kind, data)
         with self._tx():
-            self.db.execute(
-                "INSERT INTO events (trial_id, seq, t_s, phase, kind, data) VALUES (?, ?, ?, ?, ?, ?)",
-                (
-                    trial_id,
-                    self._seq[trial_id],
-                    _num(t_s),
-                    phase,
-                    kind,
-                    json.dumps(data, default=_json_default),
-                ),
-            )
+            self.db.execute(_INSERT_EVENT, row)
 
     def events_many(self, trial_id: int, rows: list[tuple[float, str, str, dict[str, Any]]]) -> None:
         """Append several events (t_s, phase, kind, data) in one transaction."""
-        batch = []
-        for t_s, phase, kind, data in rows:
-            self._seq[trial_id] = self._seq.get(trial_id, 0) + 1
-            batch.append(
-                (
-                    trial_id,
-                    self._seq[trial_id],
-                    _num(t_s),
-                    phase,
-                    kind,
-                    json.dumps(data, default=_json_default),
-                )
-            )
+        batch = [self._event_row(trial_id, *row) for row in rows]
         with self._tx():
-            self.db.executemany(
-                "INSERT INTO events (trial_id, seq, t_s, phase, kind, data) VALUES (?, ?, ?, ?, ?, ?)", batch
-            )
+            self.db.executemany(_INSERT_EVENT, batch)
+
+    def _event_row(
+        self, trial_id: int, t_s: float, phase: str, kind: str, data: dict[str, Any]
+    ) -> tuple[int, int, float | None, str, str, str]:
+        """The values of a trial's next event, numbered after the ones before it."""
+        self._seq[trial_id] = self._seq.get(trial_id, 0) + 1
+        return trial_id, self._seq[trial_id], _num(t_s), phase, kind, json.dumps(data, default=_json_default)
 
     def finish(
         self,
@@ -326,3 +311,6 @@ def _json_default(value: Any) -> Any:
     if hasattr(value, "tolist"):
         return value.tolist()
     return str(value)
+
+
+fill_module(globals())

@@ -41,6 +41,7 @@ import numpy as np
 import pandas as pd
 
 from workbench.errors import ConfigError
+from workbench.rig.docparts import fill_module
 from workbench.rig.grasp import GraspOutcome, GraspProcedure, GraspSpec, OperatorStop
 from workbench.rig.protocols import Rig
 from workbench.rig.trial_log import TrialLog
@@ -113,14 +114,7 @@ def wilson_interval(successes: int, n: int, z: float = Z95) -> tuple[float, floa
     ValueError
         When ``successes`` lies outside [0, n].
 
-    References
-    ----------
-    E. B. Wilson, "Probable inference, the law of succession, and statistical
-    inference", Journal of the American Statistical Association 22(158):209-212, 1927.
-
-    R.-J. Chang and Y.-C. Chien, "Polymer Microgripper with Autofocusing and Visual
-    Tracking Operations to Grip Particle Moving in Liquid", Actuators 7(2):27, 2018,
-    Section 5 (8 grips in 10 trials at 0.6 mm/s).
+    {{rig_references_success_rate}}
 
     Examples
     --------
@@ -161,10 +155,7 @@ class Condition:
     seed : int
         Seeds the condition's trials (trial k draws from ``SeedSequence([seed, k])``).
 
-    References
-    ----------
-    R.-J. Chang and Y.-C. Chien, "Polymer Microgripper with Autofocusing and Visual
-    Tracking Operations to Grip Particle Moving in Liquid", Actuators 7(2):27, 2018,
+    {{rig_references_chang_chien_2018}}
     Section 5 (beads carried at 0.6 mm/s; the failures by adhesion).
 
     Examples
@@ -222,10 +213,7 @@ def conditions_grid(
     list of Condition
         The outer product, speeds outermost and seeds innermost.
 
-    References
-    ----------
-    R.-J. Chang and Y.-C. Chien, "Polymer Microgripper with Autofocusing and Visual
-    Tracking Operations to Grip Particle Moving in Liquid", Actuators 7(2):27, 2018,
+    {{rig_references_chang_chien_2018}}
     Section 5 (the grasp trials at the platform's speed).
 
     Examples
@@ -321,10 +309,7 @@ class TrialResult:
     wall_s : float
         Duration of the trial on the wall clock (s).
 
-    References
-    ----------
-    R.-J. Chang and Y.-C. Chien, "Polymer Microgripper with Autofocusing and Visual
-    Tracking Operations to Grip Particle Moving in Liquid", Actuators 7(2):27, 2018,
+    {{rig_references_chang_chien_2018}}
     Section 5 (the trials and their time to grip).
 
     Examples
@@ -392,10 +377,7 @@ def run_trials(
     list of TrialResult
         One per trial run, in order (fewer when a stop was requested).
 
-    References
-    ----------
-    R.-J. Chang and Y.-C. Chien, "Polymer Microgripper with Autofocusing and Visual
-    Tracking Operations to Grip Particle Moving in Liquid", Actuators 7(2):27, 2018,
+    {{rig_references_chang_chien_2018}}
     Section 5 (the grasp procedure and its trials).
 
     Examples
@@ -540,14 +522,7 @@ def summarise(trials: pd.DataFrame) -> pd.DataFrame:
         Wilson 95% interval ``ci_low``/``ci_high`` (fractions), the median time to grip of
         the successes (s) and a count per failure class ``n_<reason>``.
 
-    References
-    ----------
-    E. B. Wilson, "Probable inference, the law of succession, and statistical
-    inference", Journal of the American Statistical Association 22(158):209-212, 1927.
-
-    R.-J. Chang and Y.-C. Chien, "Polymer Microgripper with Autofocusing and Visual
-    Tracking Operations to Grip Particle Moving in Liquid", Actuators 7(2):27, 2018,
-    Section 5 (8 grips in 10 trials at 0.6 mm/s).
+    {{rig_references_success_rate}}
 
     Examples
     --------
@@ -591,3 +566,6 @@ def with_condition(spec: Any, cond: Condition) -> Any:
         adhesion=cond.adhesion,
         jitter_px=cond.jitter_px,
     )
+
+
+fill_module(globals())

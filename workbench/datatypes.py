@@ -4,12 +4,28 @@ from __future__ import annotations
 
 from collections.abc import Iterator
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
 
+class HasFrames:
+    """Grey frames held as ``frames``, shape (n, H, W): their count and size."""
+
+    frames: Any
+
+    @property
+    def n_frames(self) -> int:
+        """Number of frames."""
+        return int(self.frames.shape[0])
+
+    def _frame_size(self) -> tuple[int, int]:
+        """Height and width of a frame (px)."""
+        return int(self.frames.shape[1]), int(self.frames.shape[2])
+
+
 @dataclass(frozen=True)
-class FocusStack:
+class FocusStack(HasFrames):
     """A focus stack with its provenance.
 
     Attributes
@@ -36,14 +52,9 @@ class FocusStack:
     notes: tuple[str, ...] = field(default=())
 
     @property
-    def n_frames(self) -> int:
-        """Number of frames."""
-        return int(self.frames.shape[0])
-
-    @property
     def frame_shape(self) -> tuple[int, int]:
         """Height and width of a frame (px)."""
-        return int(self.frames.shape[1]), int(self.frames.shape[2])
+        return self._frame_size()
 
     @property
     def dtype(self) -> np.dtype:

@@ -13,6 +13,7 @@ import math
 
 import numpy as np
 
+from workbench.rig.docparts import fill_module
 from workbench.rig.errors import DeviceError, DeviceTimeout, FrameDropped
 from workbench.rig.protocols import (
     AxisRange,
@@ -225,10 +226,7 @@ def make_sim_rig(
     world : World
         Their shared world (the truth, for scoring trials).
 
-    References
-    ----------
-    R.-J. Chang and Y.-C. Chien, "Polymer Microgripper with Autofocusing and Visual
-    Tracking Operations to Grip Particle Moving in Liquid", Actuators 7(2):27, 2018,
+    {{rig_references_chang_chien_2018}}
     Section 2 (the rig) and Section 5 (the grasp procedure it runs).
 
     Examples
@@ -261,3 +259,6 @@ def make_sim_rig(
         safe_voltage_v=0.0,
     )
     return rig, world
+
+
+fill_module(globals())

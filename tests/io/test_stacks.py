@@ -98,15 +98,19 @@ def test_unreadable_inputs_are_clear_errors(tmp_path, make, message):
         read_stack(make(tmp_path))
 
 
-def test_one_frame_and_nan_and_mixed_sizes_are_refused(tmp_path):
+@pytest.mark.parametrize("reader", [read_stack, open_stack])
+def test_one_frame_and_nan_are_refused_on_opening(tmp_path, reader):
     tifffile.imwrite(tmp_path / "one.tif", _frames(n=1), photometric="minisblack")
     with pytest.raises(InvalidStackError, match="at least 2"):
-        read_stack(tmp_path / "one.tif")
+        reader(tmp_path / "one.tif")
     bad = _frames(dtype=np.float32)
     bad[1, 2, 3] = np.nan
     tifffile.imwrite(tmp_path / "nan.tif", bad, photometric="minisblack")
     with pytest.raises(InvalidStackError, match="NaN"):
-        read_stack(tmp_path / "nan.tif")
+        reader(tmp_path / "nan.tif")
+
+
+def test_mixed_sizes_are_refused(tmp_path):
     folder = tmp_path / "mixed"
     folder.mkdir()
     cv2.imwrite(str(folder / "a1.png"), np.zeros((8, 8), np.uint8))

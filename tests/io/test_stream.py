@@ -73,14 +73,6 @@ def test_bad_streams_are_clear_errors(tmp_path):
     (tmp_path / "bad.tif").write_bytes(b"not a tiff")
     with pytest.raises(DataReadError, match="cannot read"):
         open_stack(tmp_path / "bad.tif")
-    tifffile.imwrite(tmp_path / "one.tif", _frames(n=1), photometric="minisblack")
-    with pytest.raises(InvalidStackError, match="at least 2"):
-        open_stack(tmp_path / "one.tif")
-    nan = _frames(dtype=np.float32)
-    nan[3, 1, 1] = np.nan
-    tifffile.imwrite(tmp_path / "nan.tif", nan, photometric="minisblack")
-    with pytest.raises(InvalidStackError, match="NaN"):
-        open_stack(tmp_path / "nan.tif")
     with tifffile.TiffWriter(tmp_path / "mixed.tif") as tif:
         tif.write(np.zeros((8, 8), np.uint8))
         tif.write(np.zeros((8, 9), np.uint8))

@@ -99,9 +99,13 @@ def test_rgb_planes_of_a_z_stack_are_converted_to_grey(tmp_path):
     [
         ({"Q": 0}, r"select names axis 'Q'; .* has axes TZC besides YX"),
         ({"C": 2}, r"select C=2 lies outside axis C of .* \(0..1\)"),
+        (3, r"select 3 must map axis letters to plane indices"),
+        ({"CC": 0}, r"select key 'CC' must be one axis letter"),
+        ({"C": "x"}, r"select C='x' must be a whole plane index"),
+        ({"C": 1.5}, r"select C=1.5 must be a whole plane index"),
     ],
 )
-def test_a_select_outside_the_file_is_a_config_error(tmp_path, select, message):
+def test_a_select_outside_the_file_or_malformed_is_a_config_error(tmp_path, select, message):
     path = tmp_path / "zc.ome.tif"
     tifffile.imwrite(path, _planes((5, 2, 16, 20)), metadata={"axes": "ZCYX"})
     with pytest.raises(ConfigError, match=message):
@@ -124,22 +128,6 @@ def test_a_sequence_takes_one_channel_of_a_time_series(tmp_path):
     np.testing.assert_array_equal(seq.frames, data[:, 1])
     with pytest.raises(InvalidStackError, match="2 varying axes"):
         read_sequence(path)
-
-
-@pytest.mark.parametrize(
-    ("select", "message"),
-    [
-        (3, r"select 3 must map axis letters to plane indices"),
-        ({"CC": 0}, r"select key 'CC' must be one axis letter"),
-        ({"C": "x"}, r"select C='x' must be a whole plane index"),
-        ({"C": 1.5}, r"select C=1.5 must be a whole plane index"),
-    ],
-)
-def test_a_malformed_select_is_a_config_error(tmp_path, select, message):
-    path = tmp_path / "zc.ome.tif"
-    tifffile.imwrite(path, _planes((5, 2, 16, 20)), metadata={"axes": "ZCYX"})
-    with pytest.raises(ConfigError, match=message):
-        read_stack(path, select=select)
 
 
 @st.composite

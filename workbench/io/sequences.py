@@ -30,8 +30,10 @@ import pandas as pd
 import tifffile
 
 from workbench import constants as K
+from workbench.datatypes import HasFrames
 from workbench.errors import ConfigError, DataReadError, InvalidStackError
 from workbench.io.bit_depth import full_scale, scaled
+from workbench.io.docparts import fill
 from workbench.io.stacks import open_frames, write_stack_frames
 from workbench.io.tiff_axes import refuse_select
 
@@ -163,7 +165,7 @@ class SequenceFrames:
 
 
 @dataclass(frozen=True)
-class ImageSequence:
+class ImageSequence(HasFrames):
     """Frames of a time series and, when known, the true tracks.
 
     Attributes
@@ -215,14 +217,9 @@ class ImageSequence:
     snr_db_frames: tuple[float, ...] = field(default_factory=tuple)
 
     @property
-    def n_frames(self) -> int:
-        """Number of frames."""
-        return int(self.frames.shape[0])
-
-    @property
     def shape(self) -> tuple[int, int]:
         """Frame size (rows, columns)."""
-        return int(self.frames.shape[1]), int(self.frames.shape[2])
+        return self._frame_size()
 
 
 def read_truth_csv(path: str | Path, *, n_frames: int | None = None) -> pd.DataFrame:
@@ -352,6 +349,7 @@ def _open_video(
     return open_pass, n, (int(first.shape[0]), int(first.shape[1])), dtype
 
 
+@fill
 def open_sequence(
     path: str | Path,
     *,
@@ -366,37 +364,7 @@ def open_sequence(
 ) -> ImageSequence:
     """Open a recorded sequence (multi-page TIFF, folder of images or video) to read a frame at a time.
 
-    Parameters
-    ----------
-    path : str or Path
-        ``.tif``/``.tiff`` (pages are frames), a folder of images (natural name
-        order) or a video file (``VIDEO_SUFFIXES``, decoded by OpenCV).
-    truth : str or Path, optional
-        CSV of true tracks (see :func:`read_truth_csv`).
-    name : str, optional
-        Sequence name; default the file or folder name without suffix.
-    dt_s : float, optional
-        Sampling interval (s). Default: the file's (OME ``TimeIncrement``, ImageJ
-        ``finterval``, a video's frame rate), else the paper's 0.1 s.
-    pixel_um : (float, float), optional
-        Calibration (x, y) in um per px. Default: the file's (OME ``PhysicalSizeX/Y``,
-        ImageJ resolution and unit), else the paper's 2.494 x 2.491. A value given that
-        differs from the file's is used, and the difference noted.
-    min_frames : int
-        Fewest frames accepted (one frame is a valid, if trivial, sequence).
-    select : mapping of str to int, optional
-        For a TIFF with more axes than the frames' (OME-TIFF, ImageJ hyperstack): the
-        plane of each other axis, e.g. ``{"C": 0}`` (see :mod:`workbench.io.tiff_axes`).
-    bit_depth : int, optional
-        Bits per pixel the camera digitised when fewer than the file's type holds:
-        levels become ``level / (2**bit_depth - 1)``, as float32 (half the memory of
-        float64, twice that of uint16). Default: the file's OME
-        ``SignificantBits``, else the type's range (:mod:`workbench.io.bit_depth`).
-        The detectors see frames on this scale (their Canny thresholds are 8-bit
-        levels), so a 12-bit sequence read on the 16-bit range looks nearly blank.
-    series : int, optional
-        Which image series of a TIFF that holds several (one per stage position);
-        required for such a file.
+    {{io_sequence_parameters}}
 
     Returns
     -------
@@ -525,6 +493,7 @@ def _calibration(
     return px, dt
 
 
+@fill
 def read_sequence(
     path: str | Path,
     *,
@@ -539,8 +508,10 @@ def read_sequence(
 ) -> ImageSequence:
     """Read a recorded sequence (multi-page TIFF, folder of images or video) and its truth, whole.
 
-    The frames of :func:`open_sequence` (same parameters, conversions and errors),
-    loaded into one (n, H, W) array.
+    The frames of :func:`open_sequence` (same conversions and errors), loaded into
+    one (n, H, W) array.
+
+    {{io_sequence_parameters}}
 
     Returns
     -------

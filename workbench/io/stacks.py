@@ -35,6 +35,7 @@ from skimage.color import rgb2gray
 from workbench.datatypes import FocusStack
 from workbench.errors import ConfigError, DataReadError, InvalidStackError
 from workbench.io.bit_depth import full_scale, low_range_note, scaled, to_full_scale
+from workbench.io.docparts import fill
 from workbench.io.tiff_axes import TiffLayout, iter_planes, read_planes, refuse_select, tiff_layout
 
 IMAGE_SUFFIXES = (".tif", ".tiff", ".png", ".bmp", ".jpg", ".jpeg", ".pgm")
@@ -193,6 +194,7 @@ def _workbench_metadata(path: Path) -> tuple[list[float] | None, float | None]:
     return list(meta[0]["z_um"]), meta[0].get("true_frame")
 
 
+@fill
 def read_stack(
     path: str | Path,
     *,
@@ -206,32 +208,7 @@ def read_stack(
 ) -> FocusStack:
     """Read a focus stack from a multi-page TIFF or a folder of images.
 
-    Parameters
-    ----------
-    path : str or Path
-        A ``.tif``/``.tiff`` file (pages are frames) or a folder of image files.
-    z_step_um : float, optional
-        Focus-drive step between frames (um). When not given: the z positions the
-        workbench wrote into the file, else the file's Z calibration (OME
-        ``PhysicalSizeZ``, ImageJ ``spacing``), else NaN.
-    true_frame : float, optional
-        Known best-focus frame (from 1), for scoring accuracy.
-    name : str, optional
-        Stack name; default the file or folder name without suffix.
-    min_frames : int
-        Fewest frames accepted.
-    select : mapping of str to int, optional
-        For a TIFF with more axes than the frames' (OME-TIFF, ImageJ hyperstack): the
-        plane to take of each other axis, by tifffile's axis letter, e.g. ``{"C": 1}``
-        (see :mod:`workbench.io.tiff_axes`).
-    bit_depth : int, optional
-        Bits per pixel the camera digitised, when fewer than the file's integer type
-        holds (12 for a 12-bit camera's 16-bit TIFF): levels are scored as
-        ``level / (2**bit_depth - 1)``, as float64. Default: the file's OME
-        ``SignificantBits``, else the type's own range (see :mod:`workbench.io.bit_depth`).
-    series : int, optional
-        Which image series of a TIFF that holds several (one per stage position of a
-        multi-position acquisition); required for such a file.
+    {{io_stack_parameters}}
 
     Raises
     ------
@@ -511,6 +488,7 @@ def _grey_frame(data: np.ndarray, source: str) -> np.ndarray:
     return data
 
 
+@fill
 def open_stack(
     path: str | Path,
     *,
@@ -524,11 +502,13 @@ def open_stack(
 ) -> StackReader:
     """Open a focus stack (multi-page TIFF or folder of images) to read a frame at a time.
 
-    Same parameters, checks and conversions as :func:`read_stack`, without loading
-    the frames: only the first frame is read here (and, for float data, every frame
-    once, one at a time, for the global range that :func:`read_stack` rescales by).
-    A level above a ``bit_depth``'s full scale is found when its frame is read; the
-    note on a 16-bit stack of low levels looks at frame 1 only.
+    The checks and conversions of :func:`read_stack`, without loading the frames:
+    only the first frame is read here (and, for float data, every frame once, one at
+    a time, for the global range that :func:`read_stack` rescales by). A level above
+    a ``bit_depth``'s full scale is found when its frame is read; the note on a
+    16-bit stack of low levels looks at frame 1 only.
+
+    {{io_stack_parameters}}
 
     Raises
     ------
