@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import numpy as np
 import pytest
 
@@ -15,10 +17,26 @@ def default_stack():
     return synth_focus_stack(scene)
 
 
+def _textured_image(
+    shape: tuple[int, int], *, seed: int, scales_px: tuple[float, float], low: float = 0.0
+) -> np.ndarray:
+    """``0.5 + 0.3 sin(x / sx) cos(y / sy)`` with (sx, sy) = ``scales_px``, plus noise of std 0.1.
+
+    Drawn from ``default_rng(seed)`` and clipped to [low, 1].
+    """
+    rng = np.random.default_rng(seed)
+    y, x = np.mgrid[0 : shape[0], 0 : shape[1]]
+    smooth = 0.5 + 0.3 * np.sin(x / scales_px[0]) * np.cos(y / scales_px[1])
+    return np.clip(smooth + 0.1 * rng.standard_normal(shape), low, 1.0)
+
+
+@pytest.fixture(scope="session")
+def textured_image() -> Callable[..., np.ndarray]:
+    """Factory of float test images in [0, 1]: a smooth pattern with noise, see ``_textured_image``."""
+    return _textured_image
+
+
 @pytest.fixture
-def small_image() -> np.ndarray:
+def small_image(textured_image) -> np.ndarray:
     """A 16 x 24 float image in [0, 1] with structure at several scales."""
-    rng = np.random.default_rng(42)
-    y, x = np.mgrid[0:16, 0:24]
-    smooth = 0.5 + 0.3 * np.sin(x / 3.0) * np.cos(y / 4.0)
-    return np.clip(smooth + 0.1 * rng.standard_normal((16, 24)), 0.0, 1.0)
+    return textured_image((16, 24), seed=42, scales_px=(3.0, 4.0))

@@ -100,17 +100,16 @@ def test_same_config_and_seed_give_the_same_bytes(two_default_runs):
     pd.testing.assert_frame_equal(sa, sb, check_exact=True)
 
 
+def _recorded(tmp_path: Path, stack: FocusStack, first: int, last: int, *overrides: str):
+    """Frames ``first:last`` of ``stack``, every 4th pixel, written to rec.tif; the config reading them."""
+    frames = stack.frames[first:last, ::4, ::4]
+    recorded = FocusStack(frames, stack.z_um[first:last], "rec", "test", stack.true_frame - first)
+    path = write_stack(tmp_path / "rec.tif", recorded)
+    return frames, _compose(["dataset=tiff_stack", f"dataset.path={path}", *overrides])
+
+
 def test_recorded_stack_runs_with_noise_none(tmp_path, default_stack, capsys):
-    frames = default_stack.frames[8:16, ::4, ::4]
-    path = write_stack(tmp_path / "rec.tif", FocusStack(frames, default_stack.z_um[8:16], "rec", "test", 4.0))
-    cfg = _compose(
-        [
-            "dataset=tiff_stack",
-            f"dataset.path={path}",
-            "noise=none",
-            "focus=e_phf2",
-        ]
-    )
+    _, cfg = _recorded(tmp_path, default_stack, 8, 16, "noise=none", "focus=e_phf2")
     run_dir = tmp_path / "out"
     run_experiment(cfg, run_dir)
     printed = capsys.readouterr().out
@@ -122,17 +121,8 @@ def test_recorded_stack_runs_with_noise_none(tmp_path, default_stack, capsys):
 
 
 def test_recorded_stack_streams_and_scores_as_the_loaded_stack(tmp_path, default_stack, monkeypatch):
-    frames = default_stack.frames[6:18, ::4, ::4]
-    path = write_stack(tmp_path / "rec.tif", FocusStack(frames, default_stack.z_um[6:18], "rec", "test", 6.0))
-    cfg = _compose(
-        [
-            "dataset=tiff_stack",
-            f"dataset.path={path}",
-            "focus=paper",
-            "experiment.print_table=false",
-            "experiment.save_stack=true",
-        ]
-    )
+    overrides = ["focus=paper", "experiment.print_table=false", "experiment.save_stack=true"]
+    frames, cfg = _recorded(tmp_path, default_stack, 6, 18, *overrides)
 
     def no_whole_stack(*args, **kwargs):
         raise AssertionError("focus_compare loaded the whole recorded stack")

@@ -43,10 +43,15 @@ def test_launcher_configs_compose_against_the_plugins_schemas():
     assert slurm.submitit_folder.endswith("/.submitit/%j")  # the plugin's own fields, validated by its schema
 
 
-def _multirun(sweep: Path, *overrides: str) -> subprocess.CompletedProcess:
-    """``workbench -m`` of the small focus_compare with ``overrides`` into ``sweep``; it must succeed."""
+def _sweep(sweep: Path, *overrides: str) -> subprocess.CompletedProcess:
+    """``workbench -m`` of the small focus_compare with ``overrides`` into ``sweep``."""
     cmd = [sys.executable, "-m", "workbench", "-m", *SMALL, *overrides, f"hydra.sweep.dir={sweep}"]
-    result = subprocess.run(cmd, cwd=PROJECT_ROOT, capture_output=True, text=True, timeout=900)
+    return subprocess.run(cmd, cwd=PROJECT_ROOT, capture_output=True, text=True, timeout=900)
+
+
+def _multirun(sweep: Path, *overrides: str) -> subprocess.CompletedProcess:
+    """:func:`_sweep`, which must succeed."""
+    result = _sweep(sweep, *overrides)
     assert result.returncode == 0, result.stderr[-2000:]
     return result
 
@@ -83,11 +88,8 @@ def test_joblib_jobs_each_write_only_their_own_directory(joblib_sweep):
 def test_a_failing_job_leaves_the_other_jobs_of_its_sweep_whole(tmp_path, launcher):
     # Job 0 fails at once; job 1 runs to its end (joblib: at the same time, in the other worker).
     sweep = tmp_path / "sweep"
-    cmd = [sys.executable, "-m", "workbench", "-m", *SMALL, "noise.variance=-0.001,0.0008",
-           f"hydra/launcher={launcher}", f"hydra.sweep.dir={sweep}"]  # fmt: skip
-    if launcher == "joblib":
-        cmd.append("hydra.launcher.n_jobs=2")
-    result = subprocess.run(cmd, cwd=PROJECT_ROOT, capture_output=True, text=True, timeout=900)
+    workers = ["hydra.launcher.n_jobs=2"] if launcher == "joblib" else []
+    result = _sweep(sweep, "noise.variance=-0.001,0.0008", f"hydra/launcher={launcher}", *workers)
     assert result.returncode == 2, result.stderr[-2000:]
     which, error = result.stderr.strip().splitlines()[-2:]  # Hydra's line naming the job, then ours
     assert which.startswith("Error executing job with overrides: [") and "'noise.variance=-0.001']" in which
@@ -100,9 +102,7 @@ def test_a_failing_job_leaves_the_other_jobs_of_its_sweep_whole(tmp_path, launch
 
 def test_a_sweep_whose_every_job_fails_leaves_no_directory(tmp_path):
     sweep = tmp_path / "sweep"
-    cmd = [sys.executable, "-m", "workbench", "-m", *SMALL, "noise.variance=-0.001,-0.002",
-           "hydra/launcher=joblib", "hydra.launcher.n_jobs=2", f"hydra.sweep.dir={sweep}"]  # fmt: skip
-    result = subprocess.run(cmd, cwd=PROJECT_ROOT, capture_output=True, text=True, timeout=900)
+    result = _sweep(sweep, "noise.variance=-0.001,-0.002", "hydra/launcher=joblib", "hydra.launcher.n_jobs=2")
     assert result.returncode == 2, result.stderr[-2000:]
     assert result.stderr.strip().splitlines()[-1].startswith("workbench: error: noise variance -0.00")
     assert not sweep.exists()

@@ -12,6 +12,11 @@ from workbench.tracking.pcss import PatternSpec, neighbour_patterns, similarity,
 FRAME_K = np.array([[0.0, 0.0], [10.0, 0.0], [0.0, 10.0], [-10.0, 0.0]])
 
 
+def _pole_similarity(a: np.ndarray, b: np.ndarray, spec: PatternSpec) -> tuple[np.ndarray, ...]:
+    """:func:`similarity` of point 0 of ``a`` (frame k) to point 0 of ``b`` (frame k + 1)."""
+    return similarity(neighbour_patterns(a, spec), neighbour_patterns(b, spec), [0], [0], spec)
+
+
 def test_patterns_are_polar_about_each_pole():
     r, theta, valid = neighbour_patterns(FRAME_K, PatternSpec(radius_px=12.0))
     assert valid[0].sum() == 3
@@ -24,16 +29,10 @@ def test_patterns_are_polar_about_each_pole():
 def test_translation_is_ignored_and_a_moved_neighbour_lowers_s():
     spec = PatternSpec(radius_px=12.0)
     moved = FRAME_K + np.array([24.0, 0.0])  # the paper's drift: S ignores it
-    s, m = similarity(neighbour_patterns(FRAME_K, spec), neighbour_patterns(moved, spec), [0], [0], spec)
+    s, m = _pole_similarity(FRAME_K, moved, spec)
     assert s[0] == 1.0 and m[0] == 3
     moved[2] += [0.0, 6.0]  # one neighbour 6 px further out: |dr| > eps_r = 5 px
-    s, _ = similarity(
-        neighbour_patterns(FRAME_K, PatternSpec(radius_px=20.0)),
-        neighbour_patterns(moved, PatternSpec(radius_px=20.0)),
-        [0],
-        [0],
-        PatternSpec(radius_px=20.0),
-    )
+    s, _ = _pole_similarity(FRAME_K, moved, PatternSpec(radius_px=20.0))
     assert s[0] == pytest.approx(2 / 3)
 
 
@@ -41,16 +40,10 @@ def test_two_s_over_m_plus_n_and_once_per_neighbour():
     spec = PatternSpec(radius_px=12.0, normalisation="2s_mn")
     # Frame k+1: the same three neighbours plus a fourth close to the first (both within eps of it).
     nxt = np.vstack([FRAME_K, [[10.0, 1.0]]])
-    s, _ = similarity(neighbour_patterns(FRAME_K, spec), neighbour_patterns(nxt, spec), [0], [0], spec)
+    s, _ = _pole_similarity(FRAME_K, nxt, spec)
     # S counted once per m: 3 of M = 3; N = 4: 2 * 3 / (3 + 4).
     assert s[0] == pytest.approx(6 / 7)
-    s1, _ = similarity(
-        neighbour_patterns(FRAME_K, PatternSpec(radius_px=12.0)),
-        neighbour_patterns(nxt, PatternSpec(radius_px=12.0)),
-        [0],
-        [0],
-        PatternSpec(radius_px=12.0),
-    )
+    s1, _ = _pole_similarity(FRAME_K, nxt, PatternSpec(radius_px=12.0))
     assert s1[0] == 1.0  # S / M with each m at most once, not 4 / 3
 
 
@@ -58,7 +51,7 @@ def test_angle_difference_wraps_across_pi():
     spec = PatternSpec(radius_px=20.0, eps_theta_deg=5.0)
     a = np.array([[0.0, 0.0], [-10.0, 0.1]])  # neighbour at +179.4 deg
     b = np.array([[0.0, 0.0], [-10.0, -0.1]])  # at -179.4 deg: 1.1 deg apart, not 358.9
-    s, _ = similarity(neighbour_patterns(a, spec), neighbour_patterns(b, spec), [0], [0], spec)
+    s, _ = _pole_similarity(a, b, spec)
     assert s[0] == 1.0
 
 
@@ -66,7 +59,7 @@ def test_rotation_beyond_eps_theta_is_not_similar():
     spec = PatternSpec(radius_px=12.0, eps_theta_deg=5.0)
     ang = np.deg2rad(8.0)
     rot = FRAME_K @ np.array([[np.cos(ang), np.sin(ang)], [-np.sin(ang), np.cos(ang)]])
-    s, _ = similarity(neighbour_patterns(FRAME_K, spec), neighbour_patterns(rot, spec), [0], [0], spec)
+    s, _ = _pole_similarity(FRAME_K, rot, spec)
     assert s[0] == 0.0
 
 

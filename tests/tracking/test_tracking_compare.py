@@ -29,6 +29,29 @@ def _compose(overrides: list[str]):
         return compose(config_name="config", overrides=overrides)
 
 
+#: tracking_compare on a recorded sequence (the path follows).
+RECORDING = ["experiment=tracking_compare", "dataset=tiff_sequence"]
+
+
+def _compose_recording(path, *overrides: str):
+    """The config of tracking_compare on the recording at ``path``, with ``overrides``."""
+    return _compose([*RECORDING, f"dataset.path={path}", *overrides])
+
+
+def _record(tmp_path, n_frames: int, *, truth: bool = True, name: str = "rec.tif"):
+    """A synthetic sequence of ``n_frames`` (seed 9) written to ``name``; with ``truth``, truth.csv too."""
+    seq = synth_sequence(SequenceSpec(n_frames=n_frames), rng=np.random.default_rng(9))
+    write_sequence(tmp_path / name, seq, truth_path=tmp_path / "truth.csv" if truth else None)
+    return seq
+
+
+def _scored(tmp_path, path, *overrides: str, run: str = "run") -> pd.DataFrame:
+    """The metrics of tracking_compare on the recording at ``path`` against truth.csv, no noise added."""
+    cfg = _compose_recording(path, f"dataset.truth={tmp_path / 'truth.csv'}", "noise=none", *overrides)
+    run_experiment(cfg, tmp_path / run)
+    return pd.read_csv(tmp_path / run / "tracking_metrics.csv")
+
+
 @pytest.fixture(scope="module")
 def two_runs(tmp_path_factory):
     pytest.importorskip("trackpy")
@@ -91,57 +114,38 @@ def test_same_config_and_seed_same_bytes(two_runs):
 
 
 def test_recorded_sequence_with_truth(tmp_path):
-    seq = synth_sequence(SequenceSpec(n_frames=4), rng=np.random.default_rng(9))
-    write_sequence(tmp_path / "rec.tif", seq, truth_path=tmp_path / "truth.csv")
-    cfg = _compose(
-        [
-            "experiment=tracking_compare",
-            "dataset=tiff_sequence",
-            f"dataset.path={tmp_path / 'rec.tif'}",
-            f"dataset.truth={tmp_path / 'truth.csv'}",
-            "experiment.only=[pcss,enhanced_pcss]",
-            "experiment.print_table=false",
-            "noise=none",
-        ]
+    _record(tmp_path, 4)
+    metrics = _scored(
+        tmp_path, tmp_path / "rec.tif", "experiment.only=[pcss,enhanced_pcss]", "experiment.print_table=false"
     )
-    run_dir = tmp_path / "run"
-    run_experiment(cfg, run_dir)
-    metrics = pd.read_csv(run_dir / "tracking_metrics.csv")
     assert metrics["sequence"].tolist() == ["rec", "rec"]
     assert (metrics["alpha"] > 0.85).all()
 
 
 def test_detector_variants_choose_the_detection_comparison_of_a_recording(tmp_path):
-    seq = synth_sequence(SequenceSpec(n_frames=3), rng=np.random.default_rng(9))
-    write_sequence(tmp_path / "rec.tif", seq, truth_path=tmp_path / "truth.csv")
-    common = ["experiment=tracking_compare", "dataset=tiff_sequence", f"dataset.path={tmp_path / 'rec.tif'}",
-              f"dataset.truth={tmp_path / 'truth.csv'}", "experiment.only=[pcss]",
-              "experiment.print_table=false"]  # fmt: skip
-    run_experiment(
-        _compose([*common, "experiment.detector_variants=[hough_raw,hough_edges]"]), tmp_path / "a"
-    )
+    _record(tmp_path, 3)
+    rec = tmp_path / "rec.tif"
+    common = [
+        f"dataset.truth={tmp_path / 'truth.csv'}",
+        "experiment.only=[pcss]",
+        "experiment.print_table=false",
+    ]
+    variants = "experiment.detector_variants"
+    run_experiment(_compose_recording(rec, *common, f"{variants}=[hough_raw,hough_edges]"), tmp_path / "a")
     detection = pd.read_csv(tmp_path / "a" / "detection_metrics.csv")
     assert detection["detector"].tolist() == ["hough_raw", "hough_edges"]
     assert detection.set_index("detector").loc["hough_edges", "recall"] > 0.9
-    run_experiment(_compose([*common, "experiment.detector_variants=[]"]), tmp_path / "b")  # a long recording
+    # no detector variants, as for a long recording
+    run_experiment(_compose_recording(rec, *common, f"{variants}=[]"), tmp_path / "b")
     assert not (tmp_path / "b" / "detection_metrics.csv").exists()
     assert pd.read_csv(tmp_path / "b" / "tracking_metrics.csv")["alpha"].iloc[0] > 0.85
     with pytest.raises(ConfigError, match=r"detector_variants names unknown detector\(s\) \['sift'\]"):
-        run_experiment(_compose([*common, "experiment.detector_variants=[sift]"]), tmp_path / "c")
+        run_experiment(_compose_recording(rec, *common, f"{variants}=[sift]"), tmp_path / "c")
 
 
 def test_recorded_sequence_without_truth_reports_its_tracks(tmp_path, capsys):
-    seq = synth_sequence(SequenceSpec(n_frames=4), rng=np.random.default_rng(9))
-    write_sequence(tmp_path / "rec.tif", seq)
-    cfg = _compose(
-        [
-            "experiment=tracking_compare",
-            "dataset=tiff_sequence",
-            f"dataset.path={tmp_path / 'rec.tif'}",
-            "experiment.only=[pcss]",
-            "noise=none",
-        ]
-    )
+    _record(tmp_path, 4, truth=False)
+    cfg = _compose_recording(tmp_path / "rec.tif", "experiment.only=[pcss]", "noise=none")
     run_experiment(cfg, tmp_path / "run")
     metrics = pd.read_csv(tmp_path / "run" / "tracking_metrics.csv")
     tracks = pd.read_csv(tmp_path / "run" / "tracks_pcss.csv")
@@ -165,36 +169,23 @@ def test_an_overlay_frame_below_1_is_refused_at_start(tmp_path):
 
 
 def test_a_negative_drift_of_a_recording_is_refused_at_start(tmp_path):
-    write_sequence(
-        tmp_path / "rec.tif", synth_sequence(SequenceSpec(n_frames=3), rng=np.random.default_rng(9))
-    )
-    path = tmp_path / "rec.tif"
-    cfg = _compose(
-        [
-            "experiment=tracking_compare",
-            "dataset=tiff_sequence",
-            f"dataset.path={path}",
-            "dataset.drift_mm_s=-0.6",
-        ]
-    )
+    _record(tmp_path, 3, truth=False)
+    cfg = _compose_recording(tmp_path / "rec.tif", "dataset.drift_mm_s=-0.6")
     with pytest.raises(ConfigError, match=r"dataset.drift_mm_s = -0.6 must be a speed >= 0"):
         run_experiment(cfg, tmp_path / "run")
     assert not (tmp_path / "run").exists() or not any((tmp_path / "run").iterdir())
 
 
 def test_a_12_bit_recording_tracks_as_its_8_bit_twin_with_its_bit_depth(tmp_path, capsys):
-    seq = synth_sequence(SequenceSpec(n_frames=4), rng=np.random.default_rng(9))
-    write_sequence(tmp_path / "rec8.tif", seq, truth_path=tmp_path / "truth.csv")
+    seq = _record(tmp_path, 4, name="rec8.tif")
     twelve = np.rint(seq.frames.astype(np.float64) * (4095 / 255)).astype(np.uint16)
     write_sequence(tmp_path / "rec12.tif", twelve)
 
     def alpha(path, *extra):
-        common = ["experiment=tracking_compare", "dataset=tiff_sequence", f"dataset.path={path}"]
-        cfg = _compose([*common, f"dataset.truth={tmp_path / 'truth.csv'}", "experiment.only=[enhanced_pcss]",
-                        "noise=none", *extra])  # fmt: skip
-        run_dir = tmp_path / f"run_{path.stem}{len(extra)}"
-        run_experiment(cfg, run_dir)
-        return float(pd.read_csv(run_dir / "tracking_metrics.csv")["alpha"].iloc[0])
+        metrics = _scored(
+            tmp_path, path, "experiment.only=[enhanced_pcss]", *extra, run=f"run_{path.stem}{len(extra)}"
+        )
+        return float(metrics["alpha"].iloc[0])
 
     eight = alpha(tmp_path / "rec8.tif")
     capsys.readouterr()
@@ -207,21 +198,22 @@ def test_a_12_bit_recording_tracks_as_its_8_bit_twin_with_its_bit_depth(tmp_path
 
 
 def test_a_recording_at_another_magnification_gets_a_warning_naming_the_detector_sizes(tmp_path, capsys):
-    seq = synth_sequence(SequenceSpec(n_frames=3), rng=np.random.default_rng(9))
-    write_sequence(tmp_path / "rec.tif", seq)
-    common = ["experiment=tracking_compare", "dataset=tiff_sequence", f"dataset.path={tmp_path / 'rec.tif'}",
-              "experiment.only=[pcss]", "experiment.print_table=false"]  # fmt: skip
-    run_experiment(_compose([*common, "dataset.pixel_um_x=1.25", "dataset.pixel_um_y=1.25"]), tmp_path / "a")
+    _record(tmp_path, 3, truth=False)
+    common = ["experiment.only=[pcss]", "experiment.print_table=false"]
+    rec = tmp_path / "rec.tif"
+    run_experiment(
+        _compose_recording(rec, *common, "dataset.pixel_um_x=1.25", "dataset.pixel_um_y=1.25"), tmp_path / "a"
+    )
     printed = capsys.readouterr().out
     assert (
         "warning: sequence rec: the beads' radii 12.0-20.0 px lie outside the detector's 5-11 px" in printed
     )
     notes = json.loads((tmp_path / "a" / "run.json").read_text())["detector_notes"]
     assert list(notes) == ["rec"] and "radius_px=[11,21]" in notes["rec"]
-    run_experiment(_compose(common), tmp_path / "b")  # the paper's 2.49 um/px: the sizes fit
+    run_experiment(_compose_recording(rec, *common), tmp_path / "b")  # the paper's 2.49 um/px: the sizes fit
     assert "warning" not in capsys.readouterr().out
     with pytest.raises(ConfigError, match=r"dataset.bead_diameter_um = \[50, 30\] must be \[low, high\]"):
-        run_experiment(_compose([*common, "dataset.bead_diameter_um=[50,30]"]), tmp_path / "c")
+        run_experiment(_compose_recording(rec, *common, "dataset.bead_diameter_um=[50,30]"), tmp_path / "c")
 
 
 def test_a_recording_s_own_calibration_and_interval_reach_the_checks_and_the_speeds(tmp_path, capsys):
@@ -230,8 +222,7 @@ def test_a_recording_s_own_calibration_and_interval_reach_the_checks_and_the_spe
     seq = synth_sequence(SequenceSpec(n_frames=4), rng=np.random.default_rng(9))  # 0.6 mm/s at 2.49 um/px
     meta = {"axes": "TYX", "PhysicalSizeX": 1.25, "PhysicalSizeY": 1.25, "TimeIncrement": 0.1}
     tifffile.imwrite(tmp_path / "rec.ome.tif", seq.frames, ome=True, metadata=meta)
-    cfg = _compose(["experiment=tracking_compare", "dataset=tiff_sequence",
-                    f"dataset.path={tmp_path / 'rec.ome.tif'}", "experiment.only=[pcss]"])  # fmt: skip
+    cfg = _compose_recording(tmp_path / "rec.ome.tif", "experiment.only=[pcss]")
     run_experiment(cfg, tmp_path / "run")
     printed = capsys.readouterr().out
     assert "sequence rec.ome: calibration 1.25 x 1.25 um/px from the file's metadata" in printed
@@ -243,19 +234,20 @@ def test_a_recording_s_own_calibration_and_interval_reach_the_checks_and_the_spe
 
 
 def test_a_tracker_whose_radius_misses_the_paper_s_drift_in_a_recording_gets_a_warning(tmp_path, capsys):
-    seq = synth_sequence(SequenceSpec(n_frames=3), rng=np.random.default_rng(9))
-    write_sequence(tmp_path / "rec.tif", seq)
-    common = ["experiment=tracking_compare", "dataset=tiff_sequence", f"dataset.path={tmp_path / 'rec.tif'}",
-              "experiment.only=[pcss]", "experiment.print_table=false"]  # fmt: skip
+    _record(tmp_path, 3, truth=False)
+    common = ["experiment.only=[pcss]", "experiment.print_table=false"]
+    rec = tmp_path / "rec.tif"
     fine = [
         *common,
         "dataset.pixel_um_x=1.25",
         "dataset.pixel_um_y=1.25",
         "experiment.detector.radius_px=[11,21]",
     ]
-    run_experiment(_compose(fine), tmp_path / "a")  # 70 px at 1.25 um/px: 0.875 mm/s, enough
+    run_experiment(_compose_recording(rec, *fine), tmp_path / "a")  # 70 px at 1.25 um/px: 0.875 mm/s, enough
     assert "warning" not in capsys.readouterr().out
-    run_experiment(_compose([*fine, "experiment.trackers.pcss.search_radius_px=30"]), tmp_path / "b")
+    run_experiment(
+        _compose_recording(rec, *fine, "experiment.trackers.pcss.search_radius_px=30"), tmp_path / "b"
+    )
     printed = capsys.readouterr().out
     assert (
         "warning: sequence rec: tracker pcss follows drifts up to 0.38 mm/s "
@@ -266,15 +258,15 @@ def test_a_tracker_whose_radius_misses_the_paper_s_drift_in_a_recording_gets_a_w
     notes = json.loads((tmp_path / "b" / "run.json").read_text())["tracker_notes"]
     assert list(notes) == ["rec"] and len(notes["rec"]) == 1
     # at the paper's calibration a longer interval moves the beads as far
-    run_experiment(_compose([*common, "dataset.dt_s=0.2", "experiment.trackers.pcss.search_radius_px=30"]),
-                   tmp_path / "c")  # fmt: skip
+    slower = [*common, "dataset.dt_s=0.2", "experiment.trackers.pcss.search_radius_px=30"]
+    run_experiment(_compose_recording(rec, *slower), tmp_path / "c")
     assert "tracker pcss follows drifts up to 0.37 mm/s" in capsys.readouterr().out
     # a platform known to move slower needs no more reach: 0.3 mm/s is 12 px a frame at 1.25 um/px
     slow = [*fine, "experiment.trackers.pcss.search_radius_px=30", "dataset.drift_mm_s=0.3"]
-    run_experiment(_compose(slow), tmp_path / "d")
+    run_experiment(_compose_recording(rec, *slow), tmp_path / "d")
     assert "warning" not in capsys.readouterr().out
     # a faster one needs more: at 1.5 mm/s the default 70 px (0.875 mm/s here) falls short; 1.2 x 120 px
-    run_experiment(_compose([*fine, "dataset.drift_mm_s=1.5"]), tmp_path / "e")
+    run_experiment(_compose_recording(rec, *fine, "dataset.drift_mm_s=1.5"), tmp_path / "e")
     assert (
         "below the 1.5 mm/s the recording may drift by (dataset.drift_mm_s): set "
         "experiment.trackers.pcss.search_radius_px to at least 144" in capsys.readouterr().out
@@ -284,40 +276,19 @@ def test_a_tracker_whose_radius_misses_the_paper_s_drift_in_a_recording_gets_a_w
 def test_recorded_sequence_takes_one_channel_of_an_ome_tiff(tmp_path):
     import tifffile
 
-    seq = synth_sequence(SequenceSpec(n_frames=4), rng=np.random.default_rng(9))
-    write_sequence(tmp_path / "rec.tif", seq, truth_path=tmp_path / "truth.csv")
+    seq = _record(tmp_path, 4)
     data = np.stack([np.zeros_like(seq.frames), seq.frames], axis=1)  # (T, C, Y, X): channel 0 is blank
     tifffile.imwrite(tmp_path / "tc.ome.tif", data, metadata={"axes": "TCYX"})
-    cfg = _compose(
-        [
-            "experiment=tracking_compare",
-            "dataset=tiff_sequence",
-            f"dataset.path={tmp_path / 'tc.ome.tif'}",
-            f"dataset.truth={tmp_path / 'truth.csv'}",
-            "dataset.select={C:1}",
-            "experiment.only=[pcss]",
-            "experiment.print_table=false",
-            "noise=none",
-        ]
-    )
-    run_dir = tmp_path / "run"
-    run_experiment(cfg, run_dir)
-    metrics = pd.read_csv(run_dir / "tracking_metrics.csv")
+    overrides = ["dataset.select={C:1}", "experiment.only=[pcss]", "experiment.print_table=false"]
+    metrics = _scored(tmp_path, tmp_path / "tc.ome.tif", *overrides)
     assert metrics["sequence"].tolist() == ["tc.ome"] and metrics.loc[0, "alpha"] > 0.85
 
 
 def test_truth_with_missing_columns_fails_without_output(tmp_path):
-    seq = synth_sequence(SequenceSpec(n_frames=2), rng=np.random.default_rng(9))
-    write_sequence(tmp_path / "rec.tif", seq)
+    _record(tmp_path, 2, truth=False)
     (tmp_path / "bad.csv").write_text("frame,x,y\n1,2,3\n")
-    cfg = _compose(
-        [
-            "experiment=tracking_compare",
-            "dataset=tiff_sequence",
-            f"dataset.path={tmp_path / 'rec.tif'}",
-            f"dataset.truth={tmp_path / 'bad.csv'}",
-            "experiment.only=[pcss]",
-        ]
+    cfg = _compose_recording(
+        tmp_path / "rec.tif", f"dataset.truth={tmp_path / 'bad.csv'}", "experiment.only=[pcss]"
     )
     run_dir = tmp_path / "run"
     with pytest.raises(DataReadError, match="lacks column"):
@@ -330,15 +301,11 @@ def test_a_bad_frame_late_in_a_streamed_recording_fails_the_run_without_output(t
     frames = seq.frames.astype(np.uint16) * 16
     frames[3, 5, 5] = 4096  # past the 12-bit full scale, in frame 4 only
     write_sequence(tmp_path / "rec.tif", frames)
-    cfg = _compose(
-        [
-            "experiment=tracking_compare",
-            "dataset=tiff_sequence",
-            f"dataset.path={tmp_path / 'rec.tif'}",
-            "dataset.bit_depth=12",
-            "experiment.only=[enhanced_pcss]",
-            "experiment.print_table=false",
-        ]
+    cfg = _compose_recording(
+        tmp_path / "rec.tif",
+        "dataset.bit_depth=12",
+        "experiment.only=[enhanced_pcss]",
+        "experiment.print_table=false",
     )
     run_dir = tmp_path / "run"
     with pytest.raises(InvalidStackError, match="frame 4"):
@@ -407,8 +374,7 @@ def test_cli_bad_sequence_path_is_one_line_and_exit_2(tmp_path):
             sys.executable,
             "-m",
             "workbench",
-            "experiment=tracking_compare",
-            "dataset=tiff_sequence",
+            *RECORDING,
             f"dataset.path={tmp_path / 'missing.tif'}",
             f"hydra.run.dir={run_dir}",
         ],

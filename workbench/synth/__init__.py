@@ -15,8 +15,9 @@ are px with x = column, y = row; heights are um above the well floor.
 
 References
 ----------
-R.-J. Chang and Y.-C. Chien, "Polymer Microgripper with Autofocusing and Visual
-Tracking Operations to Grip Particle Moving in Liquid", Actuators 7(2):27, 2018.
+R.-J. Chang and Y.-C. Chien, Actuators 7(2):27, 2018: Section 3.2 and Figure 4 (the
+focus stack), Section 3.3 (the two-plane stack), Sections 4-5 (tracking beads on a
+platform drifting at 0.6 mm/s) and Eq. 8 (the camera noise).
 
 Examples
 --------

@@ -29,6 +29,7 @@ from workbench.errors import ConfigError, require_range
 from workbench.io.sequences import ImageSequence
 from workbench.synth._seed import SeedLike, streams
 from workbench.synth.camera import Camera
+from workbench.synth.docparts import fill
 from workbench.synth.motion import (
     BeadLayout,
     MotionSpec,
@@ -164,6 +165,7 @@ def _visible(xy: np.ndarray, shape: tuple[int, int], jaws: list[np.ndarray]) -> 
     return inside
 
 
+@fill
 def synth_sequence(
     spec: SequenceSpec,
     *,
@@ -189,13 +191,10 @@ def synth_sequence(
         Camera noise (the paper's variance 0.0008 is ``NoiseSpec()``); none if omitted.
     noise_rng : numpy.random.Generator, optional
         Draws the noise; required when ``noise`` adds any.
-    optics, camera : optional
-        The paper's 4x objective and camera by default (640 x 480 px, 8 bit,
-        2.494/2.491 um/px; Chang & Chien 2018).
+    {{synth_optics_camera}}
     name : str
         Sequence name in result tables.
-    background, vignetting, floor_texture : float
-        Scene illumination (see :class:`workbench.synth.scene.Scene`).
+    {{synth_scene_light}}
 
     Returns
     -------
@@ -326,6 +325,7 @@ def synth_sequence(
     )
 
 
+@fill
 def sequence(
     spec: SequenceSpec | None = None,
     *,
@@ -350,9 +350,7 @@ def sequence(
     noise : NoiseSpec, optional
         Camera noise (``NoiseSpec()`` is the paper's variance 0.0008, 26 dB by
         Eq. 8); noise-free when omitted.
-    optics, camera : Optics, Camera, optional
-        The paper's 4x objective and 640 x 480 px, 8-bit camera at 2.494/2.491
-        um/px by default.
+    {{synth_optics_camera}}
     name : str
         Sequence name in result tables.
     **fields_

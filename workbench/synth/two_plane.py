@@ -28,12 +28,14 @@ from workbench import constants as K
 from workbench.datatypes import FocusStack
 from workbench.errors import ConfigError
 from workbench.synth.camera import Camera
+from workbench.synth.docparts import fill
 from workbench.synth.optics import Optics
 from workbench.synth.render import render
 from workbench.synth.scene import Scene, Tips
 from workbench.synth.stack import M_OBJECT_LEN_UM, default_scene
 
 
+@fill
 @dataclass(frozen=True)
 class TwoPlaneStack:
     """A two-plane stack with its ground truth and a clean tips template.
@@ -63,10 +65,7 @@ class TwoPlaneStack:
 
     Examples
     --------
-    >>> import numpy as np
-    >>> from workbench.synth import Camera, synth_two_plane_stack
-    >>> two = synth_two_plane_stack(np.random.default_rng(0), n_frames=5, tips_frame=1, beads_frame=4,
-    ...                             n_beads=2, camera=Camera(160, 120))
+    {{synth_two_plane_example}}
     >>> round(two.true_depth_um, 1)  # 3 frames of 22.2 um
     66.6
     """
@@ -113,6 +112,7 @@ def two_plane_focal_planes_um(
     return beads_focus_um + (beads_frame - np.arange(1, n_frames + 1)) * step_um
 
 
+@fill
 def synth_two_plane_stack(
     rng: np.random.Generator,
     *,
@@ -145,12 +145,10 @@ def synth_two_plane_stack(
         The particles' focal plane (um above the floor).
     n_beads : int
         Beads on the floor.
-    optics, camera : Optics, Camera, optional
-        The paper's 4x objective and 640 x 480 px, 8-bit camera by default.
+    {{synth_optics_camera}}
     diameter_um : (float, float)
         Uniform range of bead diameters (um).
-    background, vignetting, floor_texture : float
-        Illumination and floor texture, see :class:`~workbench.synth.scene.Scene`.
+    {{synth_scene_light}}
     name : str
         Stack name in result tables.
 
@@ -172,10 +170,7 @@ def synth_two_plane_stack(
 
     Examples
     --------
-    >>> import numpy as np
-    >>> from workbench.synth import Camera, synth_two_plane_stack
-    >>> two = synth_two_plane_stack(np.random.default_rng(0), n_frames=6, tips_frame=2, beads_frame=5,
-    ...                             n_beads=2, camera=Camera(160, 120))
+    {{synth_two_plane_example}}
     >>> two.stack.frames.shape, two.stack.true_frame, two.template.dtype
     ((6, 120, 160), 5.0, dtype('uint8'))
     """

@@ -24,6 +24,16 @@ __all__ = ["link", "locate", "track"]
 _KEYS = ["frame", "x", "y"]
 
 
+def _detector(
+    detector: DetectorSpec | None, template: ArrayLike | None, frame: ArrayLike
+) -> tuple[DetectorSpec, ArrayLike | None]:
+    """The detector (``DetectorSpec()`` when omitted) and its template: learnt from ``frame`` for ``zncc``."""
+    spec = detector if detector is not None else DetectorSpec()
+    if spec.kind == "zncc" and template is None:
+        template = bead_template(frame, spec)
+    return spec, template
+
+
 def locate(
     frame: ArrayLike,
     *,
@@ -83,9 +93,7 @@ def locate(
     >>> features[["x", "y"]].round(0).values.tolist()
     [[40.0, 31.0], [100.0, 70.0]]
     """
-    spec = detector if detector is not None else DetectorSpec()
-    if spec.kind == "zncc" and template is None:
-        template = bead_template(frame, spec)
+    spec, template = _detector(detector, template, frame)
     features = detect(frame, spec, template=template).reset_index(drop=True)
     if frame_no is not None:
         features["frame"] = np.int64(frame_no)
@@ -229,9 +237,7 @@ def track(
         raise InvalidStackError(
             f"frames have shape {tuple(stack.shape)}; expected a non-empty (n, H, W) stack of grey frames"
         )
-    spec = detector if detector is not None else DetectorSpec()
-    if spec.kind == "zncc" and template is None:
-        template = bead_template(stack[0], spec)
+    spec, template = _detector(detector, template, stack[0])
     parts = [locate(f, detector=spec, template=template, frame_no=k + 1) for k, f in enumerate(stack)]
     features = pd.concat(parts, ignore_index=True)
     return link(

@@ -22,6 +22,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import ArrayLike
 from scipy.spatial import cKDTree
 
 from workbench.errors import ConfigError
@@ -30,6 +31,9 @@ __all__ = ["NORMALISATIONS", "PatternSpec", "neighbour_patterns", "similarity", 
 
 NORMALISATIONS = ("s_over_m", "2s_mn")
 NEIGHBOURS = ("radius", "knn")
+
+#: A frame's neighbour patterns ``(r, theta, valid)``, as :func:`neighbour_patterns` returns them.
+_Pattern = tuple[np.ndarray, np.ndarray, np.ndarray]
 
 
 @dataclass(frozen=True)
@@ -164,31 +168,35 @@ def similarity(
         with ``return_residual`` also the mean deviation of the matched neighbours,
         ``|dr| / eps_r + |dtheta| / eps_theta`` of the closest n (for breaking ties).
     """
-    ra, _, va = pattern_a
-    rb, tb, vb = pattern_b
-    pairs_i, pairs_j, m_count, n_count = _pair_counts(va, vb, pairs_i, pairs_j)
-    c = pairs_i.size
-    if c == 0 or ra.shape[1] == 0 or rb.shape[1] == 0:
-        zeros = np.zeros(c)
+    pairs_i, pairs_j, m_count, n_count, buckets = _compared(pattern_a, pattern_b, pairs_i, pairs_j, spec)
+    if buckets is None:
+        zeros = np.zeros(pairs_i.size)
         return (zeros, m_count, zeros.copy()) if return_residual else (zeros, m_count)
-    buckets = _AngleBuckets(tb, rb, vb, np.deg2rad(spec.eps_theta_deg))
-    dev = _closest(pattern_a, buckets, pairs_i, pairs_j, spec, (0, ra.shape[1]))
+    dev = _closest(pattern_a, buckets, pairs_i, pairs_j, spec, (0, pattern_a[0].shape[1]))
     score, s_once = _score(dev, m_count, n_count, spec)
     if not return_residual:
         return score, m_count
     return score, m_count, _residual(dev, s_once)
 
 
-def _pair_counts(
-    va: np.ndarray, vb: np.ndarray, pairs_i: np.ndarray, pairs_j: np.ndarray
-) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """The pairs as int64 indices, and M and N: how many neighbours each i and each j has."""
+def _compared(
+    pattern_a: _Pattern, pattern_b: _Pattern, pairs_i: ArrayLike, pairs_j: ArrayLike, spec: PatternSpec
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, _AngleBuckets | None]:
+    """What both similarities start from: the pairs as int64 indices, M and N, and the angle buckets.
+
+    M and N are how many neighbours each i and each j has; the buckets of ``pattern_b``
+    are None when there is nothing to compare (no pair, or a frame without neighbours).
+    """
+    va, vb = pattern_a[2], pattern_b[2]
     pairs_i = np.asarray(pairs_i, dtype=np.int64)
     pairs_j = np.asarray(pairs_j, dtype=np.int64)
     c = pairs_i.size
     m_count = va[pairs_i].sum(axis=1) if va.shape[1] else np.zeros(c, dtype=np.int64)
     n_count = vb[pairs_j].sum(axis=1) if vb.shape[1] else np.zeros(c, dtype=np.int64)
-    return pairs_i, pairs_j, m_count, n_count
+    if c == 0 or va.shape[1] == 0 or vb.shape[1] == 0:
+        return pairs_i, pairs_j, m_count, n_count, None
+    rb, tb, _ = pattern_b
+    return pairs_i, pairs_j, m_count, n_count, _AngleBuckets(tb, rb, vb, np.deg2rad(spec.eps_theta_deg))
 
 
 def similarity_above(
@@ -214,18 +222,16 @@ def similarity_above(
     -------
     (score, m_count, residual) : ndarrays of shape (C,)
     """
-    ra, _, va = pattern_a
-    rb, tb, vb = pattern_b
-    pairs_i, pairs_j, m_count, n_count = _pair_counts(va, vb, pairs_i, pairs_j)
+    pairs_i, pairs_j, m_count, n_count, buckets = _compared(pattern_a, pattern_b, pairs_i, pairs_j, spec)
     c = pairs_i.size
     score, residual = np.zeros(c), np.zeros(c)
-    if c == 0 or ra.shape[1] == 0 or rb.shape[1] == 0:
+    if buckets is None:
         return score, m_count, residual
-    buckets = _AngleBuckets(tb, rb, vb, np.deg2rad(spec.eps_theta_deg))
+    va = pattern_a[2]
     alive = np.arange(c)  # pairs that may still score above rho
     unmatched = np.zeros(c, dtype=np.int64)
     parts = []  # deviations of the alive pairs, chunk by chunk
-    width = ra.shape[1]
+    width = va.shape[1]
     for lo in range(0, width, max(int(chunk), 1)):
         hi = min(lo + max(int(chunk), 1), width)
         dev = _closest(pattern_a, buckets, pairs_i[alive], pairs_j[alive], spec, (lo, hi))
@@ -245,7 +251,7 @@ def similarity_above(
 
 
 def _closest(
-    pattern_a: tuple[np.ndarray, np.ndarray, np.ndarray],
+    pattern_a: _Pattern,
     buckets: _AngleBuckets,
     pairs_i: np.ndarray,
     pairs_j: np.ndarray,
