@@ -14,7 +14,7 @@ from typing import Any
 
 from hydra.core.config_store import ConfigStore
 
-from workbench.params import schema
+from workbench.params import Extra, schema
 from workbench.rig.grasp import GraspSpec
 from workbench.rig.mmcore import MMCoreSpec
 from workbench.rig.sim.world import WorldSpec
@@ -33,14 +33,12 @@ SimRigConfig = schema(WorldSpec, name="SimRigConfig", exclude=CONDITION_FIELDS, 
 #: ``rig=mmcore``: Micro-Manager devices, the library's :class:`MMCoreSpec`; no file = the demo
 #: devices. ``start_z_um`` / ``start_focus_um``: where each trial starts the manipulator's Z and the
 #: focus drive (null: where they are after homing).
+START_POSITIONS: tuple[Extra, ...] = (
+    ("start_z_um", float | None, None),
+    ("start_focus_um", float | None, None),
+)
 MMCoreRigConfig = schema(
-    MMCoreSpec,
-    name="MMCoreRigConfig",
-    extra=(
-        ("kind", str, "mmcore"),
-        ("start_z_um", float | None, None),
-        ("start_focus_um", float | None, None),
-    ),
+    MMCoreSpec, name="MMCoreRigConfig", extra=(("kind", str, "mmcore"), *START_POSITIONS)
 )
 
 #: The procedure's parameters of ``grasp_trials`` (``experiment.grasp``): the library's

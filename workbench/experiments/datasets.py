@@ -19,21 +19,14 @@ def rng_for(seed: int, stream: int) -> np.random.Generator:
     return np.random.default_rng([int(seed), int(stream)])
 
 
-def scene_from_config(
-    dataset: Any,
-    seed: int,
-    *,
-    camera: Camera | None = None,
-    n_beads: int | None = None,
-    with_tips: bool | None = None,
-) -> Scene:
-    """The scene a ``synth_stack`` dataset config describes (``n_beads``/``with_tips`` override it).
+def scene_from_config(dataset: Any, seed: int, *, camera: Camera | None = None, **given: Any) -> Scene:
+    """The scene a ``synth_stack`` dataset config describes.
 
     The layout comes from random stream 0 of ``dataset.scene_seed``, or of the run's
-    ``seed`` when that is null.
+    ``seed`` when that is null. ``given`` sets parameters of :func:`default_scene` over
+    the config's ``dataset.scene`` (a sweep's ``n_beads``, ``with_tips``).
     """
     scene_seed = seed if dataset.scene_seed is None else dataset.scene_seed
-    given = {k: v for k, v in (("n_beads", n_beads), ("with_tips", with_tips)) if v is not None}
     return call(
         default_scene,
         dataset.scene,
