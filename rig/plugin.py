@@ -68,11 +68,17 @@ class GraspTrialsConfig:
 
 def register(cs: ConfigStore) -> None:
     """Store the schemas and register the experiment (the ``workbench.plugins`` entry point)."""
+    from workbench.config import store_schemas
     from workbench.experiments import register_experiment
 
-    cs.store(group="rig", name="sim_schema", node=SimRigConfig, package="rig")
-    cs.store(group="rig", name="mmcore_schema", node=MMCoreRigConfig, package="rig")
-    cs.store(group="experiment", name="grasp_trials_schema", node=GraspTrialsConfig)
+    store_schemas(
+        cs,
+        {
+            "rig/sim": SimRigConfig,
+            "rig/mmcore": MMCoreRigConfig,
+            "experiment/grasp_trials": GraspTrialsConfig,
+        },
+    )
 
     def run(cfg: Any, out: Any) -> dict[str, Any]:
         from workbench.rig.experiment import run as run_grasp_trials

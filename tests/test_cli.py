@@ -187,11 +187,11 @@ def test_a_hydra_composition_error_folds_into_one_line(overrides, message):
 
 
 def _listed_options(group: str) -> str:
-    """The options Hydra lists for a config group: its YAML files and any non-schema ConfigStore node."""
+    """The options Hydra lists for a config group: its YAML files (the schemas live under schema/)."""
     from hydra.core.config_store import ConfigStore
 
-    stored = {n.removesuffix(".yaml") for n in ConfigStore.instance().list(group)}
-    return ", ".join(sorted(set(_options(group)) | {n for n in stored if not n.endswith("_schema")}))
+    assert group not in ConfigStore.instance().repo  # no schema node among the group's options
+    return ", ".join(_options(group))
 
 
 def _schema_name(group: str) -> str:

@@ -1,7 +1,7 @@
 """Structured configs: the schema of every Hydra config group.
 
-Each group's YAML files start from the schema stored here (``*_schema`` in
-Hydra's ConfigStore), so a mistyped key or a value of the wrong type fails at
+Each group's YAML files start from the schema stored here (``schema/...`` in
+Hydra's ConfigStore, see :data:`SCHEMAS`), so a mistyped key or a value of the wrong type fails at
 start with Hydra's own message. Physical units are in the field names.
 
 The schemas of library parameter sets are derived from the library's dataclasses
@@ -332,17 +332,19 @@ class WorkbenchConfig:
     rig: Any = None
 
 
-#: The schema of each option file, by ``group/option``: ``configs/<group>/<option>.yaml`` starts
-#: from ``<option>_schema`` (the ``tracker`` and ``noise`` groups share one schema per group).
+#: The schema of each option file, stored in Hydra's ConfigStore under ``schema/<key>``, outside
+#: the option groups (so a schema is never an option to pick): ``configs/dataset/synth_stack.yaml``
+#: starts from ``/schema/dataset/synth_stack@_here_``; every option of the ``noise``, ``focus`` and
+#: ``tracker`` groups from that group's one schema (``/schema/noise@_here_``).
 SCHEMAS: dict[str, type] = {
     "dataset/synth_stack": SynthStackConfig,
     "dataset/tiff_stack": TiffStackConfig,
     "dataset/synth_two_plane": SynthTwoPlaneConfig,
     "dataset/synth_sequence": SynthSequenceConfig,
     "dataset/tiff_sequence": TiffSequenceConfig,
-    "noise/noise": NoiseConfig,
-    "focus/focus": FocusConfig,
-    "tracker/tracker": TrackerConfig,
+    "noise": NoiseConfig,
+    "focus": FocusConfig,
+    "tracker": TrackerConfig,
     "experiment/focus_compare": FocusCompareConfig,
     "experiment/paper": PaperConfig,
     "experiment/depth_estimation": DepthEstimationConfig,
@@ -371,9 +373,14 @@ def register_configs() -> None:
     for plugin in entry_points(group=PLUGIN_GROUP):
         plugin.load()(cs)
     cs.store(name="workbench_schema", node=WorkbenchConfig)
-    for group, node in SCHEMAS.items():
-        name, _, option = group.partition("/")
-        cs.store(group=name, name=f"{option}_schema", node=node)
+    store_schemas(cs, SCHEMAS)
+
+
+def store_schemas(cs: ConfigStore, schemas: dict[str, type]) -> None:
+    """Store ``schemas`` (``"group/option"`` or ``"group"`` -> schema) under ``schema/`` in ``cs``."""
+    for key, node in schemas.items():
+        group, _, name = key.rpartition("/")
+        cs.store(group=f"schema/{group}".rstrip("/"), name=name, node=node)
 
 
 def non_finite_value(cfg: Any) -> str | None:

@@ -9,5 +9,5 @@
 # dataset.dt_s override them. dataset.drift_mm_s (default the paper's 0.6) is the fastest drift the
 # recording may hold: a tracker whose search radius (px per frame) cannot follow it gets a warning.
 defaults:
-  - tiff_sequence_schema
+  - /schema/dataset/tiff_sequence@_here_
   - _self_

@@ -3,5 +3,5 @@
 # 12-bit data in 16-bit files: dataset.bit_depth=12 (default: the file's OME SignificantBits, else the
 # type's own range). More axes than Z (OME-TIFF, ImageJ): dataset.select={C:1}.
 defaults:
-  - tiff_stack_schema
+  - /schema/dataset/tiff_stack@_here_
   - _self_

@@ -4,7 +4,7 @@
 #   workbench experiment=depth_estimation dataset=tiff_stack dataset.path=scan.tif \
 #       dataset.z_step_um=22.2 noise=none experiment.template=tips.tif
 defaults:
-  - /experiment/depth_estimation_schema@experiment
+  - /schema/experiment/depth_estimation@experiment
   - override /dataset: synth_two_plane
   - _self_
 experiment:

@@ -7,7 +7,7 @@
 # Faster (each clean stack rendered once per run, all levels inside it):
 #   workbench -m experiment=focus_noise_sweep 'experiment.snr_levels=[null,40,30,26,20,15,10]' seed=0,1,2
 defaults:
-  - /experiment/focus_noise_sweep_schema@experiment
+  - /schema/experiment/focus_noise_sweep@experiment
   - override /focus: all
   - _self_
 experiment:

@@ -4,7 +4,7 @@
 # refinement, per measure and SNR, on a single-peak and a two-peak (tips above beads) curve.
 #   workbench experiment=focus_search experiment.snr_db=[null,26,15]
 defaults:
-  - /experiment/focus_search_schema@experiment
+  - /schema/experiment/focus_search@experiment
   - _self_
 experiment:
   name: focus_search

@@ -7,7 +7,7 @@
 #   workbench experiment=grasp_trials rig=mmcore rig.config_file=/path/to/MMConfig.cfg
 # Stop at any step: Ctrl-C, or create the stop file (experiment.stop_file, results/STOP by default).
 defaults:
-  - /experiment/grasp_trials_schema@experiment
+  - /schema/experiment/grasp_trials@experiment
   - /rig: sim
   - _self_
 

@@ -1,7 +1,7 @@
 # Everything the paper reports, one workbench run per step (make reproduce runs this,
 # then workbench-report). Each step gets the paper run's seed.
 defaults:
-  - paper_schema
+  - /schema/experiment/paper@_here_
   - _self_
 name: paper
 steps:

@@ -4,7 +4,7 @@
 #   workbench experiment=tracking_compare
 #   workbench experiment=tracking_compare experiment.only=[pcss,enhanced_pcss] experiment.only_sequences=[paper_drift]
 defaults:
-  - /experiment/tracking_compare_schema@experiment
+  - /schema/experiment/tracking_compare@experiment
   - /tracker@experiment.trackers.nearest: nearest
   - /tracker@experiment.trackers.pcss: pcss
   - /tracker@experiment.trackers.enhanced_pcss: enhanced_pcss

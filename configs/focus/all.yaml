@@ -2,7 +2,7 @@
 # 28 operators and Royer et al. 2016's normalised DCT and Haar entropies (41 in all).
 #   workbench experiment=focus_compare focus=all
 defaults:
-  - focus_schema
+  - /schema/focus@_here_
   - _self_
 name: all
 measures:

@@ -1,6 +1,6 @@
 # A single focus measure: e_thf1.
 defaults:
-  - focus_schema
+  - /schema/focus@_here_
   - _self_
 name: e_thf1
 measures: [e_thf1]

@@ -1,6 +1,6 @@
 # A single focus measure: energy_laplacian.
 defaults:
-  - focus_schema
+  - /schema/focus@_here_
   - _self_
 name: energy_laplacian
 measures: [energy_laplacian]

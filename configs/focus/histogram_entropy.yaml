@@ -1,6 +1,6 @@
 # A single focus measure: histogram_entropy.
 defaults:
-  - focus_schema
+  - /schema/focus@_here_
   - _self_
 name: histogram_entropy
 measures: [histogram_entropy]

@@ -1,6 +1,6 @@
 # A single focus measure: m1.
 defaults:
-  - focus_schema
+  - /schema/focus@_here_
   - _self_
 name: m1
 measures: [m1]

@@ -1,6 +1,6 @@
 # A single focus measure: m2.
 defaults:
-  - focus_schema
+  - /schema/focus@_here_
   - _self_
 name: m2
 measures: [m2]

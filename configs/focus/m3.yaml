@@ -1,6 +1,6 @@
 # A single focus measure: m3.
 defaults:
-  - focus_schema
+  - /schema/focus@_here_
   - _self_
 name: m3
 measures: [m3]

@@ -1,6 +1,6 @@
 # A single focus measure: m_w.
 defaults:
-  - focus_schema
+  - /schema/focus@_here_
   - _self_
 name: m_w
 measures: [m_w]

@@ -1,6 +1,6 @@
 # A single focus measure: normalized_variance.
 defaults:
-  - focus_schema
+  - /schema/focus@_here_
   - _self_
 name: normalized_variance
 measures: [normalized_variance]

@@ -1,5 +1,5 @@
 # The paper's eleven focus measures (Section 3.2), Haar wavelet.
 defaults:
-  - focus_schema
+  - /schema/focus@_here_
   - _self_
 name: paper

@@ -1,6 +1,6 @@
 # A single focus measure: smd.
 defaults:
-  - focus_schema
+  - /schema/focus@_here_
   - _self_
 name: smd
 measures: [smd]

@@ -1,6 +1,6 @@
 # A single focus measure: tenenbaum.
 defaults:
-  - focus_schema
+  - /schema/focus@_here_
   - _self_
 name: tenenbaum
 measures: [tenenbaum]

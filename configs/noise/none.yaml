@@ -1,5 +1,5 @@
 # No added noise: for recorded data, which carries its own.
 defaults:
-  - noise_schema
+  - /schema/noise@_here_
   - _self_
 kind: none

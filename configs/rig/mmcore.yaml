@@ -6,6 +6,6 @@
 # configs/local/default.yaml setting rig.config_file). With no file it loads the offline
 # demo devices of mm-test-adapters, for which rig=mmcore_demo sets the demo stages' travel.
 defaults:
-  - mmcore_schema
+  - /schema/rig/mmcore@_here_
   - _self_
 config_file: ${oc.env:WORKBENCH_MM_CONFIG,null}

@@ -4,7 +4,7 @@
 # +-300 um, hence the small travels; the demo camera cannot see a gripper, so trials end as classified
 # failures (see rig/mmcore.py). A virtual clock keeps a demo trial short.
 defaults:
-  - mmcore_schema
+  - /schema/rig/mmcore@_here_
   - _self_
 config_file: null
 stage_travel_um: [-15000.0, 15000.0, -15000.0, 15000.0, -300.0, 300.0]

@@ -3,5 +3,5 @@
 # jaws, grip and adhesion, synthetic optics) behind the device protocols, on a virtual clock.
 #   workbench experiment=grasp_trials rig=sim rig.faults.drop_frame_p=0.05
 defaults:
-  - sim_schema
+  - /schema/rig/sim@_here_
   - _self_

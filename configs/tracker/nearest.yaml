@@ -1,7 +1,7 @@
 # Nearest neighbour, one-to-one (linear_sum_assignment), no drift estimate: the naive peer.
 # The search radius has to cover the paper's 24.1 px/frame drift.
 defaults:
-  - tracker_schema
+  - /schema/tracker@_here_
   - _self_
 kind: nearest
 search_radius_px: 30.0

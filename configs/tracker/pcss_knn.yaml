@@ -1,7 +1,7 @@
 # Enhanced PCSS with Shindler et al. 2010's options: patterns of the k = 8 nearest neighbours and
 # the position predicted from the track's last velocity.
 defaults:
-  - tracker_schema
+  - /schema/tracker@_here_
   - _self_
 kind: enhanced_pcss
 pattern:

@@ -1,7 +1,7 @@
 # trackpy.link as it is (a peer; needs the 'peers' extra), no predictor: the search range
 # must cover the 24.1 px/frame drift.
 defaults:
-  - tracker_schema
+  - /schema/tracker@_here_
   - _self_
 kind: trackpy
 search_radius_px: 30.0

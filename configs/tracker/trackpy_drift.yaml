@@ -1,7 +1,7 @@
 # trackpy.link with its drift predictor (trackpy.predict.DriftPredict): the mean displacement of
 # the particles linked in the previous frames shifts the search. The first link needs the wide range.
 defaults:
-  - tracker_schema
+  - /schema/tracker@_here_
   - _self_
 kind: trackpy
 search_radius_px: 30.0
