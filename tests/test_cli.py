@@ -171,7 +171,10 @@ def test_bad_input_is_one_line_exit_2_and_no_output(tmp_path, overrides, message
             ["focus=nosuch"],
             "Could not find 'focus/nosuch'; Available options in 'focus': ablation, all, e_phf2,",
         ),
-        (["dataset.n_frame=3"], "Could not override 'dataset.n_frame'. To append to your config use"),
+        (
+            ["dataset.n_frame=3"],
+            "unknown key 'dataset.n_frame' (did you mean n_frames?); the keys of dataset:",
+        ),
         (["dataset.focus_um=abc"], "dataset.focus_um: Value 'abc' of type 'str' could not be converted"),
         (["dataset.focus_um=[1"], "override 'dataset.focus_um=[1' does not parse: no viable alternative"),
     ],
@@ -194,11 +197,10 @@ def _listed_options(group: str) -> str:
     return ", ".join(_options(group))
 
 
-def _schema_name(group: str) -> str:
-    """The structured config that types a group (its name appears in OmegaConf's messages)."""
-    from omegaconf import OmegaConf
-
-    return OmegaConf.get_type(_compose([])[group]).__name__
+def _schema_keys(group: str | None) -> str:
+    """The keys of a group's node of the composed config (of the config itself for None), sorted."""
+    node = _compose([]) if group is None else _compose([])[group]
+    return ", ".join(sorted(k for k in node if k != "hydra"))
 
 
 #: The errors the CLI folds, as Hydra and OmegaConf raise them, and the one line each must become.
@@ -206,16 +208,24 @@ REAL_ERRORS = {
     "unknown option": (
         ["noise=paper26db"],
         lambda: (
-            "In 'config': Could not find 'noise/paper26db'; "
+            "In 'config': Could not find 'noise/paper26db' (did you mean paper_26db?); "
             f"Available options in 'noise': {_listed_options('noise')}"
         ),
     ),
     "unknown key": (
         ["noise.bogus=1"],
+        lambda: f"unknown key 'noise.bogus'; the keys of noise: {_schema_keys('noise')}",
+    ),
+    "misspelled key": (
+        ["noise.varaince=1"],
         lambda: (
-            "Could not override 'noise.bogus'. To append to your config use +noise.bogus=1 "
-            f"(noise.bogus: Key 'bogus' not in '{_schema_name('noise')}')"
+            "unknown key 'noise.varaince' (did you mean variance?); "
+            f"the keys of noise: {_schema_keys('noise')}"
         ),
+    ),
+    "misspelled group": (
+        ["nosie=none"],
+        lambda: "unknown key 'nosie' (did you mean noise?); the keys there: " + _schema_keys(None),
     ),
     "wrong type": (
         ["seed=abc"],

@@ -1,217 +1,121 @@
 """Command line: ``workbench experiment=NAME [overrides]`` (Hydra), also ``python -m workbench``.
 
-A run writes into its Hydra run directory: ``config.yaml`` as resolved, the
-experiment's tables and figures, and ``run.json`` (commit, versions, seed, wall
-time, measured SNR). On bad input it prints one line ``workbench: error: ...``
-to stderr, exits with status 2 and leaves no output of the failed run. That
-holds for Hydra's and OmegaConf's own errors too (an unknown config option, a
-mistyped key, a value of the wrong type, a missing mandatory value, an override
-that does not parse): their several-line reports are folded into one line.
-With ``HYDRA_FULL_ERROR=1`` set, Hydra's full report and traceback are kept.
-In a multirun a failed job leaves no directory and the sweep's other jobs run
-to their end; the sweep then exits 2 after Hydra's line naming the failed job
-(and when every job failed, no sweep directory is left either).
+``workbench --help`` and ``workbench list [WHAT]`` answer at once, from the config
+files and the library's registries: this module imports the Hydra application
+(:mod:`workbench.app`, which registers every config schema and so imports the
+whole library) only to run an experiment. ``workbench --hydra-help`` gives Hydra's
+own flags; ``workbench --cfg job [overrides]`` prints the composed config.
+
+The names of the Hydra application (:func:`~workbench.app.run_experiment`,
+:func:`~workbench.app.config_error_line`, ``CONFIG_DIR``, ...) can be imported
+from here too; the first such import registers the configs.
+
+Examples
+--------
+>>> from workbench.cli import help_text
+>>> "workbench list" in help_text() and "schema" not in help_text()
+True
 """
 
 from __future__ import annotations
 
-import os
-import shutil
 import sys
-import time
 from pathlib import Path
-from typing import Any, NoReturn
+from typing import Any
 
-import hydra
-from hydra.core.hydra_config import HydraConfig
-from hydra.errors import HydraException, OverrideParseException
-from hydra.types import RunMode
-from omegaconf import DictConfig, OmegaConf
-from omegaconf.errors import OmegaConfBaseException
+from workbench.listing import CONFIGS, option_descriptions
 
-from workbench import __version__
-from workbench.config import non_finite_value, register_configs
-from workbench.errors import ConfigError, WorkbenchError
-from workbench.experiments import get_experiment
-from workbench.io.results import STAGING, RunOutput
-from workbench.runinfo import PROJECT_ROOT, git_commit, versions
-
-CONFIG_DIR = str(PROJECT_ROOT / "configs")
 EXIT_BAD_INPUT = 2
 
-#: Version of the layout of run directories (run.json keys, table columns); the report
-#: builder skips runs of another version.
-RESULTS_SCHEMA = 1
+#: The config groups ``--help`` shows, in the order a run's config is read.
+HELP_GROUPS = ("experiment", "dataset", "noise", "focus", "tracker", "rig", "hydra/launcher")
 
-register_configs()
+_HELP = """\
+usage: workbench [-m] [experiment=NAME] [group=option ...] [key=value ...]
+       workbench list [measures|detectors|trackers|experiments|rigs|datasets]
+       workbench --cfg job [overrides]     print the composed config and stop
+       workbench --hydra-help              Hydra's own flags
+
+Runs one experiment from the Hydra configs in configs/ (default: focus_compare on a
+synthetic stack with the paper's noise). Each run writes config.yaml, its tidy tables
+(CSV), figures (PNG) and run.json into its own directory under results/ (set
+hydra.run.dir=DIR, or hydra.sweep.dir=DIR with -m). Bad input ends with one line
+"workbench: error: ..." and exit status 2.
+
+Config groups (group=option):
+{groups}
+
+Examples:
+  workbench experiment=focus_compare focus=all
+  workbench experiment=focus_compare dataset=tiff_stack dataset.path=stack.tif noise=none
+  workbench -m experiment=focus_compare noise=snr noise.snr_db=10,20,30 seed=0,1
+  workbench experiment=grasp_trials rig=sim experiment.n_trials=3
+  workbench list measures
+  workbench-report --results results --out reports/out
+"""
 
 
-def _remove_failed_run(run_dir: Path, out: RunOutput | None) -> None:
-    """Discard a failed run's staging folder, and the run directory if it holds nothing else of value."""
-    if out is not None:
-        out.abort()
-    if not run_dir.exists():
+def _option_names(group: str) -> list[str]:
+    names = sorted(option_descriptions(group))
+    if group == "hydra/launcher":  # Hydra's own, beside the files in configs/hydra/launcher
+        names = sorted({"basic", *names})
+    return names
+
+
+def help_text(configs: Path = CONFIGS) -> str:
+    """The text of ``workbench --help``: usage, the config groups and their options, examples.
+
+    Read from the config files alone (no schema node is an option; they live under
+    ``schema/`` in Hydra's ConfigStore and are not shown).
+
+    Parameters
+    ----------
+    configs : Path
+        The config directory (default: the project's ``configs/``).
+
+    Returns
+    -------
+    str
+    """
+    width = max(len(g) for g in HELP_GROUPS)
+    lines = []
+    for group in HELP_GROUPS:
+        if (configs / group).is_dir():
+            lines.append(f"  {group:<{width}}  {', '.join(_option_names(group))}")
+    return _HELP.format(groups="\n".join(lines))
+
+
+def _wants_help(args: list[str]) -> bool:
+    return "--hydra-help" not in args and any(a in ("--help", "-h") for a in args)
+
+
+def main(argv: list[str] | None = None) -> None:
+    """Console entry point: ``--help`` and ``list`` at once, else the Hydra application."""
+    args = sys.argv[1:] if argv is None else list(argv)
+    if args and args[0] == "list":
+        from workbench.listing import main as list_main
+
+        sys.exit(list_main(args[1:]))
+    if _wants_help(args):
+        print(help_text(), end="")
         return
-    leftovers = {p.name for p in run_dir.iterdir()} - {".hydra", STAGING}
-    leftovers = {n for n in leftovers if not n.endswith(".log")}
-    if not leftovers:
-        shutil.rmtree(run_dir, ignore_errors=True)
+    from workbench.app import main as app_main
+
+    if argv is not None:
+        sys.argv = [sys.argv[0], *args]
+    app_main()
 
 
-def run_experiment(cfg: DictConfig, run_dir: Path) -> dict[str, Any]:
-    """Run the configured experiment into ``run_dir``; return what went into ``run.json``."""
-    start = time.perf_counter()
-    out = RunOutput(run_dir)
+def __getattr__(name: str) -> Any:
+    """The Hydra application's names (``run_experiment``, ``CONFIG_DIR``, ...), imported on first use."""
+    if name.startswith("__"):
+        raise AttributeError(name)
+    from workbench import app
+
     try:
-        bad = non_finite_value(cfg)
-        if bad:
-            raise ConfigError(f"config value {bad} is not a finite number")
-        run = get_experiment(cfg.experiment.name)
-        extra = run(cfg, out)
-        (out.path("config.yaml")).write_text(OmegaConf.to_yaml(cfg, resolve=True), encoding="utf-8")
-        info: dict[str, Any] = {
-            "results_schema": RESULTS_SCHEMA,
-            "experiment": cfg.experiment.name,
-            "workbench_version": __version__,
-            "commit": git_commit(),
-            "versions": versions(),
-            "seed": int(cfg.seed),
-            "overrides": list(HydraConfig.get().overrides.task) if HydraConfig.initialized() else [],
-            "outputs": sorted([*out.written, "run.json"]),
-        }
-        info.update(extra)
-        info["wall_s"] = round(time.perf_counter() - start, 4)
-        out.write_json("run.json", info)
-        out.commit()
-    except BaseException:
-        _remove_failed_run(run_dir, out)
-        raise
-    return info
-
-
-class JobFailedError(WorkbenchError):
-    """One job of a multirun met bad input: the one line to print, and the sweep's directory."""
-
-    def __init__(self, message: str, sweep_dir: str) -> None:
-        super().__init__(message, sweep_dir)  # both in args, so the error pickles back from a worker
-        self.message, self.sweep_dir = message, sweep_dir
-
-    def __str__(self) -> str:
-        return self.message
-
-
-def _remove_empty_sweep(sweep_dir: str) -> None:
-    """Remove a sweep's directory when all it holds is Hydra's ``multirun.yaml`` (every job failed)."""
-    sweep = Path(sweep_dir)
-    if sweep.is_dir() and [p.name for p in sweep.iterdir()] == ["multirun.yaml"]:
-        (sweep / "multirun.yaml").unlink()
-        sweep.rmdir()
-
-
-def _fail(message: str) -> None:
-    """End the run on bad input: one line and exit 2; in a multirun, raise :class:`JobFailedError`.
-
-    A job of a sweep raises rather than exits: Hydra records an exception as the job's
-    result and runs the sweep's other jobs to their end, then raises the first failure,
-    which :func:`main` prints. An exit from a job would pass through Hydra and make the
-    joblib launcher kill the jobs still running, leaving their directories half made.
-    """
-    if HydraConfig.initialized() and HydraConfig.get().mode == RunMode.MULTIRUN:
-        raise JobFailedError(message, str(HydraConfig.get().sweep.dir))
-    _exit_bad_input(message)
-
-
-def _exit_bad_input(message: str) -> NoReturn:
-    """Print ``workbench: error: message`` to stderr and exit with status 2."""
-    print(f"workbench: error: {message}", file=sys.stderr)
-    sys.exit(EXIT_BAD_INPUT)
-
-
-@hydra.main(config_path=CONFIG_DIR, config_name="config", version_base="1.3")
-def _hydra_main(cfg: DictConfig) -> None:
-    run_dir = Path(HydraConfig.get().runtime.output_dir)
-    try:
-        run_experiment(cfg, run_dir)
-    except WorkbenchError as exc:
-        _fail(str(exc))
-    except (HydraException, OmegaConfBaseException) as exc:  # e.g. a mandatory value left missing
-        _fail(config_error_line(exc))
-    print(f"outputs in {run_dir}")
-
-
-def config_error_line(exc: BaseException) -> str:
-    """Hydra's or OmegaConf's several-line error report as one line.
-
-    The report of ``exc`` and, when it adds something, that of the OmegaConf error
-    that caused it (in parentheses), each folded by :func:`_fold_report`; an override
-    that does not parse is named.
-    """
-    pieces = [_fold_report(str(exc))]
-    cause = exc.__cause__
-    if isinstance(cause, OmegaConfBaseException) and str(cause) not in str(exc):
-        pieces.append(_fold_report(str(cause)))
-    if isinstance(exc, OverrideParseException) and exc.override not in pieces[0]:
-        pieces[0] = f"override {exc.override!r} does not parse: {pieces[0]}"
-    return " (".join(pieces) + ")" * (len(pieces) - 1)
-
-
-def _fold_report(text: str) -> str:
-    """One error report as one line.
-
-    ``full_key: K`` becomes a ``K: `` prefix (or replaces the key's last part where
-    the message ends with it, as OmegaConf's ``Missing mandatory value: path`` does),
-    a list of available options is joined by commas (without the structured-config
-    ``*_schema`` nodes, which are not options to choose), and the config search path
-    and the ``object_type`` and ``reference_type`` lines, which say nothing about
-    what was wrong, are dropped.
-    """
-    key, lines, options = None, [], None
-    for raw in text.splitlines():
-        line = raw.strip()
-        if not line or line.startswith(("object_type=", "reference_type=", "See https://hydra.cc")):
-            continue
-        if line.startswith("Config search path:"):
-            break
-        if line.startswith("full_key:"):
-            key = line.removeprefix("full_key:").strip()
-        elif line.startswith("Available options in"):
-            options = []
-            lines.append(line.rstrip(":") + ":")
-        elif options is not None:
-            if not line.endswith("_schema"):
-                options.append(line)
-        else:
-            lines.append(line)
-    folded = lines[0] if lines else ""
-    for more in lines[1:]:
-        folded += (" " if folded.endswith(".") else "; ") + more
-    if options is not None:
-        folded = f"{folded} {', '.join(options)}"
-    if key and key not in folded:
-        last = key.rsplit(".", 1)[-1]
-        if folded.endswith(f": {last}"):  # the message names the key by its last part only
-            folded = folded.removesuffix(last) + key
-        else:
-            folded = f"{key}: {folded}"
-    return folded
-
-
-def main() -> None:
-    """Console entry point: Hydra's own errors, like the workbench's, as one line and exit 2."""
-    if os.environ.get("HYDRA_FULL_ERROR"):
-        _hydra_main()  # the user asked for Hydra's full report
-        return
-    # With HYDRA_FULL_ERROR set, Hydra re-raises instead of printing its report and exiting 1.
-    os.environ["HYDRA_FULL_ERROR"] = "1"
-    try:
-        _hydra_main()
-    except JobFailedError as exc:  # a job of a sweep; Hydra has printed which, the others have run
-        _remove_empty_sweep(exc.sweep_dir)
-        _exit_bad_input(str(exc))
-    except (HydraException, OmegaConfBaseException) as exc:
-        _exit_bad_input(config_error_line(exc))
-    finally:
-        del os.environ["HYDRA_FULL_ERROR"]
+        return getattr(app, name)
+    except AttributeError:
+        raise AttributeError(f"module 'workbench.cli' has no attribute {name!r}") from None
 
 
 if __name__ == "__main__":
