@@ -599,6 +599,9 @@ def open_frames(
         p, name or p.stem, str(p.resolve()), n, (0, 0), np.dtype(np.float64), z_um, files=files, layout=layout
     )
     first = _grey_frame(next(probe._iter_raw()), f"{probe.source} frame 1")
+    if np.issubdtype(first.dtype, np.floating) and not np.all(np.isfinite(first)):
+        # checked here, before frame 1's levels are looked at (the later frames, as they are read)
+        raise InvalidStackError(f"{probe.source} frame 1 has NaN or infinite pixels")
     reader = StackReader(
         path=p,
         name=probe.name,
@@ -619,7 +622,8 @@ def open_frames(
         scaled(first, scale, probe.source)
         changed = {"notes": tuple(notes), "full_scale": scale, "stored_dtype": first.dtype}
         return StackReader(**{**reader.__dict__, **changed, "dtype": np.dtype(scaled_dtype)})
-    note = low_range_note(int(first.max()), first.dtype) if bit_depth is None else None
+    integer = np.issubdtype(first.dtype, np.integer)
+    note = low_range_note(int(first.max()), first.dtype) if bit_depth is None and integer else None
     if note:
         return StackReader(**{**reader.__dict__, "notes": (*notes, note)})
     if np.issubdtype(first.dtype, np.floating):
