@@ -13,6 +13,7 @@ from workbench.rig.docparts import fill_module
 
 __all__ = [
     "Aborted",
+    "DeviceConfigError",
     "DeviceError",
     "DeviceTimeout",
     "FrameDropped",
@@ -137,6 +138,27 @@ class DeviceError(RigError, RuntimeError):
     --------
     >>> str(DeviceError("stage x: communication lost"))
     'stage x: communication lost'
+    """
+
+
+class DeviceConfigError(RigError, ValueError):
+    """A Micro-Manager configuration that cannot make a rig, found when it is loaded.
+
+    The file unparseable, an adapter that does not load, a role of ``rig.devices.*``
+    mapped to no device or to one of the wrong type (the message lists the loaded
+    devices of that type), two candidates for a role, a value a device refuses.
+    Raised before any trial, after what was loaded has been left safe; the command
+    line prints it as one line and exits with status 2.
+
+    {{rig_error_parameters}}
+
+    {{rig_references_chang_chien_2018}}
+    Section 2 (the rig's devices: camera, focus drive, stages, amplifier).
+
+    Examples
+    --------
+    >>> issubclass(DeviceConfigError, RigError) and not issubclass(DeviceConfigError, DeviceError)
+    True
     """
 
 

@@ -20,6 +20,7 @@ from omegaconf import DictConfig
 
 from workbench.errors import ConfigError
 from workbench.params import build, plain
+from workbench.rig.errors import RigError
 from workbench.rig.grasp import GraspSpec, OperatorStop
 from workbench.rig.trial_log import TrialLog
 from workbench.rig.trials import Condition, conditions_grid, run_trials, summarise, with_condition
@@ -46,6 +47,16 @@ def _sim_world_spec(rig_cfg: DictConfig) -> Any:
     return build(WorldSpec, rig_cfg)
 
 
+def _checked_world(rig_cfg: DictConfig, conditions: Sequence[Condition], grasp: GraspSpec | None) -> Any:
+    """The world of ``rig=sim`` or ``rig=mmcore_sim``, checked against the conditions and ``grasp``."""
+    base = _sim_world_spec(rig_cfg)
+    for cond in conditions:
+        with_condition(base, cond)
+    if grasp is not None:
+        grasp.check_frame(base.shape)
+    return base
+
+
 def rig_factory(
     rig_cfg: DictConfig, conditions: Sequence[Condition] = (), grasp: GraspSpec | None = None
 ) -> tuple[Any, str]:
@@ -59,38 +70,76 @@ def rig_factory(
     if kind == "sim":
         from workbench.rig.sim import make_sim_rig
 
-        base = _sim_world_spec(rig_cfg)
-        for cond in conditions:
-            with_condition(base, cond)
-        if grasp is not None:
-            grasp.check_frame(base.shape)
+        base = _checked_world(rig_cfg, conditions, grasp)
 
         def make_sim(cond: Condition, ss: np.random.SeedSequence) -> tuple[Any, Any]:
             return make_sim_rig(with_condition(base, cond), seed=ss)
 
         return make_sim, "sim"
     if kind == "mmcore":
-        from workbench.rig.mmcore import load_core, make_mmcore_rig
+        from workbench.rig.mmcore import core_record, load_core, make_mmcore_rig, resolve_roles
 
         c = plain(rig_cfg)
         spec = mmcore_spec(rig_cfg)
         core = load_core(spec)
+        roles = resolve_roles(core, spec.devices)
         if grasp is not None:
             grasp.check_frame((int(core.getImageHeight()), int(core.getImageWidth())))
         start_z, start_focus = c["start_z_um"], c["start_focus_um"]
 
         def make_mm(cond: Condition, ss: np.random.SeedSequence) -> tuple[Any, Any]:
             del cond, ss
-            rig, truth = make_mmcore_rig(spec, core)
-            rig.stage.home()
-            if start_z is not None:
-                rig.stage.move_to_um(z=float(start_z))
-            if start_focus is not None:
-                rig.focus.move_to_um(float(start_focus))
-            return rig, truth
+            rig, truth = make_mmcore_rig(spec, core, roles=roles)
+            return _started(rig, start_z, start_focus), truth
 
+        make_mm.rig_info = core_record(core, spec, roles)  # type: ignore[attr-defined]
         return make_mm, "mmcore"
-    raise ConfigError(f"unknown rig kind {kind!r}; expected 'sim' or 'mmcore'")
+    if kind == "mmcore_sim":
+        from workbench.rig.mmcore import core_record, make_mmcore_rig, resolve_roles
+        from workbench.rig.mmcore_sim import WorldClock, make_world_core
+        from workbench.rig.sim import make_sim_rig
+
+        base = _sim_world_spec(rig_cfg)
+        for cond in conditions:
+            with_condition(base, cond)
+        if grasp is not None:
+            grasp.check_frame(base.shape)
+        from workbench.rig.mmcore import MMCoreSpec
+
+        core_settings = build(MMCoreSpec, rig_cfg.core)
+        core, link, spec = make_world_core(base, core=core_settings)
+        roles = resolve_roles(core, spec.devices)
+
+        def make_mm_sim(cond: Condition, ss: np.random.SeedSequence) -> tuple[Any, Any]:
+            _, world = make_sim_rig(with_condition(base, cond), seed=ss)  # the world rig=sim would meet
+            link.use(world)
+            rig, _ = make_mmcore_rig(spec, core, roles=roles, clock=WorldClock(link))
+            return _started(rig, None, None), world
+
+        make_mm_sim.rig_info = core_record(core, spec, roles)  # type: ignore[attr-defined]
+        return make_mm_sim, "mmcore_sim"
+    raise ConfigError(f"unknown rig kind {kind!r}; expected 'sim', 'mmcore' or 'mmcore_sim'")
+
+
+def _started(rig: Any, start_z: float | None, start_focus: float | None) -> Any:
+    """``rig`` homed and at its start positions; on a device fault, left safe and the error re-raised.
+
+    The error then carries ``left_safe``, which the trial log records.
+    """
+    try:
+        rig.stage.home()
+        if start_z is not None:
+            rig.stage.move_to_um(z=float(start_z))
+        if start_focus is not None:
+            rig.focus.move_to_um(float(start_focus))
+    except RigError as exc:
+        rig.make_safe()
+        try:
+            exc.left_safe = rig.is_safe()  # type: ignore[attr-defined]
+        except RigError:
+            exc.left_safe = False  # type: ignore[attr-defined]
+        raise
+    return rig
 
 
 def _figure(summary: Any) -> Any:
@@ -129,7 +178,7 @@ def run(cfg: DictConfig, out: Any) -> dict[str, Any]:
     conds = conditions_grid(e.speeds_mm_s, e.concentrations_per_mm2, e.adhesions, e.jitters_px, seeds)
     rig_cfg = cfg.get("rig")
     if rig_cfg is None or "kind" not in rig_cfg:
-        raise ConfigError("grasp_trials needs a rig: rig=sim, rig=mmcore or rig=mmcore_demo")
+        raise ConfigError("grasp_trials needs a rig: rig=sim, rig=mmcore, rig=mmcore_demo or rig=mmcore_sim")
     if int(e.n_trials) < 1:
         raise ConfigError(f"n_trials {e.n_trials} must be >= 1")
     empty = [k for k in ("speeds_mm_s", "concentrations_per_mm2", "adhesions", "jitters_px", "seeds")
@@ -152,6 +201,7 @@ def run(cfg: DictConfig, out: Any) -> dict[str, Any]:
             backend=backend,
             stop=stop,
             progress=bool(e.progress),
+            rig_info=getattr(make_rig, "rig_info", None),
         )
         run_id = log.trials().query("id == @results[0].trial_id")["run_id"].iloc[0] if results else ""
         trials = log.trials(run_id) if run_id else log.trials().iloc[0:0]
@@ -173,7 +223,7 @@ def run(cfg: DictConfig, out: Any) -> dict[str, Any]:
             fails = {k[2:]: v for k, v in r._asdict().items() if k.startswith("n_") and v}
             if fails:
                 print("    failures: " + ", ".join(f"{k.replace('_', ' ')} {v}" for k, v in fails.items()))
-        if wall_s > 0 and backend == "sim":
+        if wall_s > 0 and backend in ("sim", "mmcore_sim"):
             print(
                 f"    simulated {sim_s:.1f} s in {wall_s:.1f} s of wall time "
                 f"({sim_s / wall_s:.1f}x real time)"

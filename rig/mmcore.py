@@ -1,11 +1,26 @@
 """``rig=mmcore``: the device protocols through Micro-Manager (pymmcore-plus).
 
-A user's Micro-Manager configuration file (``config_file``) names the devices;
-:class:`MMCoreSpec` gives their labels: the camera, a Z stage used as the focus
-drive, the manipulator's XY and Z stages, the object platform's XY stage, and a
-DA (signal) device that drives the gripper's piezo amplifier (its output in
-volts times ``amplifier_gain`` is the amplifier's output: a PI E-503 has a gain
-of 10, so 0-10 V in give the 0-100 V of the paper).
+A lab's Micro-Manager configuration file (``config_file``, any valid ``.cfg``)
+loads the devices under the labels the lab chose; :class:`MMDevices`
+(``rig.devices.*``) maps the rig's roles to them (:func:`resolve_roles`):
+
+* camera, focus drive and platform XY: the core's Camera, Focus and XYStage
+  unless named;
+* the manipulator's XY and Z stages: named, or the only XY stage (Z stage) left
+  once the platform (the focus) is taken;
+* the amplifier input: a DA (signal) device or a device with the property
+  ``amplifier_property``, named or the only one. Its value times
+  ``amplifier_gain`` is the amplifier's output (a PI E-503 has a gain of 10, so
+  0-10 V in give the 0-100 V of the paper).
+
+A role named for a label that is not loaded, or for a device of the wrong type,
+or left to detection among two or more candidates, is refused at load with the
+loaded devices of that type listed. A manipulator or amplifier role with no
+candidate at all is *not fitted* (a microscope's file without a gripper, such as
+Micro-Manager's ``MMConfig_demo.cfg``): the rig then runs, and every trial ends
+``failed`` (``device_error``) at its first step, saying which role is missing.
+The configuration file's path and SHA-256, the role map and the adapters of the
+mapped devices (:func:`core_record`) go into the trial log with every trial.
 
 Without a configuration file the backend loads the demo devices of the
 ``mm-test-adapters`` package (offline): ``DCam`` as the camera, ``DStage`` as
@@ -35,16 +50,23 @@ real. What the demo devices cannot show, and how the backend stands in:
 
 from __future__ import annotations
 
+import contextlib
+import hashlib
+import importlib.util
 import logging
+import math
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from workbench import constants as K
-from workbench.rig.errors import DeviceError, DeviceTimeout, RigError
+from workbench.errors import ConfigError
+from workbench.rig.docparts import fill_module
+from workbench.rig.errors import DeviceConfigError, DeviceError, DeviceTimeout, RigError
 from workbench.rig.protocols import (
     AxisRange,
     Camera,
@@ -57,7 +79,16 @@ from workbench.rig.protocols import (
     XYZStage,
 )
 
-__all__ = ["DEMO_DEVICES", "MMCoreSpec", "make_mmcore_rig"]
+__all__ = [
+    "DEMO_DEVICES",
+    "MMCoreSpec",
+    "MMDevices",
+    "RoleMap",
+    "core_record",
+    "load_core",
+    "make_mmcore_rig",
+    "resolve_roles",
+]
 
 #: Demo devices loaded when no configuration file is given: label -> (adapter, device).
 DEMO_DEVICES = {
@@ -71,18 +102,43 @@ DEMO_DEVICES = {
 
 
 @dataclass(frozen=True)
+class MMDevices:
+    """Which loaded Micro-Manager device plays which role of the rig (``rig.devices.*``).
+
+    ``None`` means: the core's current device of that kind (camera, focus, platform
+    XY), or the only candidate left (manipulator XY and Z, amplifier).
+
+    Parameters
+    ----------
+    camera, focus, platform_xy : str or None
+        Labels of the camera, the focus drive (a Z stage) and the object platform's XY
+        stage (default: the core's Camera, Focus and XYStage).
+    stage_xy, stage_z : str or None
+        Labels of the manipulator's XY and Z stages (default: the only XY stage other than
+        the platform, the only Z stage other than the focus).
+    amplifier_property : str
+        The property that sets the amplifier's input (V).
+    amplifier : str or None
+        Label of the amplifier's input: a DA (signal) device, or any device with the
+        property ``amplifier_property`` (default: the only such device).
+    """
+
+    camera: str | None = None
+    focus: str | None = None
+    platform_xy: str | None = None
+    stage_xy: str | None = None
+    stage_z: str | None = None
+    amplifier_property: str = "Voltage"
+    amplifier: str | None = None
+
+
+@dataclass(frozen=True)
 class MMCoreSpec:
-    """Which Micro-Manager devices play which part, and their calibration."""
+    """The Micro-Manager configuration to load, its role map, and the rig's calibration."""
 
     config_file: str | None = None
     adapter_path: str | None = None
-    camera: str = "Camera"
-    focus: str = "Focus"
-    stage_xy: str = "ManipXY"
-    stage_z: str = "ManipZ"
-    platform_xy: str = "PlatformXY"
-    amplifier: str = "Amplifier"
-    amplifier_property: str = "Voltage"
+    devices: MMDevices = field(default_factory=MMDevices)
     amplifier_gain: float = 10.0
     pixel_um: tuple[float, float] = K.PIXEL_UM
     stage_travel_um: tuple[float, float, float, float, float, float] = (
@@ -106,13 +162,21 @@ class MMCoreSpec:
     jaws: JawModel = field(default_factory=JawModel)
 
 
+#: Errors MMCore raises for a device fault: RuntimeError (C++ devices), ValueError (a refused
+#: value), OSError and TimeoutError (a Python device that stopped answering).
+_MM_ERRORS = (RuntimeError, ValueError, OSError, TimeoutError, KeyError)
+
+#: How often a wait asks a device whether it is still busy (s on the rig clock).
+POLL_S = 0.02
+
+
 def _call(what: str, fn: Callable[..., Any], *args: Any) -> Any:
     """Call MMCore, turning its errors into the rig's."""
     try:
         return fn(*args)
-    except RuntimeError as exc:
-        text = str(exc)
-        if "timed out" in text.lower() or "timeout" in text.lower():
+    except _MM_ERRORS as exc:
+        text = str(exc) or type(exc).__name__
+        if isinstance(exc, TimeoutError) or "timed out" in text.lower() or "timeout" in text.lower():
             raise DeviceTimeout(f"{what}: {text}") from exc
         raise DeviceError(f"{what}: {text}") from exc
 
@@ -123,6 +187,9 @@ class MMClock(Clock):
     Devices that emulate motion in software (the platform) register a tick
     callback run after every sleep.
     """
+
+    #: Whether the devices move in wall time (real or demo devices) rather than on this clock.
+    devices_in_wall_time: bool = True
 
     def __init__(self, mode: str = "wall") -> None:
         if mode not in ("wall", "virtual"):
@@ -144,6 +211,34 @@ class MMClock(Clock):
             tick()
 
 
+@dataclass(frozen=True)
+class RoleMap:
+    """The loaded device label of each role (``None``: not fitted).
+
+    Parameters
+    ----------
+    camera, focus, platform_xy : str
+        Labels of the camera, focus drive and platform XY stage.
+    stage_xy, stage_z, amplifier : str or None
+        Labels of the manipulator's stages and the amplifier input, ``None`` where the
+        configuration has no device for the role.
+    amplifier_property : str
+        The amplifier input's property (V).
+    """
+
+    camera: str
+    focus: str
+    platform_xy: str
+    stage_xy: str | None
+    stage_z: str | None
+    amplifier: str | None
+    amplifier_property: str = "Voltage"
+
+    def as_dict(self) -> dict[str, str | None]:
+        """Role -> label, for the trial log."""
+        return {f.name: getattr(self, f.name) for f in fields(self)}
+
+
 class MMCamera(Camera):
     """The core's camera."""
 
@@ -161,7 +256,7 @@ class MMCamera(Camera):
         return to_type_full_scale(frame, int(_call("bit depth", self.core.getImageBitDepth)))
 
     def _do_get_exposure_ms(self) -> float:
-        return float(self.core.getExposure())
+        return float(_call("exposure", self.core.getExposure))
 
     def _do_set_exposure_ms(self, exposure_ms: float) -> None:
         _call("set exposure", self.core.setExposure, self.label, exposure_ms)
@@ -180,39 +275,50 @@ def to_type_full_scale(frame: np.ndarray, bit_depth: int) -> np.ndarray:
     return np.left_shift(frame, shift, dtype=frame.dtype)
 
 
-def _wait(core: Any, label: str, timeout_s: float, clock: MMClock) -> None:
-    t_end = time.monotonic() + timeout_s
+def _wait(core: Any, label: str, timeout_s: float, clock: Clock) -> None:
+    """Ask ``label`` whether it is busy every :data:`POLL_S` of the rig clock, up to ``timeout_s``.
+
+    Sleeping on the rig clock lets the software-emulated platform go on stepping while a
+    stage moves, and lets a world on the clock (``rig=mmcore_sim``) advance. Devices that
+    move in wall time under a virtual clock (the demo devices in tests) are waited for in
+    wall time too.
+    """
+    wall = getattr(clock, "mode", "wall") == "wall" or getattr(clock, "devices_in_wall_time", True)
+    now = time.monotonic if wall else clock.now_s
+    t_end = now() + timeout_s
     while _call(f"{label} busy", core.deviceBusy, label):
-        if time.monotonic() > t_end:
+        if now() > t_end:
             raise DeviceTimeout(f"{label} still busy after {timeout_s} s")
-        time.sleep(0.005)
-    del clock
+        clock.sleep_s(POLL_S)
+        if wall and getattr(clock, "mode", "wall") != "wall":
+            time.sleep(0.005)
 
 
 class MMStage(XYZStage):
     """The manipulator: an XY stage and a Z stage of the core."""
 
-    def __init__(self, core: Any, spec: MMCoreSpec, clock: MMClock) -> None:
+    def __init__(self, core: Any, spec: MMCoreSpec, roles: RoleMap, clock: Clock) -> None:
         x0, x1, y0, y1, z0, z1 = spec.stage_travel_um
         super().__init__(AxisRange(x0, x1), AxisRange(y0, y1), AxisRange(z0, z1), 1.0)
         self.core, self.spec, self.clock = core, spec, clock
+        self.xy, self.z = str(roles.stage_xy), str(roles.stage_z)
         self._target: tuple[float, float, float] | None = None
 
     def _do_reference_plane_um(self) -> float:
         return self.spec.z_reference_um
 
     def _do_home(self) -> None:
-        for label in (self.spec.stage_xy, self.spec.stage_z):
+        for label in (self.xy, self.z):
             try:
                 self.core.home(label)
-                self.core.waitForDevice(label)
-            except RuntimeError:
-                pass  # a stage without a homing command (the demo Z) keeps its position as known
+            except _MM_ERRORS:
+                continue  # a stage without a homing command (the demo Z) keeps its position as known
+            _wait(self.core, label, self.spec.timeout_s, self.clock)
         self._target = None
 
     def _do_position_um(self) -> tuple[float, float, float]:
-        x, y = _call("xy position", self.core.getXYPosition, self.spec.stage_xy)
-        z = _call("z position", self.core.getPosition, self.spec.stage_z)
+        x, y = _call("xy position", self.core.getXYPosition, self.xy)
+        z = _call("z position", self.core.getPosition, self.z)
         return float(x), float(y), float(z)
 
     def _do_target_um(self) -> tuple[float, float, float]:
@@ -224,22 +330,21 @@ class MMStage(XYZStage):
         cx, cy, cz = self._do_position_um()
         self._target = (x_um, y_um, z_um)
         if (x_um, y_um) != (cx, cy):
-            _call("xy move", self.core.setXYPosition, self.spec.stage_xy, x_um, y_um)
+            _call("xy move", self.core.setXYPosition, self.xy, x_um, y_um)
         if z_um != cz:
-            _call("z move", self.core.setPosition, self.spec.stage_z, z_um)
+            _call("z move", self.core.setPosition, self.z, z_um)
 
     def _do_is_moving(self) -> bool:
         return bool(
-            _call("busy", self.core.deviceBusy, self.spec.stage_xy)
-            or _call("busy", self.core.deviceBusy, self.spec.stage_z)
+            _call("busy", self.core.deviceBusy, self.xy) or _call("busy", self.core.deviceBusy, self.z)
         )
 
     def _do_wait(self, timeout_s: float) -> None:
-        _wait(self.core, self.spec.stage_xy, timeout_s, self.clock)
-        _wait(self.core, self.spec.stage_z, timeout_s, self.clock)
+        _wait(self.core, self.xy, timeout_s, self.clock)
+        _wait(self.core, self.z, timeout_s, self.clock)
 
     def _do_stop(self) -> None:
-        for label in (self.spec.stage_xy, self.spec.stage_z):
+        for label in (self.xy, self.z):
             _call("stop", self.core.stop, label)
         self._target = None
 
@@ -247,18 +352,23 @@ class MMStage(XYZStage):
         prop = self.spec.stage_speed_property
         if prop:
             value = speed_mm_s * self.spec.stage_speed_scale
-            for label in (self.spec.stage_xy, self.spec.stage_z):
+            for label in (self.xy, self.z):
                 if self.core.hasProperty(label, prop):
                     _call("speed", self.core.setProperty, label, prop, value)
 
 
 class MMPlatform(Platform):
-    """The object platform's XY stage; constant velocity emulated by steps at each clock tick."""
+    """The object platform's XY stage; constant velocity emulated by steps at each clock tick.
 
-    def __init__(self, core: Any, spec: MMCoreSpec, clock: MMClock) -> None:
+    Each tick sends the position the velocity has reached by then (and, for a stage that
+    moves in wall time, waits for it); on a world's clock (``rig=mmcore_sim``) the next
+    target replaces the last while the world moves the stage.
+    """
+
+    def __init__(self, core: Any, spec: MMCoreSpec, roles: RoleMap, clock: MMClock) -> None:
         lo, hi = spec.platform_travel_um
         super().__init__(AxisRange(lo, hi), AxisRange(lo, hi))
-        self.core, self.label, self.clock = core, spec.platform_xy, clock
+        self.core, self.label, self.clock, self.timeout_s = core, roles.platform_xy, clock, spec.timeout_s
         self._v = (0.0, 0.0)
         self._base: tuple[float, float, float] | None = None
         clock.ticks.append(self._tick)
@@ -286,12 +396,13 @@ class MMPlatform(Platform):
             x, y = min(max(x, lo), hi), min(max(y, lo), hi)
             self._v = (0.0, 0.0)
         _call("platform step", self.core.setXYPosition, self.label, x, y)
-        _call("platform step", self.core.waitForDevice, self.label)
+        if self.clock.devices_in_wall_time:  # a stage moving in wall time reaches each step first
+            _call("platform step", self.core.waitForDevice, self.label)
 
     def _do_move_to_um(self, x_um: float, y_um: float) -> None:
         self._v, self._base = (0.0, 0.0), None
         _call("platform move", self.core.setXYPosition, self.label, x_um, y_um)
-        self.core.waitForDevice(self.label)
+        _wait(self.core, self.label, self.timeout_s, self.clock)
 
     def _do_stop(self) -> None:
         self._v, self._base = (0.0, 0.0), None
@@ -301,9 +412,9 @@ class MMPlatform(Platform):
 class MMFocusDrive(FocusDrive):
     """The core's focus (a Z stage); whole motor steps of 22.2 / 200 um."""
 
-    def __init__(self, core: Any, spec: MMCoreSpec, clock: MMClock) -> None:
+    def __init__(self, core: Any, spec: MMCoreSpec, roles: RoleMap, clock: Clock) -> None:
         super().__init__(AxisRange(*spec.focus_travel_um))
-        self.core, self.label, self.clock = core, spec.focus, clock
+        self.core, self.label, self.clock = core, roles.focus, clock
 
     def _do_position_um(self) -> float:
         return float(_call("focus position", self.core.getPosition, self.label))
@@ -320,100 +431,478 @@ class MMFocusDrive(FocusDrive):
 
 
 class MMGripper(GripperAmplifier):
-    """A DA device driving the piezo amplifier: DA volts x ``amplifier_gain`` = amplifier volts."""
+    """The amplifier's input (a DA device or a property): volts in x ``amplifier_gain`` = volts out."""
 
-    def __init__(self, core: Any, spec: MMCoreSpec) -> None:
+    def __init__(self, core: Any, spec: MMCoreSpec, roles: RoleMap) -> None:
         super().__init__(spec.jaws)
-        self.core, self.spec = core, spec
+        self.core, self.gain = core, spec.amplifier_gain
+        self.label, self.prop = str(roles.amplifier), roles.amplifier_property
 
     def _do_set_voltage_v(self, voltage_v: float) -> None:
-        s = self.spec
-        _call(
-            "amplifier",
-            self.core.setProperty,
-            s.amplifier,
-            s.amplifier_property,
-            voltage_v / s.amplifier_gain,
-        )
+        _call("amplifier", self.core.setProperty, self.label, self.prop, voltage_v / self.gain)
 
     def _do_voltage_v(self) -> float:
-        s = self.spec
-        return (
-            float(_call("amplifier", self.core.getProperty, s.amplifier, s.amplifier_property))
-            * s.amplifier_gain
+        return float(_call("amplifier", self.core.getProperty, self.label, self.prop)) * self.gain
+
+
+class _NotFittedStage(XYZStage):
+    """A manipulator the configuration file does not have: refuses every move, saying so.
+
+    It reports Z at +inf (nothing to raise, nothing below the safe height), so leaving
+    the rig safe needs nothing of it.
+    """
+
+    def __init__(self, why: str) -> None:
+        inf = math.inf
+        super().__init__(AxisRange(-inf, inf), AxisRange(-inf, inf), AxisRange(-inf, inf), 1.0)
+        self.why = why
+
+    def _do_home(self) -> None:
+        pass
+
+    def _do_position_um(self) -> tuple[float, float, float]:
+        return 0.0, 0.0, math.inf
+
+    def _do_move_to_um(self, x_um: float, y_um: float, z_um: float) -> None:
+        raise DeviceError(self.why)
+
+    def _do_is_moving(self) -> bool:
+        return False
+
+    def _do_wait(self, timeout_s: float) -> None:
+        pass
+
+    def _do_stop(self) -> None:
+        pass
+
+    def _do_set_speed_mm_s(self, speed_mm_s: float) -> None:
+        pass
+
+
+class _NotFittedGripper(GripperAmplifier):
+    """An amplifier input the configuration file does not have: at rest (0 V), refuses any other voltage."""
+
+    def __init__(self, spec: MMCoreSpec, why: str) -> None:
+        super().__init__(spec.jaws)
+        self.why = why
+
+    def _do_set_voltage_v(self, voltage_v: float) -> None:
+        if voltage_v != 0.0:
+            raise DeviceError(self.why)
+
+    def _do_voltage_v(self) -> float:
+        return 0.0
+
+
+# ----------------------------------------------------------------------------- roles and loading
+
+#: Micro-Manager's device types the roles need (pymmcore's DeviceType values).
+_CAMERA, _STAGE, _XY_STAGE, _GENERIC, _SIGNAL_IO = 2, 5, 6, 8, 12
+_TYPE_NAMES = {_CAMERA: "camera", _STAGE: "Z stage", _XY_STAGE: "XY stage", _SIGNAL_IO: "DA (signal) device"}
+
+
+def _labels_of_type(core: Any, dev_type: int) -> list[str]:
+    return [str(d) for d in core.getLoadedDevicesOfType(dev_type)]
+
+
+def _listed(labels: list[str]) -> str:
+    return ", ".join(labels) if labels else "none"
+
+
+def _check_role(core: Any, role: str, label: str, dev_type: int) -> str:
+    """``label`` when it is a loaded device of ``dev_type``; else a one-line error listing those there are."""
+    loaded = _labels_of_type(core, dev_type)
+    if label in loaded:
+        return label
+    kind = _TYPE_NAMES[dev_type]
+    if label in [str(d) for d in core.getLoadedDevices()]:
+        raise DeviceConfigError(
+            f"rig.devices.{role} = {label!r} is not a {kind} (loaded {kind}s: {_listed(loaded)})"
         )
+    raise DeviceConfigError(
+        f"rig.devices.{role} = {label!r} is not loaded (loaded {kind}s: {_listed(loaded)})"
+    )
 
 
-def load_core(spec: MMCoreSpec) -> Any:
-    """A :class:`pymmcore_plus.CMMCorePlus` with the configured (or demo) devices loaded and initialised.
+def _detect(role: str, candidates: list[str], kind: str, taken: str) -> str | None:
+    """The only candidate left for ``role``; ``None`` when there is none; an error when there are several."""
+    if len(candidates) > 1:
+        raise DeviceConfigError(
+            f"rig.devices.{role}: {len(candidates)} {kind}s could play it ({_listed(candidates)}); name one"
+            f"{taken}"
+        )
+    return candidates[0] if candidates else None
+
+
+def resolve_roles(core: Any, devices: MMDevices | None = None) -> RoleMap:
+    """Map the rig's roles to the devices loaded in ``core``.
+
+    Parameters
+    ----------
+    core : CMMCorePlus
+        A core with a configuration loaded.
+    devices : MMDevices, optional
+        Labels named by the user (``rig.devices.*``); ``None`` fields are detected.
+
+    Returns
+    -------
+    RoleMap
+        The label of each role; the manipulator's stages and the amplifier ``None``
+        when the configuration has no device left for them.
 
     Raises
     ------
-    RigError
-        pymmcore-plus missing, no adapter path for the demo devices, or a device that does not load.
+    DeviceConfigError
+        A role named for a label that is not loaded or of the wrong type, a camera, focus
+        or platform the core does not name, or a role that two or more devices could play.
+
+    {{rig_references_chang_chien_2018}}
+    Section 2 (the rig's camera, focus drive, stages and amplifier).
+
+    Examples
+    --------
+    Micro-Manager's own demo configuration has a camera, a focus stage and one XY
+    stage (the platform), but no manipulator and no DA device:
+
+    >>> import mm_test_adapters
+    >>> from pymmcore_plus import CMMCorePlus
+    >>> core = CMMCorePlus()
+    >>> core.setDeviceAdapterSearchPaths([mm_test_adapters.device_adapter_path()])
+    >>> core.loadSystemConfiguration(mm_test_adapters.device_adapter_path() + "/MMConfig_demo.cfg")
+    >>> roles = resolve_roles(core)
+    >>> roles.camera, roles.focus, roles.platform_xy, roles.stage_xy, roles.amplifier
+    ('Camera', 'Z', 'XY', None, None)
+    >>> core.unloadAllDevices()
     """
+    d = devices or MMDevices()
+    current = {
+        "camera": (d.camera, core.getCameraDevice, _CAMERA),
+        "focus": (d.focus, core.getFocusDevice, _STAGE),
+        "platform_xy": (d.platform_xy, core.getXYStageDevice, _XY_STAGE),
+    }
+    chosen: dict[str, str] = {}
+    for role, (named, getter, dev_type) in current.items():
+        label = named if named is not None else str(getter())
+        if not label:
+            kind = _TYPE_NAMES[dev_type]
+            raise DeviceConfigError(
+                f"rig.devices.{role}: the configuration names no core {kind} "
+                f"(loaded {kind}s: {_listed(_labels_of_type(core, dev_type))}); name one"
+            )
+        chosen[role] = _check_role(core, role, label, dev_type)
+    if d.stage_xy is not None:
+        stage_xy: str | None = _check_role(core, "stage_xy", d.stage_xy, _XY_STAGE)
+    else:
+        others = [s for s in _labels_of_type(core, _XY_STAGE) if s != chosen["platform_xy"]]
+        stage_xy = _detect("stage_xy", others, "XY stage", f" (the platform is {chosen['platform_xy']})")
+    if d.stage_z is not None:
+        stage_z: str | None = _check_role(core, "stage_z", d.stage_z, _STAGE)
+    else:
+        others = [s for s in _labels_of_type(core, _STAGE) if s != chosen["focus"]]
+        stage_z = _detect("stage_z", others, "Z stage", f" (the focus is {chosen['focus']})")
+    prop = d.amplifier_property
+    if d.amplifier is not None:
+        if d.amplifier not in [str(x) for x in core.getLoadedDevices()]:
+            _check_role(core, "amplifier", d.amplifier, _SIGNAL_IO)
+        if not core.hasProperty(d.amplifier, prop):
+            raise DeviceConfigError(
+                f"rig.devices.amplifier = {d.amplifier!r} has no property {prop!r} "
+                f"(its properties: {_listed(list(core.getDevicePropertyNames(d.amplifier)))})"
+            )
+        amplifier: str | None = d.amplifier
+    else:
+        candidates = _labels_of_type(core, _SIGNAL_IO) + [
+            g for g in _labels_of_type(core, _GENERIC) if core.hasProperty(g, prop)
+        ]
+        amplifier = _detect(
+            "amplifier", [c for c in candidates if core.hasProperty(c, prop)], "amplifier input", ""
+        )
+    return RoleMap(
+        chosen["camera"], chosen["focus"], chosen["platform_xy"], stage_xy, stage_z, amplifier, prop
+    )
+
+
+def _import_pymmcore_plus() -> Any:
     root = logging.getLogger()
     level = root.level
     try:
-        from pymmcore_plus import CMMCorePlus
+        import pymmcore_plus
     except ImportError as exc:  # pragma: no cover - the mmcore extra is not installed
         raise RigError("rig=mmcore needs pymmcore-plus: pip install 'micromanip-workbench[mmcore]'") from exc
     finally:
         # importing pymmcore-plus sets the root logger to DEBUG, which floods the run's log
         root.setLevel(level)
         logging.getLogger("pymmcore-plus").setLevel(logging.WARNING)
-    core = CMMCorePlus()
-    path = spec.adapter_path
-    if path is None and spec.config_file is None:
+    return pymmcore_plus
+
+
+def config_path(spec: MMCoreSpec) -> Path | None:
+    """The configuration file ``spec`` names, checked to exist (``None``: the demo devices).
+
+    Raises
+    ------
+    ConfigError
+        An unresolved interpolation (``${...}``) or a file that does not exist.
+    """
+    if spec.config_file is None:
+        return None
+    text = str(spec.config_file)
+    if "${" in text:
+        raise ConfigError(f"rig.config_file {text!r} is an unresolved interpolation; expected a file path")
+    path = Path(text).expanduser()
+    if not path.is_file():
+        raise ConfigError(f"rig.config_file {text!r}: no such Micro-Manager configuration file")
+    return path.resolve()
+
+
+def load_core(spec: MMCoreSpec, core: Any | None = None, *, preloaded: bool = False) -> Any:
+    """A :class:`pymmcore_plus.CMMCorePlus` with the configured (or demo) devices loaded and initialised.
+
+    Parameters
+    ----------
+    spec : MMCoreSpec
+        The configuration file (none: the demo devices of ``mm-test-adapters``) and the
+        adapter search path.
+    core : CMMCorePlus, optional
+        The core to load into (a new one by default).
+    preloaded : bool
+        ``core`` has its devices loaded already (Python devices): only map the roles and
+        apply the settings.
+
+    Returns
+    -------
+    CMMCorePlus
+        The core, with its camera, focus and XY stage set to the roles'
+        (:func:`resolve_roles`), the exposure and camera mode set.
+
+    Raises
+    ------
+    ConfigError
+        The file missing (or an unresolved ``${...}``).
+    DeviceConfigError
+        The file unparseable, an adapter that does not load, a role mapped to no device
+        or to one of the wrong type, a property value out of range. What was loaded is
+        left safe first (stages stopped, the amplifier input at 0 V) and unloaded.
+    """
+    path = config_path(spec)
+    mm = _import_pymmcore_plus()
+    core = core if core is not None else mm.CMMCorePlus()
+    adapters = spec.adapter_path
+    if preloaded:
+        pass
+    elif adapters is None:
         try:
             import mm_test_adapters
+
+            adapters = mm_test_adapters.device_adapter_path()
         except ImportError as exc:
-            raise RigError("the demo devices need the mm-test-adapters package (the mmcore extra)") from exc
-        path = mm_test_adapters.device_adapter_path()
-    if path is not None:
-        core.setDeviceAdapterSearchPaths([str(path)])
+            if path is None:
+                raise RigError(
+                    "the demo devices need the mm-test-adapters package (the mmcore extra)"
+                ) from exc
+    if adapters is not None and not preloaded:
+        core.setDeviceAdapterSearchPaths(
+            [str(adapters), *[str(p) for p in core.getDeviceAdapterSearchPaths()]]
+        )
+    roles: RoleMap | None = None
     try:
-        if spec.config_file is not None:
-            core.loadSystemConfiguration(str(spec.config_file))
-        else:
-            for label, (adapter, device) in DEMO_DEVICES.items():
-                core.loadDevice(label, adapter, device)
-            core.initializeAllDevices()
-        core.setCameraDevice(spec.camera)
-        core.setFocusDevice(spec.focus)
-        core.setTimeoutMs(int(spec.timeout_s * 1000))
-        if spec.camera_mode and core.hasProperty(spec.camera, "Mode"):
-            if spec.camera_mode in core.getAllowedPropertyValues(spec.camera, "Mode"):
-                core.setProperty(spec.camera, "Mode", spec.camera_mode)
-        core.setExposure(spec.exposure_ms)
-    except RuntimeError as exc:
-        raise RigError(f"Micro-Manager could not load the devices: {exc}") from exc
+        try:
+            if preloaded:
+                pass
+            elif path is not None:
+                core.loadSystemConfiguration(str(path))
+            else:
+                for label, (adapter, device) in DEMO_DEVICES.items():
+                    core.loadDevice(label, adapter, device)
+                core.initializeAllDevices()
+                core.setCameraDevice("Camera")
+                core.setFocusDevice("Focus")
+                core.setXYStageDevice("PlatformXY")
+        except Exception as exc:
+            where = path if path is not None else "the demo devices"
+            raise DeviceConfigError(f"Micro-Manager could not load {where}: {_one_line(exc)}") from exc
+        roles = resolve_roles(core, spec.devices)
+        configure_core(core, spec, roles)
+    except RigError:
+        leave_safe(core, roles)
+        raise
     return core
 
 
-def make_mmcore_rig(spec: MMCoreSpec | None = None, core: Any | None = None) -> tuple[Rig, None]:
+def configure_core(core: Any, spec: MMCoreSpec, roles: RoleMap) -> None:
+    """Point the core's camera, focus and XY stage at the roles; set the timeout, camera mode and exposure.
+
+    Raises
+    ------
+    DeviceConfigError
+        A value the device refuses (an exposure out of range, say).
+    """
+    try:
+        core.setCameraDevice(roles.camera)
+        core.setFocusDevice(roles.focus)
+        core.setXYStageDevice(roles.platform_xy)
+        core.setTimeoutMs(int(spec.timeout_s * 1000))
+        if spec.camera_mode and core.hasProperty(roles.camera, "Mode"):
+            if spec.camera_mode in core.getAllowedPropertyValues(roles.camera, "Mode"):
+                core.setProperty(roles.camera, "Mode", spec.camera_mode)
+        core.setExposure(roles.camera, spec.exposure_ms)
+    except _MM_ERRORS as exc:
+        raise DeviceConfigError(f"Micro-Manager refused a setting: {_one_line(exc)}") from exc
+
+
+def _one_line(exc: BaseException) -> str:
+    text = " ".join(str(exc).split()) or type(exc).__name__
+    return text if len(text) <= 400 else text[:397] + "..."
+
+
+def leave_safe(core: Any, roles: RoleMap | None) -> list[str]:
+    """After a failed load: stop every stage loaded, put the amplifier input at 0 V, unload the devices.
+
+    The manipulator is not raised: before homing its position is not known. Never raises;
+    returns the problems met.
+    """
+    problems: list[str] = []
+    try:
+        stages = _labels_of_type(core, _STAGE) + _labels_of_type(core, _XY_STAGE)
+    except _MM_ERRORS:
+        stages = []
+    for label in stages:
+        try:
+            core.stop(label)
+        except _MM_ERRORS as exc:
+            problems.append(f"stop {label}: {exc}")
+    if roles is not None and roles.amplifier is not None:
+        try:
+            core.setProperty(roles.amplifier, roles.amplifier_property, 0.0)
+        except _MM_ERRORS as exc:
+            problems.append(f"amplifier {roles.amplifier}: {exc}")
+    try:
+        core.unloadAllDevices()
+    except _MM_ERRORS as exc:
+        problems.append(f"unload: {exc}")
+    return problems
+
+
+def _adapter(core: Any, label: str | None) -> dict[str, str] | None:
+    if label is None:
+        return None
+    try:
+        library, name = str(core.getDeviceLibrary(label)), str(core.getDeviceName(label))
+    except _MM_ERRORS:
+        return None
+    version = ""
+    is_py = getattr(core, "isPyDevice", None)
+    if is_py is not None and is_py(label):
+        import importlib.metadata as md
+
+        top = library.split(".")[0]
+        with contextlib.suppress(md.PackageNotFoundError, ValueError):
+            version = md.version({"workbench": "micromanip-workbench"}.get(top, top))
+    else:
+        version = f"device interface {core.getMMDeviceDeviceInterfaceVersion()}"
+    return {"library": library, "device": name, "version": version}
+
+
+def core_record(core: Any, spec: MMCoreSpec, roles: RoleMap) -> dict[str, Any]:
+    """What the trial log keeps of the Micro-Manager side of every trial.
+
+    Parameters
+    ----------
+    core : CMMCorePlus
+        The loaded core.
+    spec : MMCoreSpec
+        Its configuration (the file's path).
+    roles : RoleMap
+        The role map.
+
+    Returns
+    -------
+    dict
+        ``mm_config`` (the file's absolute path, or ``demo devices``), ``mm_config_sha256``
+        (``None`` for the demo devices), ``roles`` (role -> label) and ``adapters`` (role ->
+        library, device and version; MMCore's version under ``core``).
+
+    {{rig_references_chang_chien_2018}}
+    Section 5 (the grasp trials the log records).
+    """
+    path = config_path(spec)
+    digest = hashlib.sha256(path.read_bytes()).hexdigest() if path is not None else None
+    adapters: dict[str, Any] = {role: _adapter(core, label) for role, label in roles.as_dict().items()
+                                if role != "amplifier_property"}  # fmt: skip
+    adapters["core"] = str(core.getVersionInfo())
+    with contextlib.suppress(Exception):
+        import importlib.metadata as md
+
+        adapters["packages"] = {p: md.version(p) for p in ("pymmcore-plus", "pymmcore", "mm-test-adapters")
+                                if importlib.util.find_spec(p.replace("-", "_")) is not None}  # fmt: skip
+    return {
+        "mm_config": str(path) if path is not None else "demo devices",
+        "mm_config_sha256": digest,
+        "roles": roles.as_dict(),
+        "adapters": adapters,
+    }
+
+
+def make_mmcore_rig(
+    spec: MMCoreSpec | None = None,
+    core: Any | None = None,
+    *,
+    roles: RoleMap | None = None,
+    clock: MMClock | None = None,
+) -> tuple[Rig, None]:
     """Build a rig on Micro-Manager (no truth to judge grips by, hence ``None``).
 
     Parameters
     ----------
     spec : MMCoreSpec, optional
-        Device labels and calibration (demo devices by default).
+        The configuration, role map and calibration (demo devices by default).
     core : CMMCorePlus, optional
         An already loaded core to reuse (tests load the demo devices once).
+    roles : RoleMap, optional
+        The role map (resolved from ``core`` and ``spec.devices`` by default).
+    clock : MMClock, optional
+        The rig's clock (``spec.clock`` by default; the simulated world's in ``rig=mmcore_sim``).
+
+    Returns
+    -------
+    rig : Rig
+        The devices; a manipulator or amplifier the configuration lacks is *not fitted*
+        (every command but "at rest" refused as a :class:`DeviceError` naming the role).
+    truth : None
+
+    {{rig_references_chang_chien_2018}}
+    Section 2 (the rig's devices).
     """
     spec = spec or MMCoreSpec()
     core = core if core is not None else load_core(spec)
-    clock = MMClock(spec.clock)
-    stage = MMStage(core, spec, clock)
+    roles = roles or resolve_roles(core, spec.devices)
+    clock = clock or MMClock(spec.clock)
+    where = spec.config_file or "the demo devices"
+    if roles.stage_xy is None or roles.stage_z is None:
+        missing = "rig.devices.stage_xy" if roles.stage_xy is None else "rig.devices.stage_z"
+        stage: XYZStage = _NotFittedStage(
+            f"no manipulator stage in {where}: {missing} names none and no device was left to detect"
+        )
+    else:
+        stage = MMStage(core, spec, roles, clock)
+    if roles.amplifier is None:
+        gripper: GripperAmplifier = _NotFittedGripper(
+            spec, f"no amplifier input in {where}: rig.devices.amplifier names none and no device was left"
+        )
+    else:
+        gripper = MMGripper(core, spec, roles)
     rig = Rig(
-        camera=MMCamera(core, spec.camera, spec.pixel_um),
+        camera=MMCamera(core, roles.camera, spec.pixel_um),
         stage=stage,
-        platform=MMPlatform(core, spec, clock),
-        focus=MMFocusDrive(core, spec, clock),
-        gripper=MMGripper(core, spec),
+        platform=MMPlatform(core, spec, roles, clock),
+        focus=MMFocusDrive(core, spec, roles, clock),
+        gripper=gripper,
         clock=clock,
         safe_raise_um=spec.safe_raise_um,
         safe_z_um=spec.z_reference_um + spec.safe_raise_um,
         safe_voltage_v=0.0,
     )
     return rig, None
+
+
+fill_module(globals())

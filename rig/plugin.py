@@ -2,7 +2,7 @@
 
 Registered through the ``workbench.plugins`` entry point (``workbench`` never
 imports ``rig``). The rig group's files (``configs/rig/sim.yaml``,
-``mmcore.yaml``, ``mmcore_demo.yaml``) sit at the top-level ``rig`` key, so
+``mmcore.yaml``, ``mmcore_demo.yaml``, ``mmcore_sim.yaml``) sit at the top-level ``rig`` key, so
 ``rig=sim`` / ``rig=mmcore`` pick the backend and ``rig.<key>=`` sets its
 options; experiments without a rig leave ``rig`` null.
 """
@@ -19,7 +19,14 @@ from workbench.rig.grasp import GraspSpec
 from workbench.rig.mmcore import MMCoreSpec
 from workbench.rig.sim.world import WorldSpec
 
-__all__ = ["GraspConfig", "GraspTrialsConfig", "MMCoreRigConfig", "SimRigConfig", "register"]
+__all__ = [
+    "GraspConfig",
+    "GraspTrialsConfig",
+    "MMCoreRigConfig",
+    "MMCoreSimRigConfig",
+    "SimRigConfig",
+    "register",
+]
 
 
 #: The trial condition's fields of :class:`WorldSpec`: set per condition by ``grasp_trials``
@@ -39,6 +46,16 @@ START_POSITIONS: tuple[Extra, ...] = (
 )
 MMCoreRigConfig = schema(
     MMCoreSpec, name="MMCoreRigConfig", extra=(("kind", str, "mmcore"), *START_POSITIONS)
+)
+
+#: ``rig=mmcore_sim``: the simulated world of ``rig=sim`` (the same fields) as Micro-Manager devices,
+#: and under ``rig.core`` the Micro-Manager backend's settings (:class:`MMCoreSpec`; the world's
+#: geometry sets its travels and reference plane, :func:`workbench.rig.mmcore_sim.sim_core_spec`).
+MMCoreSimRigConfig = schema(
+    WorldSpec,
+    name="MMCoreSimRigConfig",
+    exclude=CONDITION_FIELDS,
+    extra=(("kind", str, "mmcore_sim"), ("core", schema(MMCoreSpec), MMCoreSpec())),
 )
 
 #: The procedure's parameters of ``grasp_trials`` (``experiment.grasp``): the library's
@@ -76,6 +93,7 @@ def register(cs: ConfigStore) -> None:
         {
             "rig/sim": SimRigConfig,
             "rig/mmcore": MMCoreRigConfig,
+            "rig/mmcore_sim": MMCoreSimRigConfig,
             "experiment/grasp_trials": GraspTrialsConfig,
         },
     )

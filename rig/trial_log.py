@@ -18,7 +18,9 @@ Tables
 concentration_per_mm2, adhesion, jitter_px, seed, trial (index within its
 condition, from 1), backend, status (running, success, failed, aborted),
 reason, message, started_utc, ended_utc, sim_time_s, wall_s, time_to_grip_s,
-depth_um, safe, pid, host.
+depth_um, safe, pid, host, and for a Micro-Manager rig mm_config (the configuration
+file's path), mm_config_sha256, roles (JSON: role -> device label) and adapters (JSON:
+role -> library, device, version); a log made before these columns gets them on opening.
 ``events``: trial_id, seq, t_s (rig clock), phase, kind, data (JSON).
 ``phases``: trial_id, phase, start_s, end_s, duration_s.
 """
@@ -39,7 +41,10 @@ import pandas as pd
 
 from workbench.rig.docparts import fill_module
 
-__all__ = ["CONDITION_COLUMNS", "TrialLog"]
+__all__ = ["CONDITION_COLUMNS", "RIG_COLUMNS", "TrialLog"]
+
+#: The columns that describe a Micro-Manager rig (null on the simulated rig).
+RIG_COLUMNS = ("mm_config", "mm_config_sha256", "roles", "adapters")
 
 #: The columns that make up a trial's condition.
 CONDITION_COLUMNS = ("speed_mm_s", "concentration_per_mm2", "adhesion", "jitter_px")
@@ -54,7 +59,8 @@ CREATE TABLE IF NOT EXISTS trials (
     status TEXT NOT NULL, reason TEXT, message TEXT,
     started_utc TEXT NOT NULL, ended_utc TEXT,
     sim_time_s REAL, wall_s REAL, time_to_grip_s REAL, depth_um REAL, safe INTEGER,
-    pid INTEGER, host TEXT
+    pid INTEGER, host TEXT,
+    mm_config TEXT, mm_config_sha256 TEXT, roles TEXT, adapters TEXT
 );
 CREATE TABLE IF NOT EXISTS events (
     trial_id INTEGER NOT NULL REFERENCES trials(id),
@@ -164,6 +170,10 @@ class TrialLog:
         self.db.execute("PRAGMA synchronous=FULL")
         self.db.execute("PRAGMA foreign_keys=ON")
         self.db.executescript(_SCHEMA)
+        have = {row[1] for row in self.db.execute("PRAGMA table_info(trials)")}
+        for column in RIG_COLUMNS:
+            if column not in have:  # a log written before the column existed
+                self.db.execute(f"ALTER TABLE trials ADD COLUMN {column} TEXT")
         self._seq: dict[int, int] = {}
         self.recovered = self._recover()
 
@@ -195,13 +205,32 @@ class TrialLog:
     def _tx(self) -> TrialLog._Tx:
         return TrialLog._Tx(self.db)
 
-    def start(self, run_id: str, condition: dict[str, Any], *, seed: int, trial: int, backend: str) -> int:
-        """Write (and commit) the row of a trial that starts now; return its id."""
+    def start(
+        self,
+        run_id: str,
+        condition: dict[str, Any],
+        *,
+        seed: int,
+        trial: int,
+        backend: str,
+        rig_info: dict[str, Any] | None = None,
+    ) -> int:
+        """Write (and commit) the row of a trial that starts now; return its id.
+
+        ``rig_info`` fills :data:`RIG_COLUMNS` (dicts as JSON), as
+        :func:`workbench.rig.mmcore.core_record` gives it.
+        """
+        info = rig_info or {}
+        rig_values = [
+            None if info.get(c) is None else (info[c] if isinstance(info[c], str) else json.dumps(info[c]))
+            for c in RIG_COLUMNS
+        ]
         with self._tx():
             cur = self.db.execute(
                 "INSERT INTO trials (run_id, condition, speed_mm_s, concentration_per_mm2, adhesion, "
-                "jitter_px, seed, trial, backend, status, started_utc, pid, host) "
-                "VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, 'running', ?, ?, ?)",
+                "jitter_px, seed, trial, backend, status, started_utc, pid, host, "
+                "mm_config, mm_config_sha256, roles, adapters) "
+                "VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, 'running', ?, ?, ?, ?, ?, ?, ?)",
                 (
                     run_id,
                     json.dumps(condition, sort_keys=True),
@@ -212,6 +241,7 @@ class TrialLog:
                     _now(),
                     os.getpid(),
                     socket.gethostname(),
+                    *rig_values,
                 ),
             )
         tid = int(cur.lastrowid)

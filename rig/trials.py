@@ -42,7 +42,8 @@ import pandas as pd
 
 from workbench.errors import ConfigError
 from workbench.rig.docparts import fill_module
-from workbench.rig.grasp import GraspOutcome, GraspProcedure, GraspSpec, OperatorStop
+from workbench.rig.errors import RigError
+from workbench.rig.grasp import GraspOutcome, GraspProcedure, GraspSpec, OperatorStop, classify_error
 from workbench.rig.protocols import Rig
 from workbench.rig.trial_log import TrialLog
 
@@ -343,6 +344,7 @@ def run_trials(
     run_id: str | None = None,
     stop: OperatorStop | None = None,
     progress: bool = True,
+    rig_info: dict[str, Any] | None = None,
 ) -> list[TrialResult]:
     """Run ``n_trials`` trials for each condition; every trial is logged as it starts and as it ends.
 
@@ -371,6 +373,9 @@ def run_trials(
         Checked between and within trials; once requested, the remaining trials are not started.
     progress : bool
         Show a progress bar (rich) on the terminal.
+    rig_info : dict, optional
+        What the log keeps of the rig with every trial (a Micro-Manager rig's configuration
+        file, its SHA-256, the role map and the adapters: :func:`workbench.rig.mmcore.core_record`).
 
     Returns
     -------
@@ -413,7 +418,7 @@ def run_trials(
                 if stop.requested:
                     break
                 bar.describe(f"{cond.speed_mm_s:g} mm/s {cond.concentration_per_mm2:g}/mm² {k}/{n_trials}")
-                results.append(_one_trial(cond, k, make_rig, log, grasp, backend, run_id, stop))
+                results.append(_one_trial(cond, k, make_rig, log, grasp, backend, run_id, stop, rig_info))
                 bar.advance(results[-1])
     return results
 
@@ -427,11 +432,19 @@ def _one_trial(
     backend: str,
     run_id: str,
     stop: OperatorStop,
+    rig_info: dict[str, Any] | None = None,
 ) -> TrialResult:
     condition = {key: v for key, v in asdict(cond).items() if key != "seed"}
-    tid = log.start(run_id, condition, seed=cond.seed, trial=k, backend=backend)
+    tid = log.start(run_id, condition, seed=cond.seed, trial=k, backend=backend, rig_info=rig_info)
     wall0 = time.perf_counter()
-    rig, truth = make_rig(cond, np.random.SeedSequence([cond.seed, k]))
+    try:
+        rig, truth = make_rig(cond, np.random.SeedSequence([cond.seed, k]))
+    except RigError as exc:  # a device that stopped answering while the trial's rig was set up
+        reason = classify_error(exc)
+        log.finish(tid, status="failed", reason=reason, message=str(exc), phases={}, sim_time_s=0.0,
+                   wall_s=time.perf_counter() - wall0, time_to_grip_s=math.nan, depth_um=math.nan,
+                   safe=getattr(exc, "left_safe", False))  # fmt: skip
+        return TrialResult(tid, cond, k, "failed", reason, math.nan, 0.0, time.perf_counter() - wall0)
     judge = Judge(truth)
 
     def sink(phase: str, kind: str, data: dict[str, Any]) -> None:

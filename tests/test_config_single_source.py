@@ -193,6 +193,11 @@ def test_rig_options_build_the_library_rig(option):
     if cfg.rig.kind == "sim":
         _check(cfg.rig, WorldSpec, set_by_file, exclude=CONDITION_FIELDS)
         assert build(WorldSpec, cfg.rig) == WorldSpec()
+    elif cfg.rig.kind == "mmcore_sim":  # the world of rig=sim, and the Micro-Manager backend's settings
+        _check(cfg.rig, WorldSpec, set_by_file, exclude=CONDITION_FIELDS)
+        assert build(WorldSpec, cfg.rig) == WorldSpec()
+        _check(cfg.rig.core, MMCoreSpec, set_by_file.get("core", {}))
+        assert build(MMCoreSpec, cfg.rig.core) == MMCoreSpec()
     else:
         set_by_file.pop("config_file", None)  # an interpolation of the environment
         _check(cfg.rig, MMCoreSpec, set_by_file, exclude=("config_file",))

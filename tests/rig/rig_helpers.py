@@ -2,11 +2,18 @@
 
 from __future__ import annotations
 
+import importlib
 import importlib.util
 
 import numpy as np
 
 from workbench.rig.sim import WorldSpec, make_sim_rig
+
+#: The command line's module (``workbench.cli``, or ``workbench.app`` where it has been renamed).
+CLI = importlib.import_module(
+    "workbench.cli" if importlib.util.find_spec("workbench.cli") is not None else "workbench.app"
+)
+CONFIG_DIR, run_experiment = CLI.CONFIG_DIR, CLI.run_experiment
 
 HAVE_MMCORE = importlib.util.find_spec("pymmcore_plus") is not None and (
     importlib.util.find_spec("mm_test_adapters") is not None

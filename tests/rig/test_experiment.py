@@ -7,9 +7,8 @@ import json
 import pandas as pd
 import pytest
 from hydra import compose, initialize_config_dir
-from rig_helpers import HAVE_MMCORE, NO_MMCORE
+from rig_helpers import CONFIG_DIR, HAVE_MMCORE, NO_MMCORE, run_experiment
 
-from workbench.cli import CONFIG_DIR, run_experiment
 from workbench.rig.trials import SUMMARY_COLUMNS
 
 

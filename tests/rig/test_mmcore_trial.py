@@ -42,7 +42,7 @@ def test_a_user_configuration_file_names_the_devices(tmp_path, mm_core):
     """A Micro-Manager .cfg with the lab's labels, loaded by MMCore itself (demo adapters stand in)."""
     import mm_test_adapters
 
-    from workbench.rig.mmcore import MMCoreSpec, load_core, make_mmcore_rig
+    from workbench.rig.mmcore import MMCoreSpec, MMDevices, load_core, make_mmcore_rig
 
     cfg = tmp_path / "lab.cfg"
     cfg.write_text(
@@ -65,12 +65,14 @@ def test_a_user_configuration_file_names_the_devices(tmp_path, mm_core):
     spec = MMCoreSpec(
         config_file=str(cfg),
         adapter_path=mm_test_adapters.device_adapter_path(),
-        camera="IX71 Camera",
-        focus="IX71 Focus",
-        stage_xy="MMS-77 Gripper XY",
-        stage_z="MMS-77 Gripper Z",
-        platform_xy="MMS-77 Platform",
-        amplifier="E-503 Input",
+        devices=MMDevices(
+            camera="IX71 Camera",
+            focus="IX71 Focus",
+            stage_xy="MMS-77 Gripper XY",
+            stage_z="MMS-77 Gripper Z",
+            platform_xy="MMS-77 Platform",
+            amplifier="E-503 Input",
+        ),
         stage_travel_um=(-15_000.0, 15_000.0, -15_000.0, 15_000.0, -300.0, 300.0),
         focus_travel_um=(-300.0, 300.0),
         z_reference_um=-250.0,
