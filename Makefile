@@ -5,7 +5,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: setup reproduce test test-slow bench bench-quick lint format clean
+.PHONY: setup reproduce test test-slow docs docs-serve bench bench-quick lint format clean
 
 setup: $(STAMP)
 
@@ -23,6 +23,16 @@ test: setup
 
 test-slow: setup
 	$(BIN)/python -m pytest -q -m slow
+
+# The documentation site into reports/out/docs/: first the stored runs its science notes draw
+# on (results/docs/, only those missing), then MkDocs with --strict. The results and benchmark
+# pages come from results/reproduce/ (make reproduce, make bench) when it exists.
+docs: setup
+	$(BIN)/python -m workbench.reports.docs run
+	NO_MKDOCS_2_WARNING=1 $(BIN)/mkdocs build --strict
+
+docs-serve: setup
+	NO_MKDOCS_2_WARNING=1 $(BIN)/mkdocs serve
 
 bench: setup
 	$(BIN)/python benchmarks/run.py

@@ -2,4 +2,5 @@
 
 from workbench.cli import main
 
-main()
+if __name__ == "__main__":  # not on a mere import (the API reference's inspection imports every module)
+    main()

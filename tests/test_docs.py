@@ -1,0 +1,202 @@
+"""The documentation site: it builds with --strict, every API page renders, the tutorials run."""
+
+from __future__ import annotations
+
+import json
+import os
+import re
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from workbench.reports.docs import STUDIES, replace_markers, results_pages
+
+ROOT = Path(__file__).resolve().parents[1]
+DOCS = ROOT / "docs"
+BIN = Path(sys.executable).parent
+
+#: Pages whose commands run in the fast suite; the others' are marked slow.
+FAST_PAGES = ("tutorials/stack.md", "cli.md")
+
+
+def test_readme_is_a_short_guide_with_the_two_commands():
+    text = (ROOT / "README.md").read_text(encoding="utf-8")
+    assert len(text.splitlines()) <= 200
+    assert "make reproduce" in text and "make test" in text
+    assert "import workbench as wb" in text
+
+
+def _tiny_results(tmp: Path) -> Path:
+    """A stored focus_compare run of a small stack, and a bench.json, as make reproduce stores them."""
+    from hydra import compose, initialize_config_dir
+
+    from workbench.cli import CONFIG_DIR, run_experiment
+
+    results = tmp / "results"
+    small = [
+        "experiment.print_table=false",
+        "dataset.n_frames=7",
+        "dataset.best_frame=4",
+        "dataset.camera.width_px=96",
+        "dataset.camera.height_px=64",
+        "focus=e_phf2",
+    ]
+    with initialize_config_dir(config_dir=CONFIG_DIR, version_base="1.3"):
+        cfg = compose(config_name="config", overrides=small)
+    run_experiment(cfg, results / "focus")
+    (results / "bench").mkdir()
+    entry = {"name": "e_phf2 frame", "median_s": 0.001, "reference": "pywt", "reference_median_s": 0.01}
+    (results / "bench" / "bench.json").write_text(json.dumps([{**entry, "ratio": 10.0}]))
+    return results
+
+
+def _tiny_studies(tmp: Path, results: Path) -> Path:
+    """Every study's runs, each a copy of the tiny run's tables (the pages read only the tables)."""
+    import pandas as pd
+
+    studies = tmp / "studies"
+    curves = pd.read_csv(results / "focus" / "focus_curves.csv")
+    summary = pd.read_csv(results / "focus" / "focus_summary.csv")
+    for name, study in STUDIES.items():
+        measures = {"entropy_parts": ["histogram_entropy"], "ablation": ["e_phf2", "phf2_energy"]}
+        for run in study.runs:
+            folder = studies / name / run
+            folder.mkdir(parents=True)
+            names = measures.get(name, ["e_phf2", "m2"])
+            pd.concat([curves.assign(measure=m) for m in names]).to_csv(folder / "focus_curves.csv")
+            pd.concat([summary.assign(measure=m) for m in names]).to_csv(folder / "focus_summary.csv")
+    return studies
+
+
+@pytest.fixture(scope="module")
+def site(tmp_path_factory):
+    """The site built with --strict from tiny stored results and studies."""
+    tmp = tmp_path_factory.mktemp("docs")
+    results = _tiny_results(tmp)
+    env = {
+        **os.environ,
+        "WORKBENCH_DOCS_RESULTS": str(results),
+        "WORKBENCH_DOCS_STUDIES": str(_tiny_studies(tmp, results)),
+        "NO_MKDOCS_2_WARNING": "1",
+    }
+    out = tmp / "site"
+    result = subprocess.run(
+        [str(BIN / "mkdocs"), "build", "--strict", "-q", "-d", str(out)],
+        cwd=ROOT,
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
+    assert result.returncode == 0, result.stderr[-3000:]
+    return out
+
+
+def test_the_site_builds_strict_and_no_page_holds_an_unfilled_section(site):
+    pages = list(site.rglob("*.html"))
+    assert len(pages) > 15
+    for page in pages:
+        text = page.read_text(encoding="utf-8")
+        assert "{{" not in text, page
+        assert "fonts.googleapis" not in text and "cdn.jsdelivr" not in text, page
+
+
+@pytest.mark.parametrize("module", ["focus", "io", "synth", "tracking", "rig", "constants"])
+def test_every_api_page_renders_its_module(site, module):
+    import importlib
+
+    text = (site / "api" / f"{module}.html").read_text(encoding="utf-8")
+    names = getattr(importlib.import_module(f"workbench.{module}"), "__all__", None) or []
+    public = [n for n in names if not n.startswith("_")]
+    missing = [n for n in public if f'id="workbench.{module}.{n}"' not in text]
+    assert not missing, missing
+    if module == "focus":
+        assert "Partial-high-frequency wavelet-packet entropy" in text
+
+
+def test_results_pages_come_from_the_stored_results(site):
+    results = (site / "results.html").read_text(encoding="utf-8")
+    assert "focus_compare" in results and "<img" in results
+    bench = (site / "benchmarks.html").read_text(encoding="utf-8")
+    assert "e_phf2 frame" in bench
+
+
+def test_science_notes_draw_their_tables_from_the_stored_runs(site):
+    text = (site / "science" / "histogram_entropy.html").read_text(encoding="utf-8")
+    assert "<!-- study:" not in text and "Stored runs" in text and "entropy_parts.png" in text
+    width = (site / "science" / "width.html").read_text(encoding="utf-8")
+    assert "paper_seeds_widths.png" in width
+
+
+def test_without_stored_runs_the_pages_say_how_to_make_them(tmp_path):
+    pages = results_pages(tmp_path / "none")
+    assert "make reproduce" in pages.markdown["results.md"]
+    from workbench.reports.docs import study_pages
+
+    texts, files = study_pages(tmp_path / "none")
+    assert not files and all("make docs" in t for t in texts.values())
+    assert "make docs" in replace_markers("<!-- study: ablation -->", texts)
+
+
+# ---------------------------------------------------------------------- the tutorials' commands
+
+_FENCE = re.compile(r"^```(\w+)\n(.*?)^```", re.MULTILINE | re.DOTALL)
+
+
+def _blocks(page: Path) -> list[tuple[str, str]]:
+    """The runnable blocks of a page in order: ("console", one command) or ("python", code)."""
+    blocks = []
+    for lang, body in _FENCE.findall(page.read_text(encoding="utf-8")):
+        if lang == "python":
+            blocks.append(("python", body))
+        elif lang == "console":
+            command = ""
+            for line in body.splitlines():
+                if line.startswith("$ "):
+                    command = line[2:]
+                elif command and not line.strip():
+                    continue
+                elif command:
+                    command += "\n" + line
+                else:
+                    continue
+                if not command.endswith("\\"):
+                    blocks.append(("console", command))
+                    command = ""
+    return blocks
+
+
+def _pages() -> list:
+    params = []
+    for page in sorted([*DOCS.glob("tutorials/*.md"), *DOCS.glob("science/*.md"), DOCS / "cli.md"]):
+        rel = page.relative_to(DOCS).as_posix()
+        if not _blocks(page):
+            continue
+        marks = [] if rel in FAST_PAGES else [pytest.mark.slow]
+        params.append(pytest.param(rel, marks=marks, id=rel))
+    return params
+
+
+def test_the_fast_pages_have_commands():
+    for rel in FAST_PAGES:
+        assert any(kind == "console" for kind, _ in _blocks(DOCS / rel)), rel
+
+
+@pytest.mark.parametrize("rel", _pages())
+def test_a_pages_commands_run_as_written(rel, tmp_path):
+    """Every command and Python block of the page, in order, from a copy of the project root."""
+    (tmp_path / ".venv").symlink_to(ROOT / ".venv")
+    for name in ("configs", "datasets_synth"):
+        (tmp_path / name).symlink_to(ROOT / name)
+    env = {k: v for k, v in os.environ.items() if k != "HYDRA_FULL_ERROR"}
+    for kind, code in _blocks(DOCS / rel):
+        if kind == "python":
+            args = [str(tmp_path / ".venv" / "bin" / "python"), "-c", code]
+        else:
+            args = ["bash", "-euo", "pipefail", "-c", code]
+        result = subprocess.run(args, cwd=tmp_path, env=env, capture_output=True, text=True, timeout=600)
+        assert result.returncode == 0, f"{code}\n{result.stdout[-2000:]}\n{result.stderr[-2000:]}"
+    shutil.rmtree(tmp_path / "results", ignore_errors=True)
