@@ -735,7 +735,8 @@ def configure_core(core: Any, spec: MMCoreSpec, roles: RoleMap) -> None:
     Raises
     ------
     DeviceConfigError
-        A value the device refuses (an exposure out of range, say).
+        A value a device refuses, or an amplifier input whose range cannot give the
+        amplifier's 100 V at ``amplifier_gain``.
     """
     try:
         core.setCameraDevice(roles.camera)
@@ -746,6 +747,17 @@ def configure_core(core: Any, spec: MMCoreSpec, roles: RoleMap) -> None:
             if spec.camera_mode in core.getAllowedPropertyValues(roles.camera, "Mode"):
                 core.setProperty(roles.camera, "Mode", spec.camera_mode)
         core.setExposure(roles.camera, spec.exposure_ms)
+        if roles.amplifier is not None:
+            amp, prop = roles.amplifier, roles.amplifier_property
+            needed = GripperAmplifier.V_MAX / spec.amplifier_gain
+            if core.hasPropertyLimits(amp, prop) and needed > core.getPropertyUpperLimit(amp, prop) + 1e-9:
+                raise DeviceConfigError(
+                    f"the amplifier's 0-{GripperAmplifier.V_MAX:g} V at "
+                    f"rig.amplifier_gain {spec.amplifier_gain:g} need {needed:g} V on {amp}.{prop}, "
+                    f"out of its range [{core.getPropertyLowerLimit(amp, prop):g}, "
+                    f"{core.getPropertyUpperLimit(amp, prop):g}]"
+                )
+            core.setProperty(amp, prop, 0.0)  # the jaws at rest from the start
     except _MM_ERRORS as exc:
         raise DeviceConfigError(f"Micro-Manager refused a setting: {_one_line(exc)}") from exc
 

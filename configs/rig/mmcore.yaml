@@ -1,10 +1,13 @@
 # @package rig
-# Micro-Manager (pymmcore-plus): name your configuration file and the device labels in it:
+# Micro-Manager (pymmcore-plus): your lab's own configuration file, any valid .cfg:
 #   workbench experiment=grasp_trials rig=mmcore rig.config_file=/path/to/MMConfig.cfg
 #   WORKBENCH_MM_CONFIG=/path/to/MMConfig.cfg workbench experiment=grasp_trials rig=mmcore
 # (the environment variable keeps the machine's file out of the repo, as does a git-ignored
-# configs/local/default.yaml setting rig.config_file). With no file it loads the offline
-# demo devices of mm-test-adapters, for which rig=mmcore_demo sets the demo stages' travel.
+# configs/local/default.yaml setting rig.config_file). The rig's roles take the core's Camera, Focus
+# and XYStage (the platform); the manipulator's stages and the amplifier input are detected when one
+# device of the type is left, or named: rig.devices.stage_xy=LABEL rig.devices.stage_z=LABEL
+# rig.devices.amplifier=LABEL rig.devices.amplifier_property=Volts. With no file it loads the
+# offline demo devices of mm-test-adapters, for which rig=mmcore_demo sets the demo stages' travel.
 defaults:
   - /schema/rig/mmcore@_here_
   - _self_
