@@ -2,8 +2,8 @@
 #   workbench experiment=focus_compare dataset=tiff_stack dataset.path=my_stack.tif noise=none
 defaults:
   - workbench_schema
+  - noise: paper_26db  # before dataset: a recorded dataset's option sets noise=none
   - dataset: synth_stack
-  - noise: paper_26db
   - focus: paper
   - experiment: focus_compare
   - optional local: default

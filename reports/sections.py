@@ -90,13 +90,20 @@ def save_figure(fig: plt.Figure, folder: Path, name: str) -> None:
     plt.close(fig)
 
 
-def read_table(run: Run, name: str, columns: list[str]) -> pd.DataFrame:
-    """Read one of a run's CSV tables, checking its columns."""
-    table = pd.read_csv(run.file(name))
+def read_table(run: Run, name: str, columns: list[str], *, allow_empty: bool = False) -> pd.DataFrame:
+    """Read one of a run's CSV tables, checking its columns.
+
+    ``allow_empty``: a table whose rows are results, where none is a result too (the
+    tracks of a tracker that found 0 tracks), is read empty rather than refused.
+    """
+    try:
+        table = pd.read_csv(run.file(name))
+    except pd.errors.EmptyDataError:
+        table = pd.DataFrame()
     missing = [c for c in columns if c not in table.columns]
     if missing:
         raise ReportInputError(f"{name} lacks column(s) {missing} (an older schema?)")
-    if table.empty:
+    if table.empty and not allow_empty:
         raise ReportInputError(f"{name} has no rows")
     return table
 
@@ -423,8 +430,11 @@ def tracking_section(run: Run, folder: Path, rel: str) -> Section:
     overlay = run.info.get("overlay")
     if overlay and (run.path / "overlay_frame.tif").is_file():
         frame = read_stack(run.path / "overlay_frame.tif", min_frames=1).frames[0]
-        tracks = read_table(
-            run, f"tracks_{overlay['tracker']}.csv", ["sequence", "frame", "particle", "x", "y"]
+        tracks = read_table(  # 0 tracks is a result: the frame is drawn without any
+            run,
+            f"tracks_{overlay['tracker']}.csv",
+            ["sequence", "frame", "particle", "x", "y"],
+            allow_empty=True,
         )
         truth = None
         if (run.path / "truth.csv").is_file():
@@ -442,15 +452,38 @@ def tracking_section(run: Run, folder: Path, rel: str) -> Section:
         section.figures.append(
             Figure(f"{rel}/tracks_overlay.png", f"Tracks of {overlay['tracker']} drawn over one frame")
         )
+    failed = _failed_trackers(run, metrics)
+    if failed.empty:
+        ran = metrics
+    else:  # a failed tracker has no result, not 0 tracks: it is listed below with its reason
+        keys = set(zip(failed["sequence"], failed["tracker"], strict=True))
+        ran = metrics[
+            [(q, t) not in keys for q, t in zip(metrics["sequence"], metrics["tracker"], strict=True)]
+        ]
+    counted = ["n_tracks"] if "n_tracks" in metrics.columns else []
     if scored.empty and {"n_tracks", "mean_track_frames"} <= set(metrics.columns):  # no truth to score
         speed = ["median_speed_mm_s"] if "median_speed_mm_s" in metrics.columns else []  # newer runs
-        shown = metrics[["sequence", "tracker", "n_tracks", "mean_track_frames", *speed, "ms_per_frame"]]
+        shown = ran[["sequence", "tracker", "n_tracks", "mean_track_frames", *speed, "ms_per_frame"]]
         caption = "Tracks per sequence and tracker (no truth to score them against)"
     else:
         cols = ["sequence", "tracker", "alpha", "jsc", "rmse_px", "id_switches", "target_followed"]
-        shown = metrics[[*cols, "ms_per_frame"]]
+        shown = ran[[*cols, *counted, "ms_per_frame"]]
         caption = "Chenouard scores per sequence and tracker (eps = 5 px)"
+    if counted:
+        none = ran[ran["n_tracks"] == 0]
+        if not none.empty:
+            pairs = ", ".join(f"{q} / {t}" for q, t in zip(none["sequence"], none["tracker"], strict=True))
+            caption += f"; 0 tracks (a result: nothing was found to link): {pairs}"
     add_table(section, folder, rel, "tracking_metrics", caption, shown)
+    if not failed.empty:
+        add_table(
+            section,
+            folder,
+            rel,
+            "tracker_failures",
+            "Trackers that failed, with their reason (no result)",
+            failed,
+        )
     paper = metrics[(metrics["sequence"] == "paper_drift") & (metrics["tracker"] == "enhanced_pcss")]
     if not paper.empty:
         row = paper.iloc[0]
@@ -464,6 +497,16 @@ def tracking_section(run: Run, folder: Path, rel: str) -> Section:
             )
         )
     return section
+
+
+def _failed_trackers(run: Run, metrics: pd.DataFrame) -> pd.DataFrame:
+    """(sequence, tracker, error) of the trackers that failed: the ``error`` column, else run.json's list."""
+    cols = ["sequence", "tracker", "error"]
+    if "error" in metrics.columns:
+        errors = metrics["error"].map(lambda v: "" if pd.isna(v) else str(v))
+        return metrics.loc[errors != "", cols].assign(error=errors[errors != ""]).reset_index(drop=True)
+    listed = [f for f in run.info.get("tracker_failures") or [] if isinstance(f, dict)]
+    return pd.DataFrame([{c: f.get(c, "") for c in cols} for f in listed], columns=cols)
 
 
 @builder("grasp_trials")

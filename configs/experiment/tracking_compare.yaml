@@ -1,6 +1,6 @@
 # @package _global_
 # Trackers x sequences (Section 4): nearest neighbour, PCSS, enhanced PCSS, Shindler-style PCSS and
-# trackpy with and without its drift predictor, scored by Chenouard et al. 2014 (eps = 5 px).
+# trackpy with and without its drift predictor and laptrack (LAP linking), scored by Chenouard et al. 2014 (eps = 5 px).
 #   workbench experiment=tracking_compare
 #   workbench experiment=tracking_compare experiment.only=[pcss,enhanced_pcss] experiment.only_sequences=[paper_drift]
 defaults:
@@ -11,6 +11,7 @@ defaults:
   - /tracker@experiment.trackers.pcss_knn: pcss_knn
   - /tracker@experiment.trackers.trackpy: trackpy
   - /tracker@experiment.trackers.trackpy_drift: trackpy_drift
+  - /tracker@experiment.trackers.laptrack: laptrack
   - override /dataset: synth_sequence
   - _self_
 

@@ -83,7 +83,9 @@ def test_writes_the_contracted_tables_and_figures(two_runs):
         "sequence", "tracker", "alpha", "beta", "jsc", "jsc_theta",
         "rmse_px", "id_switches", "target_followed", "ms_per_frame",  # DESIGN.md's columns, in order
         "n_tracks", "mean_track_frames", "median_speed_mm_s",  # then the truth-free ones
+        "error",  # empty, or why the tracker failed
     ]  # fmt: skip
+    assert metrics["error"].isna().all()
     assert len(metrics) == 5 * 4
     tracks = pd.read_csv(run_dir / "tracks_enhanced_pcss.csv")
     assert list(tracks.columns) == ["frame", "particle", "x", "y", "sequence"]
@@ -241,7 +243,7 @@ def test_a_tracker_whose_radius_misses_the_paper_s_drift_in_a_recording_gets_a_w
         *common,
         "dataset.pixel_um_x=1.25",
         "dataset.pixel_um_y=1.25",
-        "experiment.detector.radius_px=[11,21]",
+        "dataset.bead_diameter_um=[15,25]",  # the beads' 12-20 px at 1.25 um/px: the detector's sizes fit
     ]
     run_experiment(_compose_recording(rec, *fine), tmp_path / "a")  # 70 px at 1.25 um/px: 0.875 mm/s, enough
     assert "warning" not in capsys.readouterr().out
@@ -326,6 +328,7 @@ def test_every_tracker_config_builds_a_tracker():
         "pcss_knn": "enhanced_pcss",
         "trackpy": "trackpy",
         "trackpy_drift": "trackpy",
+        "laptrack": "laptrack",
     }
     assert cfg.dataset.kind == "synth_sequence" and cfg.dataset.drift_mm_s == 0.6
 

@@ -80,3 +80,41 @@ def open_focus_stack(dataset: Any, seed: int) -> FocusStack | StackReader:
 def noise_spec(noise: Any) -> NoiseSpec:
     """A :class:`NoiseSpec` from a ``noise`` config."""
     return build(NoiseSpec, noise)
+
+
+#: The dataset kinds that hold recorded data: their option files default to ``noise=none``.
+RECORDED_KINDS = ("tiff_stack", "tiff_sequence")
+
+
+def recorded_noise(dataset: Any, spec: NoiseSpec) -> dict[str, Any] | None:
+    """What noise a run adds to recorded data (for its notes and ``run.json``), or None.
+
+    Recorded data (``dataset=tiff_stack``, ``tiff_sequence``) is scored as it is by
+    default (their option files select ``noise=none``); noise on it is an explicit
+    choice (``noise=paper_26db`` on the command line), which the run records.
+
+    Examples
+    --------
+    >>> from types import SimpleNamespace
+    >>> from workbench.synth import NoiseSpec
+    >>> paper = NoiseSpec(kind="variance", variance=0.0008)
+    >>> recorded_noise(SimpleNamespace(kind="tiff_stack"), paper)["note"]
+    'noise added to the recorded frames by choice (noise: Gaussian, variance 0.0008 on [0, 1], clipped)'
+    >>> recorded_noise(SimpleNamespace(kind="synth_stack"), NoiseSpec()) is None
+    True
+    """
+    if dataset.kind not in RECORDED_KINDS or spec.kind == "none":
+        return None
+    what = (
+        f"variance {spec.variance:g} on [0, 1]" if spec.kind == "variance" else f"{spec.snr_db:g} dB (Eq. 8)"
+    )
+    note = f"noise added to the recorded frames by choice (noise: Gaussian, {what}" + (
+        ", clipped)" if spec.clip else ")"
+    )
+    return {
+        "kind": spec.kind,
+        "variance": spec.variance,
+        "snr_db": spec.snr_db,
+        "clip": spec.clip,
+        "note": note,
+    }

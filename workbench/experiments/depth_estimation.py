@@ -23,7 +23,7 @@ import pandas as pd
 
 from workbench.datatypes import FocusStack
 from workbench.errors import ConfigError, DataReadError
-from workbench.experiments.datasets import load_focus_stack, noise_spec, rng_for
+from workbench.experiments.datasets import load_focus_stack, noise_spec, recorded_noise, rng_for
 from workbench.focus import get_measure, score_stack
 from workbench.focus.criteria import step_from_z
 from workbench.focus.depth import M_OBJECT_LEN_UM, check_template, estimate_depth, template_scores
@@ -109,6 +109,9 @@ def run(cfg: Any, out: RunOutput) -> dict[str, Any]:
         stack = two_plane.stack
     else:
         stack = load_focus_stack(cfg.dataset, cfg.seed)
+    added = recorded_noise(cfg.dataset, noise_spec(cfg.noise))  # noise on the user's own stack, by choice
+    if added is not None:
+        print(f"stack: {added['note']}")
     noisy, snr = apply_noise(stack.frames, noise_spec(cfg.noise), rng_for(cfg.seed, 1))
     template, template_source = _template(cfg, noisy, two_plane)
     check_template(template, noisy[0])
@@ -181,4 +184,5 @@ def run(cfg: Any, out: RunOutput) -> dict[str, Any]:
         "snr_db_mean": float(finite.mean()) if finite.size else math.inf,
         "snr_db_frames": [float(s) for s in snr],
         "depth": result,
+        "recorded_noise": added,
     }

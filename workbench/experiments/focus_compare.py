@@ -1,7 +1,9 @@
 """``experiment=focus_compare``: the paper's comparison of focus functions (Section 3.2).
 
 Generate or read a focus stack, add the configured noise, score every measure of
-the ``focus`` group on every frame, and write:
+the ``focus`` group on every frame, and write (a recorded ``dataset=tiff_stack`` is
+scored as it is, ``noise=none``; noise asked for on it is recorded in the stack's
+notes and run.json's ``recorded_noise``):
 
 * ``focus_curves.csv`` and ``focus_summary.csv`` (columns in DESIGN.md);
 * ``fig5_common.png``: E_THF1, E_PHF2 and the common functions (Figure 5);
@@ -29,7 +31,7 @@ import numpy as np
 
 from workbench.datatypes import FocusStack
 from workbench.errors import ConfigError
-from workbench.experiments.datasets import noise_spec, open_focus_stack, rng_for
+from workbench.experiments.datasets import noise_spec, open_focus_stack, recorded_noise, rng_for
 from workbench.figures import focus_curves_figure
 from workbench.focus import StackScorer, get_measure, summarise_curves
 from workbench.focus.crops import crop_notes
@@ -69,7 +71,9 @@ def run(cfg: Any, out: RunOutput) -> dict[str, Any]:
     shape = stack.frame_shape if roi is None else (roi[3], roi[2])
     scorer = StackScorer(measures, options=options, name=stack.name)
     snr: list[float] = []
-    frames = _noised_and_scored(stack, noise_spec(cfg.noise), rng_for(cfg.seed, 1), scorer, snr, roi)
+    noise = noise_spec(cfg.noise)
+    added = recorded_noise(cfg.dataset, noise)  # noise on the user's own stack: recorded as a choice
+    frames = _noised_and_scored(stack, noise, rng_for(cfg.seed, 1), scorer, snr, roi)
     if cfg.experiment.save_stack:
         write_stack_frames(
             out.path("stack.tif"),
@@ -90,7 +94,14 @@ def run(cfg: Any, out: RunOutput) -> dict[str, Any]:
     _figures(out, scores.curves, measures, stack)
     snr_mean, snr_sd = _snr_stats(np.asarray(snr))
     roi_note = [] if roi is None else [f"scored the region x={roi[0]}, y={roi[1]}, {roi[2]} x {roi[3]} px"]
-    notes = (*stack.notes, *roi_note, *crop_notes(shape, options), *boundary_notes(shape, options))
+    noise_note = [] if added is None else [added["note"]]
+    notes = (
+        *stack.notes,
+        *roi_note,
+        *noise_note,
+        *crop_notes(shape, options),
+        *boundary_notes(shape, options),
+    )
     if cfg.experiment.print_table:
         _print_table(summary, snr_mean, snr_sd, notes)
     return {
@@ -105,6 +116,7 @@ def run(cfg: Any, out: RunOutput) -> dict[str, Any]:
         },
         "true_frame": stack.true_frame,
         "roi_px": None if roi is None else list(roi),
+        "recorded_noise": added,
     }
 
 

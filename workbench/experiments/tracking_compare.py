@@ -7,7 +7,14 @@ detections and frames, and score each result by Chenouard et al. 2014
 (eps = ``experiment.eps_px``). A recorded sequence is streamed
 (:func:`~workbench.io.sequences.open_sequence`): each detector and the template
 linker read it once through, a frame at a time, so memory does not grow with
-its length. Writes:
+its length. A recording is tracked as it is: ``dataset=tiff_sequence`` selects
+``noise=none``, and noise asked for (``noise=paper_26db``) is added to its frames as
+they are read, the same at every pass, and recorded (the sequence's notes, run.json's
+``recorded_noise``). On a recording, a tracker whose search radius (px per frame)
+cannot follow the motion gets a warning: the motion is ``dataset.drift_mm_s`` when
+given, else the step measured on the detections
+(:func:`~workbench.tracking.linking.measured_step_px`, run.json's ``measured_step_px``).
+Writes:
 
 * ``tracks_<tracker>.csv``: frame, particle, x, y (px, frames from 1), then the
   sequence the track belongs to (last, so the first four columns are DESIGN.md's);
@@ -15,10 +22,17 @@ its length. Writes:
   rmse_px, id_switches, target_followed (empty without truth), ms_per_frame
   (detection + linking; for a recording also the reading of its frames, about
   0.1 ms a frame from a TIFF), then n_tracks, mean_track_frames and median_speed_mm_s
-  (truth-free: :func:`~workbench.tracking.scores.track_statistics`);
+  (truth-free: :func:`~workbench.tracking.scores.track_statistics`; 0 tracks is a result),
+  and ``error``: empty, or why the tracker failed (a peer's own error, e.g. trackpy's drift
+  predictor on a frame that links nothing), its other values then empty while the other
+  trackers' results are written;
+* ``detection_counts.csv``: sequence, frame, n_detections (0 included); frames without a
+  detection are also said on one line (``warning: sequence S: the detector found no
+  particle in frame(s) 2-3 (2 of 5 frames)``) and kept in run.json's ``detector_notes``;
 * ``truth.csv`` (synthetic or given truth), ``sequences.csv`` (the parameters
   of each sequence and its measured SNR, Eq. 8; for a recording, its frames and the
-  calibration and interval it was tracked with);
+  calibration and interval it was tracked with; then n_detections and
+  frames_without_detections);
 * ``detection_metrics.csv`` (with truth): sequence, detector, rmse_px, recall,
   precision, ms_per_frame of the Hough (integer, centroid- and edge-refined), edge
   and ZNCC-template (template learnt from frame 1) detectors, those of
@@ -47,17 +61,17 @@ from omegaconf import OmegaConf
 from scipy.optimize import linear_sum_assignment
 
 from workbench.errors import ConfigError, InvalidImageError, require_range
-from workbench.experiments.datasets import select_option
+from workbench.experiments.datasets import recorded_noise, select_option
 from workbench.io import write_stack
 from workbench.io.results import RunOutput
 from workbench.io.sequences import ImageSequence, SequenceFrames, open_sequence, write_sequence
 from workbench.params import build, call
-from workbench.synth import Camera, NoiseSpec, Optics
+from workbench.synth import Camera, NoiseSpec, Optics, apply_noise
 from workbench.synth.motion import drift_px_per_frame
 from workbench.synth.sequence import SequenceSpec, synth_sequence
 from workbench.tracking.detect import DetectorSpec, bead_template, detect, radius_mismatch
 from workbench.tracking.figures import alpha_against_figure, metrics_bar_figure, tracks_overlay_figure
-from workbench.tracking.linking import TrackerFailedError, TrackerSpec, link, reach_warning
+from workbench.tracking.linking import TrackerFailedError, TrackerSpec, link, measured_step_px, reach_warning
 from workbench.tracking.scores import score_tracks, track_statistics
 
 METRIC_COLUMNS = [
@@ -74,6 +88,7 @@ METRIC_COLUMNS = [
     "n_tracks",
     "mean_track_frames",
     "median_speed_mm_s",
+    "error",
 ]
 
 
@@ -188,6 +203,61 @@ def _detection_scores(truth: pd.DataFrame, det: pd.DataFrame, eps_px: float) -> 
     return rmse, tp / n_truth if n_truth else math.nan, tp / n_det if n_det else math.nan
 
 
+def frame_ranges(frames: Any) -> str:
+    """Frame numbers as ranges, ``"3-7, 12"`` (sorted, each once).
+
+    Examples
+    --------
+    >>> frame_ranges([12, 3, 4, 5, 6, 7])
+    '3-7, 12'
+    """
+    values = sorted({int(f) for f in frames})
+    parts: list[str] = []
+    start = prev = None
+    for f in [*values, None]:
+        if start is not None and (f is None or f != prev + 1):
+            parts.append(str(start) if start == prev else f"{start}-{prev}")
+            start = None
+        if f is not None and start is None:
+            start = f
+        prev = f
+    return ", ".join(parts)
+
+
+def _empty_frames_note(det: pd.DataFrame, n_frames: int) -> tuple[pd.Series, str | None]:
+    """Detections per frame (0 included) and, when some frames hold none, the line that says so."""
+    counts = det.groupby("frame").size().reindex(range(1, n_frames + 1), fill_value=0).astype(np.int64)
+    empty = counts.index[counts.to_numpy() == 0]
+    if empty.size == 0:
+        return counts, None
+    if empty.size == n_frames:
+        return counts, f"the detector found no particle in any of the {n_frames} frames (0 detections)"
+    return counts, (
+        f"the detector found no particle in frame(s) {frame_ranges(empty)} "
+        f"({empty.size} of {n_frames} frames)"
+    )
+
+
+def _noised_frames(
+    frames: SequenceFrames, spec: NoiseSpec, seed: int, name: str, snr: dict[int, float]
+) -> SequenceFrames:
+    """A recording's frames with noise added as they are read: the same noise at every pass.
+
+    Frame k's noise comes from its own stream (``seed``, the sequence's name, k), so the
+    detectors and the template linker, which read the recording more than once, see the
+    same noisy frames; each frame's SNR (Eq. 8) goes into ``snr`` (frame number from 1).
+    """
+    key = zlib.crc32(name.encode("utf-8"))
+
+    def noised_pass():
+        for k, frame in enumerate(frames, start=1):
+            noisy, frame_snr = apply_noise(frame[None], spec, np.random.default_rng([seed, 400, key, k]))
+            snr[k] = float(frame_snr[0])
+            yield noisy[0]
+
+    return SequenceFrames(noised_pass, frames.n_frames, frames.frame_shape, frames.dtype, frames.source)
+
+
 def run(cfg: Any, out: RunOutput) -> dict[str, Any]:
     """Run the comparison; see the module docstring for what is written."""
     exp = cfg.experiment
@@ -214,6 +284,8 @@ def run(cfg: Any, out: RunOutput) -> dict[str, Any]:
 
     kind = cfg.dataset.kind
     seqs: list[tuple[ImageSequence, list[str], dict[str, Any], int | None]] = []
+    added: dict[str, Any] | None = None
+    noise_snr: dict[int, float] = {}  # per frame, when noise is added to a recording
     if kind == "synth_sequence":
         base_noise = build(NoiseSpec, cfg.noise)
         for name, ds, sweeps, snr, drop in _synth_variants(cfg):
@@ -238,7 +310,7 @@ def run(cfg: Any, out: RunOutput) -> dict[str, Any]:
             seqs.append((seq, sweeps, params, _default_target(seq, ds.target)))
     elif kind == "tiff_sequence":
         ds = cfg.dataset
-        if not ds.drift_mm_s >= 0.0:
+        if ds.drift_mm_s is not None and not ds.drift_mm_s >= 0.0:
             raise ConfigError(
                 f"dataset.drift_mm_s = {ds.drift_mm_s} must be a speed >= 0 (mm/s; 0 checks nothing)"
             )
@@ -256,6 +328,16 @@ def run(cfg: Any, out: RunOutput) -> dict[str, Any]:
             "pixel_um_x": seq.pixel_um[0],
             "pixel_um_y": seq.pixel_um[1],
         }
+        added = recorded_noise(ds, build(NoiseSpec, cfg.noise))
+        if added is not None:  # noise on the user's own recording: an explicit choice, recorded
+            seq = replace(
+                seq,
+                frames=_noised_frames(
+                    seq.frames, build(NoiseSpec, cfg.noise), int(cfg.seed), seq.name, noise_snr
+                ),
+                notes=(*seq.notes, added["note"]),
+            )
+            print(f"sequence {seq.name}: {added['note']}")
         seqs.append((seq, [], used, _default_target(seq, ds.target)))
     else:
         raise ConfigError(
@@ -270,15 +352,9 @@ def run(cfg: Any, out: RunOutput) -> dict[str, Any]:
         if warning:
             detector_notes[seq.name] = warning
             print(f"warning: sequence {seq.name}: {warning}")
-    # the trackers' radii are px per frame: say which cannot follow the recording's expected drift
     tracker_notes: dict[str, list[str]] = {}
-    if kind == "tiff_sequence":
-        for seq, *_ in seqs:
-            for tname, spec in trackers.items():
-                warning = reach_warning(tname, spec, seq.pixel_um, seq.dt_s, cfg.dataset.drift_mm_s)
-                if warning:
-                    tracker_notes.setdefault(seq.name, []).append(warning)
-                    print(f"warning: sequence {seq.name}: {warning}")
+    count_tables: list[pd.DataFrame] = []
+    measured: dict[str, float | None] = {}
     track_tables: dict[str, list[pd.DataFrame]] = {name: [] for name in trackers}
     metric_rows, det_rows, seq_rows, truth_tables = [], [], [], []
     failures: list[dict[str, str]] = []
@@ -287,11 +363,39 @@ def run(cfg: Any, out: RunOutput) -> dict[str, Any]:
     for seq, sweeps, params, target in seqs:
         det_all, det_s = _detect_all(seq.frames, det_spec)
         det = det_all
+        # frames without a detection are a result: counted (0 included), said on one line
+        counts, empty_note = _empty_frames_note(det_all, seq.n_frames)
+        count_tables.append(
+            pd.DataFrame({"sequence": seq.name, "frame": counts.index, "n_detections": counts.to_numpy()})
+        )
+        if empty_note:
+            previous = detector_notes.get(seq.name)
+            detector_notes[seq.name] = empty_note if previous is None else f"{previous}; {empty_note}"
+            print(f"warning: sequence {seq.name}: {empty_note}")
+        if kind == "tiff_sequence":
+            # the trackers' radii are px per frame: say which cannot follow the recording's motion, the
+            # speed given (dataset.drift_mm_s) or else the step measured on its detections
+            drift = cfg.dataset.drift_mm_s
+            step = measured_step_px(det_all)
+            measured[seq.name] = step
+            for tname, spec in trackers.items():
+                warning = reach_warning(
+                    tname,
+                    spec,
+                    seq.pixel_um,
+                    seq.dt_s,
+                    None if drift is None else float(drift),
+                    measured_px=step,
+                    frame_px=max(seq.shape),
+                )
+                if warning:
+                    tracker_notes.setdefault(seq.name, []).append(warning)
+                    print(f"warning: sequence {seq.name}: {warning}")
         drop = float(params.get("drop_detections", 0.0))
         if drop > 0.0:  # the detector misses beads (faint, occluded, merged): seeded by the name
             rng = np.random.default_rng([int(cfg.seed), 300, zlib.crc32(seq.name.encode("utf-8"))])
             det = det_all[rng.random(len(det_all)) >= drop].reset_index(drop=True)
-        snr = [s for s in seq.snr_db_frames if math.isfinite(s)]
+        snr = [s for s in (*seq.snr_db_frames, *noise_snr.values()) if math.isfinite(s)]
         seq_rows.append(
             {
                 "sequence": seq.name,
@@ -300,6 +404,8 @@ def run(cfg: Any, out: RunOutput) -> dict[str, Any]:
                 "sweeps": ";".join(sweeps),
                 "target": target,
                 "snr_db": float(np.mean(snr)) if snr else math.nan,
+                "n_detections": int(counts.sum()),
+                "frames_without_detections": int((counts == 0).sum()),
             }
         )
         if exp.save_sequences and kind == "synth_sequence":
@@ -328,11 +434,17 @@ def run(cfg: Any, out: RunOutput) -> dict[str, Any]:
             start = time.perf_counter()
             try:
                 tracks, st = link(det, spec, frames=seq.frames, n_frames=seq.n_frames)
-            except TrackerFailedError as exc:
+            except TrackerFailedError as exc:  # recorded in its row; the other trackers go on
                 failures.append({"sequence": seq.name, "tracker": tname, "error": str(exc)})
                 metric_rows.append(
-                    {"sequence": seq.name, "tracker": tname, **dict.fromkeys(METRIC_COLUMNS[2:])}
+                    {
+                        "sequence": seq.name,
+                        "tracker": tname,
+                        **dict.fromkeys(METRIC_COLUMNS[2:]),
+                        "error": str(exc),
+                    }
                 )
+                print(f"warning: sequence {seq.name}: tracker {tname} failed: {exc}")
                 continue
             link_s = time.perf_counter() - start
             stats.setdefault(seq.name, {})[tname] = st
@@ -351,6 +463,7 @@ def run(cfg: Any, out: RunOutput) -> dict[str, Any]:
                 )
             row["ms_per_frame"] = 1000.0 * (det_s + link_s) / seq.n_frames
             row.update(track_statistics(tracks, seq.pixel_um, seq.dt_s))
+            row["error"] = ""
             metric_rows.append(row)
             if (seq.name, tname) == overlay_choice:
                 overlay = (seq, tname, tracks)
@@ -363,6 +476,7 @@ def run(cfg: Any, out: RunOutput) -> dict[str, Any]:
         out.write_csv(f"tracks_{tname}.csv", table)
     out.write_csv("tracking_metrics.csv", metrics)
     out.write_csv("sequences.csv", sequences)
+    out.write_csv("detection_counts.csv", pd.concat(count_tables, ignore_index=True))
     if truth_tables:
         truth = pd.concat(truth_tables, ignore_index=True)
         out.write_csv("truth.csv", truth[["sequence", *[c for c in truth.columns if c != "sequence"]]])
@@ -393,6 +507,9 @@ def run(cfg: Any, out: RunOutput) -> dict[str, Any]:
         "snr_db_mean": {str(r["sequence"]): r["snr_db"] for r in seq_rows},
         "tracker_failures": failures,
         "linker_stats": stats,
+        "frames_without_detections": {str(r["sequence"]): r["frames_without_detections"] for r in seq_rows},
+        "measured_step_px": measured,
+        "recorded_noise": added,
     }
 
 

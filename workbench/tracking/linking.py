@@ -33,6 +33,15 @@ Trackers
 ``trackpy``
     ``trackpy.link`` as it is, optionally with its drift predictor
     (``trackpy.predict.DriftPredict``) or its nearest-velocity predictor.
+``laptrack``
+    laptrack's LAP linking (Jaqaman et al. 2008) as it is: frame-to-frame
+    assignment on squared distances up to ``search_radius_px``, then, with
+    ``laptrack_gap_frames`` > 0, gap closing over that many missing frames
+    (no splitting or merging; no predictor: its radius must cover the drift).
+
+A peer (trackpy, laptrack) that fails on the data raises
+:class:`TrackerFailedError` with its reason; one that is not installed,
+:class:`MissingPeerError`.
 """
 
 from __future__ import annotations
@@ -62,7 +71,9 @@ __all__ = [
     "link",
 ]
 
-TRACKER_KINDS = ("nearest", "pcss", "enhanced_pcss", "trackpy")
+TRACKER_KINDS = ("nearest", "pcss", "enhanced_pcss", "trackpy", "laptrack")
+#: The trackers that are other packages (optional extras).
+PEER_KINDS = ("trackpy", "laptrack")
 PREDICTORS = ("none", "track")
 TRACKPY_PREDICTORS = ("none", "drift", "nearest_velocity")
 TRACK_COLUMNS = ["frame", "particle", "x", "y"]
@@ -70,7 +81,7 @@ _BIG = 1e9
 
 
 class MissingPeerError(WorkbenchError, ImportError):
-    """A peer tracker's package is not installed (trackpy for ``kind="trackpy"``).
+    """A peer tracker's package is not installed (trackpy or laptrack, as ``kind``).
 
     An :class:`ImportError` too, so ``except ImportError`` catches it.
 
@@ -88,7 +99,7 @@ class MissingPeerError(WorkbenchError, ImportError):
 
 
 class TrackerFailedError(WorkbenchError, RuntimeError):
-    """A tracker could not link a sequence (for example trackpy's oversized subnetworks).
+    """A tracker could not link a sequence (trackpy's oversized subnetworks, a peer's own error).
 
     References
     ----------
@@ -146,6 +157,9 @@ class TrackerSpec:
         Frames a particle may vanish for trackpy to keep its identity.
     trackpy_adaptive_stop : float
         trackpy's adaptive search lower bound (px) when a subnetwork is too large.
+    laptrack_gap_frames : int
+        laptrack's gap closing: a track may miss up to this many frames (0: no gap
+        closing, as trackpy's default ``memory=0``), within ``search_radius_px``.
 
     Raises
     ------
@@ -184,6 +198,7 @@ class TrackerSpec:
     trackpy_predictor: str = "none"
     trackpy_memory: int = 0
     trackpy_adaptive_stop: float = 2.0
+    laptrack_gap_frames: int = 0
 
     def __post_init__(self) -> None:
         if self.kind not in TRACKER_KINDS:
@@ -202,6 +217,8 @@ class TrackerSpec:
             raise ConfigError(f"rho {self.rho} must lie in [0, 1] (a fraction of the neighbours)")
         if self.template_half_px < 2:
             raise ConfigError(f"template_half_px {self.template_half_px} must be >= 2")
+        if self.laptrack_gap_frames < 0 or self.trackpy_memory < 0:
+            raise ConfigError("laptrack_gap_frames and trackpy_memory must be >= 0 (frames)")
 
 
 #: The paper's platform speed in the grasp trials (mm/s): what a recorded sequence may drift by.
@@ -215,8 +232,81 @@ def reach_mm_s(spec: TrackerSpec, pixel_um: tuple[float, float], dt_s: float) ->
     of x and y, um/px: the direction of least reach) over the sampling interval ``dt_s``
     (s). The defaults, 70 px and trackpy's 30 px at 2.49 um/px and 0.1 s, reach 1.74 and
     0.75 mm/s.
+
+    Examples
+    --------
+    >>> from workbench.tracking.linking import TrackerSpec, reach_mm_s
+    >>> round(reach_mm_s(TrackerSpec(search_radius_px=30.0), (2.494, 2.491), 0.1), 2)
+    0.75
     """
     return spec.search_radius_px * min(pixel_um) / dt_s / 1000.0
+
+
+def measured_step_px(detections: pd.DataFrame, *, max_pairs: int = 12, max_points: int = 300) -> float | None:
+    """How far the particles of a recording move from one frame to the next (px), from its detections.
+
+    For up to ``max_pairs`` pairs of consecutive frames (spread over the recording), the
+    common displacement (drift) is the peak of the histogram (2 px bins) of the
+    displacements from each of up to ``max_points`` detections of frame k to every
+    detection of frame k + 1 within half the detections' extent (a correlation of the
+    two point sets, which a drift larger than the particles' spacing does not fool),
+    refined by the mean of the displacements within 2 px of it; the spread is the 95th
+    percentile of the nearest-neighbour distances once that drift is removed (diffusion,
+    jitter, rotation). The step is the median over the pairs of ``|drift| + spread``.
+
+    Parameters
+    ----------
+    detections : DataFrame
+        ``frame`` (from 1), ``x``, ``y`` (px).
+    max_pairs, max_points : int
+        Frame pairs and detections per frame looked at (the cost stays bounded on
+        long, dense recordings).
+
+    Returns
+    -------
+    float or None
+        The step (px per frame); None without two consecutive frames holding at least
+        three detections each.
+
+    Examples
+    --------
+    >>> import numpy as np, pandas as pd
+    >>> from workbench.tracking.linking import measured_step_px
+    >>> xy = np.random.default_rng(0).uniform(0, 400, (30, 2))
+    >>> det = pd.concat([pd.DataFrame({"frame": k + 1, "x": xy[:, 0] + 24 * k, "y": xy[:, 1]})
+    ...                  for k in range(4)])
+    >>> round(measured_step_px(det), 1)  # a drift of 24 px a frame, nothing else
+    24.0
+    """
+    det = _check_detections(detections)
+    if det.empty:
+        return None
+    frame = det["frame"].to_numpy()
+    xy = det[["x", "y"]].to_numpy(dtype=np.float64)
+    counts = np.bincount(frame)
+    firsts = [k for k in range(1, counts.size - 1) if counts[k] >= 3 and counts[k + 1] >= 3]
+    if not firsts:
+        return None
+    pick = np.unique(np.linspace(0, len(firsts) - 1, min(max_pairs, len(firsts))).round().astype(int))
+    extent = float(max(np.ptp(xy[:, 0]), np.ptp(xy[:, 1]), 1.0))
+    reach = max(extent / 2.0, 4.0)
+    bounds = np.searchsorted(frame, np.arange(counts.size + 1))
+    steps = []
+    for k in (firsts[i] for i in pick):
+        p = xy[bounds[k] : bounds[k + 1]][:max_points]
+        q = xy[bounds[k + 1] : bounds[k + 2]]
+        tree = cKDTree(q)
+        near = tree.query_ball_point(p, reach)
+        d = np.concatenate([q[np.asarray(j, dtype=np.int64)] - p[i] for i, j in enumerate(near) if j])
+        edges = np.arange(-reach, reach + 2.0, 2.0)
+        hist, xe, ye = np.histogram2d(d[:, 0], d[:, 1], bins=(edges, edges))
+        ix, iy = np.unravel_index(int(np.argmax(hist)), hist.shape)
+        peak = np.array([(xe[ix] + xe[ix + 1]) / 2.0, (ye[iy] + ye[iy + 1]) / 2.0])
+        close = np.hypot(*(d - peak).T) <= 2.0
+        drift = d[close].mean(axis=0) if close.any() else peak
+        spread = float(np.percentile(tree.query(p + drift)[0], 95))
+        steps.append(float(np.hypot(*drift)) + spread)
+    return float(np.median(steps))
 
 
 def reach_warning(
@@ -224,25 +314,58 @@ def reach_warning(
     spec: TrackerSpec,
     pixel_um: tuple[float, float],
     dt_s: float,
-    drift_mm_s: float = PAPER_DRIFT_MM_S,
+    drift_mm_s: float | None = PAPER_DRIFT_MM_S,
+    *,
+    measured_px: float | None = None,
+    frame_px: int | None = None,
 ) -> str | None:
-    """A warning when tracker ``name`` cannot follow a drift of ``drift_mm_s`` at this calibration, else None.
+    """A warning when tracker ``name`` cannot follow the recording's motion, else None.
 
+    The motion is ``drift_mm_s`` when given (``dataset.drift_mm_s``: the fastest drift
+    the recording may hold), else ``measured_px``, the step per frame measured on the
+    recording's detections (:func:`measured_step_px`); with neither, nothing is checked.
     The radii are px per frame, set for 2.49 um/px at 10 Hz; at a finer calibration or a
     longer interval the same platform speed is more px per frame, and a track whose
-    particle moved past the radius ends without an error. ``drift_mm_s`` defaults to the
-    paper's platform speed (``dataset.drift_mm_s`` of a recording).
+    particle moved past the radius ends without an error. The radius suggested (a fifth
+    more than the step) is never larger than the frame (``frame_px``, its larger side):
+    a step beyond it is named as such, with what to check.
+
+    Examples
+    --------
+    >>> from workbench.tracking.linking import TrackerSpec, reach_warning
+    >>> spec = TrackerSpec(search_radius_px=3.0)
+    >>> reach_warning("nn", spec, (0.351, 0.351), 0.0417, None, measured_px=5.0, frame_px=640)[-30:]
+    'search_radius_px to at least 6'
+    >>> reach_warning("nn", spec, (0.351, 0.351), 0.0417, None, measured_px=1.0) is None
+    True
     """
+    if drift_mm_s is None:
+        if measured_px is None or spec.search_radius_px >= measured_px:
+            return None
+        need_px = math.ceil(1.2 * measured_px)  # 20% margin, as for a given drift
+        return (
+            f"tracker {name} searches {spec.search_radius_px:g} px a frame, less than the "
+            f"{measured_px:.3g} px a frame the particles move in this recording (measured on its "
+            f"detections; dataset.drift_mm_s gives a speed instead): set "
+            f"experiment.trackers.{name}.search_radius_px to at least {need_px}"
+        )
     reach = reach_mm_s(spec, pixel_um, dt_s)
     if reach >= drift_mm_s:
         return None
-    need_px = math.ceil(1.2 * drift_mm_s * 1000.0 * dt_s / min(pixel_um))  # 20% margin for jitter
-    return (
+    step_px = drift_mm_s * 1000.0 * dt_s / min(pixel_um)
+    need_px = math.ceil(1.2 * step_px)  # 20% margin for jitter
+    head = (
         f"tracker {name} follows drifts up to {reach:.2f} mm/s (search radius {spec.search_radius_px:g} px "
         f"at {min(pixel_um):g} um/px, {dt_s:g} s a frame), below the {drift_mm_s:g} mm/s the recording "
-        f"may drift by (dataset.drift_mm_s): set experiment.trackers.{name}.search_radius_px to at least "
-        f"{need_px}"
+        f"may drift by (dataset.drift_mm_s)"
     )
+    if frame_px is not None and need_px > frame_px:
+        return (
+            f"{head}: that is {step_px:.0f} px a frame, more than the {frame_px} px frame, which no search "
+            "radius follows; check dataset.drift_mm_s, dataset.dt_s and the calibration "
+            "(dataset.pixel_um_x/y)"
+        )
+    return f"{head}: set experiment.trackers.{name}.search_radius_px to at least {need_px}"
 
 
 def _check_detections(detections: pd.DataFrame) -> pd.DataFrame:
@@ -614,7 +737,7 @@ def _link_trackpy(det: pd.DataFrame, spec: TrackerSpec) -> pd.DataFrame:
     except ImportError as exc:
         raise MissingPeerError(
             "tracker 'trackpy' needs the trackpy package: pip install 'trackpy>=0.6,<0.8' "
-            "(or the workbench's 'peers' extra)"
+            "(a dependency of the workbench: reinstalling it installs trackpy)"
         ) from exc
     trackpy.quiet()
     df = det[["frame", "x", "y"]].copy()
@@ -642,15 +765,77 @@ def _link_trackpy(det: pd.DataFrame, spec: TrackerSpec) -> pd.DataFrame:
             else:
                 linked = trackpy.predict.NearestVelocityPredict().link_df(df, spec.search_radius_px, **kwargs)
     except trackpy.SubnetOversizeException as exc:
-        raise TrackerFailedError(f"trackpy could not link: {str(exc).splitlines()[0]}") from exc
-    out = linked[["frame", "particle", "x", "y"]].copy()
+        raise TrackerFailedError(f"trackpy could not link: {_first_line(exc)}") from exc
+    except (ValueError, ArithmeticError, IndexError, KeyError) as exc:
+        # trackpy's own failures on the data, e.g. DriftPredict's "data must be finite" once a
+        # frame links no particle: the run records the reason and goes on with the other trackers
+        raise TrackerFailedError(f"trackpy failed: {type(exc).__name__}: {_first_line(exc)}") from exc
+    return _canonical(linked[["frame", "particle", "x", "y"]].copy())
+
+
+def _first_line(exc: BaseException) -> str:
+    text = str(exc).strip()
+    return text.splitlines()[0] if text else "(no message)"
+
+
+def _canonical(out: pd.DataFrame) -> pd.DataFrame:
+    """A peer's tracks with particles numbered by first frame, then row, then column.
+
+    trackpy numbers particles in the order its subnetwork solver meets them (sets hashed
+    by address), laptrack in its graph's order: relabelled, the same input gives the
+    same table.
+    """
     out["frame"] = out["frame"].astype(np.int64)
-    # trackpy numbers particles in the order its subnetwork solver meets them, which iterates over
-    # sets of objects hashed by address: relabel canonically (by first frame, then row, then column).
     first = out.sort_values(["frame", "y", "x"], kind="stable").drop_duplicates("particle")
     relabel = {int(p): k for k, p in enumerate(first["particle"].to_numpy())}
     out["particle"] = out["particle"].map(relabel).astype(np.int64)
     return out.sort_values(["particle", "frame"], kind="stable").reset_index(drop=True)
+
+
+def _link_laptrack(det: pd.DataFrame, spec: TrackerSpec, n_frames: int) -> pd.DataFrame:
+    try:
+        from laptrack import LapTrack
+    except ImportError as exc:
+        raise MissingPeerError(
+            "tracker 'laptrack' needs the laptrack package: pip install 'laptrack>=0.17,<0.18' "
+            "(or the workbench's 'peers' extra)"
+        ) from exc
+    if det.empty:
+        return pd.DataFrame({c: [] for c in TRACK_COLUMNS})
+    n = max(n_frames, int(det["frame"].max()))
+    frame_col = det["frame"].to_numpy()
+    xy = det[["x", "y"]].to_numpy(dtype=np.float64)
+    bounds = np.searchsorted(frame_col, np.arange(1, n + 2))
+    coords = [xy[bounds[k] : bounds[k + 1]] for k in range(n)]  # frame k + 1; empty frames (0, 2)
+    cutoff = float(spec.search_radius_px) ** 2  # squared Euclidean costs, laptrack's default metric
+    gaps = int(spec.laptrack_gap_frames)
+    tracker = LapTrack(
+        cutoff=cutoff,
+        gap_closing_cutoff=cutoff if gaps > 0 else False,
+        gap_closing_max_frame_count=max(gaps, 1),
+        splitting_cutoff=False,
+        merging_cutoff=False,
+    )
+    try:
+        tree = tracker.predict(coords)
+    except (ValueError, ArithmeticError, IndexError, KeyError) as exc:
+        raise TrackerFailedError(f"laptrack failed: {type(exc).__name__}: {_first_line(exc)}") from exc
+    import networkx as nx  # laptrack's own dependency
+
+    nodes = sorted(tree.nodes())  # (frame index from 0, detection index in that frame)
+    particle = {}
+    for pid, component in enumerate(nx.weakly_connected_components(tree)):
+        for node in component:
+            particle[node] = pid
+    out = pd.DataFrame(
+        {
+            "frame": [f + 1 for f, _ in nodes],
+            "particle": [particle[node] for node in nodes],
+            "x": [coords[f][i, 0] for f, i in nodes],
+            "y": [coords[f][i, 1] for f, i in nodes],
+        }
+    )
+    return _canonical(out)
 
 
 def link(
@@ -684,9 +869,10 @@ def link(
     ConfigError
         Detections without frame/x/y, or ``enhanced_pcss`` without frames.
     MissingPeerError
-        ``trackpy`` selected but not installed.
+        ``trackpy`` or ``laptrack`` selected but not installed.
     TrackerFailedError
-        trackpy gave up (oversized subnetwork).
+        A peer gave up on the data (trackpy's oversized subnetwork or its drift
+        predictor's non-finite data, an error of laptrack's), with its reason.
     """
     det = _check_detections(detections)
     if frames is not None:
@@ -695,6 +881,8 @@ def link(
         n_frames = frames.shape[0] if frames is not None else (int(det["frame"].max()) if len(det) else 0)
     if spec.kind == "trackpy":
         return _link_trackpy(det, spec), {}
+    if spec.kind == "laptrack":
+        return _link_laptrack(det, spec, n_frames), {}
     if spec.kind == "enhanced_pcss" and frames is None:
         raise ConfigError("tracker 'enhanced_pcss' needs the frames for template matching; pass frames=")
     engine = _Engine(spec, frames)
