@@ -29,6 +29,16 @@ def test_readme_is_a_short_guide_with_the_two_commands():
     assert "import workbench as wb" in text
 
 
+def test_the_readme_quickstart_runs_as_written(tmp_path):
+    (code,) = re.findall(r"^```python\n(.*?)^```", (ROOT / "README.md").read_text(), re.MULTILINE | re.DOTALL)
+    assert len(code.splitlines()) <= 10
+    result = subprocess.run(
+        [sys.executable, "-c", code], cwd=tmp_path, capture_output=True, text=True, timeout=300
+    )
+    assert result.returncode == 0, result.stderr
+    assert (tmp_path / "my_stack.tif").is_file()
+
+
 def _tiny_results(tmp: Path) -> Path:
     """A stored focus_compare run of a small stack, and a bench.json, as make reproduce stores them."""
     from hydra import compose, initialize_config_dir
