@@ -60,7 +60,9 @@ def test_every_listing_has_one_described_line_a_name(kind):
 def test_listings_name_the_config_options():
     assert set(listing("experiments")) >= {"focus_compare", "tracking_compare", "grasp_trials", "paper"}
     assert set(listing("rigs")) == {"sim", "mmcore", "mmcore_demo"}
-    assert set(listing("detectors")) == {"hough", "edges", "zncc"}
+    from workbench.tracking.detect import DETECTORS
+
+    assert set(listing("detectors")) == set(DETECTORS) >= {"hough", "edges", "zncc"}
     assert "tiff_stack" in listing("datasets") and "enhanced_pcss" in listing("trackers")
 
 

@@ -80,13 +80,37 @@ def _measures() -> dict[str, str]:
     return available(details=True)
 
 
+def _rst_to_text(text: str) -> str:
+    """Docstring markup as plain text: ``:func:`~a.b.name``` -> ``name``, double back-quotes dropped."""
+    text = re.sub(r":\w+:`~?(?:[\w.]*\.)?(\w+)`", r"\1", text)
+    return " ".join(text.replace("``", "").split())
+
+
 def _detectors() -> dict[str, str]:
+    """Each detector kind: the first line of its function's docstring (``detect_KIND`` or
+    ``locate_KIND``), else what :class:`DetectorSpec`'s ``kind`` parameter says of it."""
+    import workbench.tracking as tracking
     from workbench.tracking import detect
 
-    return {
-        kind: (getattr(detect, f"detect_{kind}").__doc__ or "").strip().splitlines()[0]
-        for kind in detect.DETECTORS
-    }
+    spec_doc = detect.DetectorSpec.__doc__ or ""
+    rows = {}
+    for kind in detect.DETECTORS:
+        fn = next(
+            (
+                getattr(module, f"{verb}_{kind}")
+                for verb in ("detect", "locate")
+                for module in (detect, tracking)
+                if callable(getattr(module, f"{verb}_{kind}", None))
+            ),
+            None,
+        )
+        if fn is not None and fn.__doc__:
+            rows[kind] = fn.__doc__.strip().splitlines()[0]
+            continue
+        said = re.search(rf'``"{kind}"`` \(((?:[^()]|\([^()]*\))*)\)', spec_doc)
+        text = _rst_to_text(said.group(1)) if said else ""
+        rows[kind] = f"{text[:1].upper()}{text[1:]}." if text else ""
+    return rows
 
 
 #: What ``workbench list`` can list, and where each listing comes from.
