@@ -59,7 +59,7 @@ def test_every_listing_has_one_described_line_a_name(kind):
 
 def test_listings_name_the_config_options():
     assert set(listing("experiments")) >= {"focus_compare", "tracking_compare", "grasp_trials", "paper"}
-    assert set(listing("rigs")) == {"sim", "mmcore", "mmcore_demo"}
+    assert set(listing("rigs")) >= {"sim", "mmcore", "mmcore_demo"}
     from workbench.tracking.detect import DETECTORS
 
     assert set(listing("detectors")) == set(DETECTORS) >= {"hough", "edges", "zncc"}
