@@ -35,6 +35,7 @@ from workbench.synth.stack import default_scene, synth_focus_stack
 from workbench.synth.two_plane import synth_two_plane_stack
 from workbench.tracking.detect import DetectorSpec
 from workbench.tracking.linking import TrackerSpec
+from workbench.tracking.motion import TrackSpec
 
 CONFIGS = Path(CONFIG_DIR)
 
@@ -164,6 +165,24 @@ def test_detector_is_the_library_detector():
     cfg = _compose(["experiment=tracking_compare"])
     _check(cfg.experiment.detector, DetectorSpec, {})
     assert build(DetectorSpec, cfg.experiment.detector) == DetectorSpec()
+
+
+@pytest.mark.parametrize("option", _options("detector"))
+def test_detector_options_build_the_library_detector(option):
+    cfg = _compose(["experiment=track", f"detector={option}"])
+    set_by_file = _set_by_file(CONFIGS / "detector" / f"{option}.yaml", "experiment", "detector")
+    _check(cfg.experiment.detector, DetectorSpec, set_by_file)
+    spec = build(DetectorSpec, cfg.experiment.detector)
+    set_by_file = {k: tuple(v) if isinstance(v, list) else v for k, v in set_by_file.items()}
+    assert spec == dataclasses.replace(DetectorSpec(), **set_by_file)
+
+
+def test_track_experiment_is_the_library_track_spec():
+    cfg = _compose(["experiment=track"])
+    _check(cfg.experiment, TrackSpec, _set_by_file(CONFIGS / "experiment" / "track.yaml", "experiment"))
+    assert build(TrackSpec, cfg.experiment) == TrackSpec()
+    assert build(DetectorSpec, cfg.experiment.detector).kind == "auto"
+    assert cfg.dataset.kind == "tiff_sequence"
 
 
 # ------------------------------------------------------------------------------------- experiments

@@ -37,6 +37,7 @@ from workbench.synth.stack import default_scene, synth_focus_stack
 from workbench.synth.two_plane import synth_two_plane_stack
 from workbench.tracking.detect import DetectorSpec
 from workbench.tracking.linking import TrackerSpec
+from workbench.tracking.motion import TrackSpec
 
 # ------------------------------------------------------------- imaging, focus stacks and noise
 
@@ -274,6 +275,22 @@ class TrackingCompareConfig:
     print_table: bool = True
 
 
+#: ``experiment=track``: one recording's tracks, drift and ensemble MSD, the library's
+#: :class:`TrackSpec` (linker choice, memory, long-track length, MSD lags), with the detector
+#: (``detector`` group: ``auto`` by default) under ``experiment.detector``; ``overlay_frame`` is the
+#: frame (from 1) the tracks are drawn over.
+TrackConfig = schema(
+    TrackSpec,
+    name="TrackConfig",
+    extra=(
+        ("name", str, "track"),
+        ("detector", DetectorConfig, DetectorConfig()),
+        ("overlay_frame", int, 1),
+        ("print_summary", bool, True),
+    ),
+)
+
+
 # ------------------------------------------------------- measures, experiments and the top level
 
 
@@ -351,6 +368,8 @@ SCHEMAS: dict[str, type] = {
     "experiment/focus_search": FocusSearchConfig,
     "experiment/focus_noise_sweep": FocusNoiseSweepConfig,
     "experiment/tracking_compare": TrackingCompareConfig,
+    "experiment/track": TrackConfig,
+    "detector": DetectorConfig,
 }
 
 #: Entry-point group of plugins: packages outside ``workbench`` (the ``rig``, for

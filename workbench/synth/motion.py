@@ -14,6 +14,12 @@ jitter ``e_g`` drawn independently per frame for each adhesion group ``g``
 (a single bead is a group of one; beads stuck together share it, so they move
 as one body) and a vibration ``e`` common to all beads. All coordinates in px
 (x = column, y = row, origin at the centre of pixel (0, 0), y down).
+
+Small colloids do diffuse visibly (a 1 um bead: D = 0.49 um^2/s, 0.55 px per axis per frame
+at 0.351 um/px and 24 fps), so a thermal random walk ``w_g(k)``, the cumulative sum of
+Gaussian steps of variance ``2 D dt`` per axis with D from Stokes-Einstein
+(:func:`stokes_einstein_um2_s`), can be added to the flow (``MotionSpec.diffusion_px2``):
+unlike the jitter, it accumulates, and the mean squared displacement grows as ``4 D t``.
 """
 
 from __future__ import annotations
@@ -22,10 +28,68 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from workbench.errors import ConfigError, require_range
 
-__all__ = ["BeadLayout", "MotionSpec", "drift_px_per_frame", "place_beads", "trajectories"]
+__all__ = [
+    "BOLTZMANN_J_K",
+    "BeadLayout",
+    "MotionSpec",
+    "drift_px_per_frame",
+    "place_beads",
+    "stokes_einstein_um2_s",
+    "trajectories",
+]
+
+#: Boltzmann's constant (J/K, exact since the 2019 SI).
+BOLTZMANN_J_K = 1.380649e-23
+
+
+def stokes_einstein_um2_s(diameter_um: ArrayLike, temperature_c: float, viscosity_mpa_s: float) -> np.ndarray:
+    """Diffusion coefficient of a sphere by Stokes-Einstein, ``D = k_B T / (3 pi eta d)`` (um^2/s).
+
+    Parameters
+    ----------
+    diameter_um : float or array_like
+        Sphere diameter(s) (um).
+    temperature_c : float
+        Temperature (deg C).
+    viscosity_mpa_s : float
+        Dynamic viscosity of the liquid (mPa s; water at 25 C: 0.89).
+
+    Returns
+    -------
+    ndarray of float
+        D (um^2/s), the shape of ``diameter_um``.
+
+    Raises
+    ------
+    ConfigError
+        A non-positive diameter, viscosity or absolute temperature.
+
+    References
+    ----------
+    A. Einstein, Ann. Phys. 17:549, 1905 (Stokes-Einstein relation); R.-J. Chang and
+    Y.-C. Chien, Actuators 7(2):27, 2018 (polystyrene beads in water at 25 C).
+
+    Examples
+    --------
+    >>> from workbench.synth.motion import stokes_einstein_um2_s
+    >>> round(float(stokes_einstein_um2_s(1.0, 25.0, 0.89)), 3)  # a 1 um colloid in water
+    0.491
+    >>> round(float(stokes_einstein_um2_s(40.0, 25.0, 0.89)), 4)  # the paper's 40 um bead
+    0.0123
+    """
+    d = np.asarray(diameter_um, dtype=np.float64)
+    t_k = float(temperature_c) + 273.15
+    if np.any(d <= 0) or not viscosity_mpa_s > 0 or not t_k > 0:
+        raise ConfigError(
+            f"Stokes-Einstein needs diameters > 0 um, viscosity > 0 mPa s and T > -273.15 C; got "
+            f"{diameter_um} um, {viscosity_mpa_s} mPa s, {temperature_c} C"
+        )
+    # k_B T / (3 pi eta d) in m^2/s (eta in Pa s, d in m), times 1e12 for um^2/s.
+    return BOLTZMANN_J_K * t_k / (3.0 * math.pi * viscosity_mpa_s * 1e-3 * d * 1e-6) * 1e12
 
 
 def drift_px_per_frame(
@@ -57,11 +121,15 @@ class MotionSpec:
         Standard deviation per axis of each group's independent fluctuation (px).
     vibration_px : float
         Standard deviation per axis of a fluctuation shared by all beads (px).
+    diffusion_px2 : tuple of float
+        Thermal diffusion per bead, ``D dt / pixel^2`` (px^2 per frame; one value per
+        bead of the layout, or empty for none): each adhesion group random-walks with
+        steps of variance ``2 D dt`` per axis, D the mean of its members'.
 
     Raises
     ------
     ConfigError
-        A negative jitter or vibration.
+        A negative jitter, vibration or diffusion.
 
     References
     ----------
@@ -85,10 +153,13 @@ class MotionSpec:
     shear_per_frame: float = 0.0
     jitter_px: float = 0.5
     vibration_px: float = 0.0
+    diffusion_px2: tuple[float, ...] = ()
 
     def __post_init__(self) -> None:
         if self.jitter_px < 0 or self.vibration_px < 0:
             raise ConfigError(f"jitter {self.jitter_px} px and vibration {self.vibration_px} px must be >= 0")
+        if any(not d >= 0 for d in self.diffusion_px2):
+            raise ConfigError("diffusion (px^2 per frame) must be >= 0 for every bead")
 
 
 @dataclass(frozen=True)
@@ -239,4 +310,15 @@ def trajectories(
     vibration = rng.standard_normal((n_frames, 1, 2)) * motion.vibration_px
     if n_groups:
         pos = pos + jitter[:, layout.group, :]
+    if motion.diffusion_px2 and n_groups:
+        # Drawn after the other fluctuations, so a sequence without diffusion keeps its bytes.
+        d = np.asarray(motion.diffusion_px2, dtype=np.float64)
+        if d.shape != layout.group.shape:
+            raise ConfigError(f"diffusion is given for {d.size} beads; the layout has {layout.group.size}")
+        d_group = np.bincount(layout.group, weights=d, minlength=n_groups) / np.bincount(
+            layout.group, minlength=n_groups
+        )
+        steps = rng.standard_normal((n_frames, n_groups, 2)) * np.sqrt(2.0 * d_group)[None, :, None]
+        steps[0] = 0.0  # frame 1 is the layout
+        pos = pos + np.cumsum(steps, axis=0)[:, layout.group, :]
     return pos + vibration

@@ -17,7 +17,7 @@ background and acts as fixed-pattern noise); only the beads move.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, fields, replace
+from dataclasses import dataclass, field, fields, replace
 from typing import Any
 
 import numpy as np
@@ -35,12 +35,13 @@ from workbench.synth.motion import (
     MotionSpec,
     drift_px_per_frame,
     place_beads,
+    stokes_einstein_um2_s,
     trajectories,
 )
 from workbench.synth.noise import NoiseSpec, apply_noise
 from workbench.synth.optics import Optics
 from workbench.synth.render import render
-from workbench.synth.scene import Bead, Scene, Tips, jaw_polygons
+from workbench.synth.scene import Bead, BeadAppearance, Scene, Tips, jaw_polygons
 
 __all__ = ["SequenceSpec", "sequence", "synth_sequence"]
 
@@ -78,6 +79,19 @@ class SequenceSpec:
         Draw the gripper jaws (fixed to the camera) over the view.
     tips_z_um : float
         Height of the tips' mid-plane (um).
+    brownian : bool
+        Add each bead's thermal random walk, D from Stokes-Einstein for its diameter
+        (:func:`~workbench.synth.motion.stokes_einstein_um2_s`), beside the drift: invisible
+        for the paper's 30-50 um beads, the main motion of 1 um colloids.
+    temperature_c, viscosity_mpa_s : float
+        Temperature (deg C) and viscosity (mPa s) of the liquid for Stokes-Einstein (the
+        paper's water at 25 C: 0.89 mPa s).
+    min_gap_um : float
+        Least gap between beads (adhesion groups) at frame 1 (um).
+    appearance : BeadAppearance
+        In-focus look of a bead (the ball lens of a polystyrene bead by default: dark rim,
+        bright centre); a uniform dark disc (``rim = interior = centre < 0``) images as the
+        dark spot of a sub-micron colloid.
 
     Raises
     ------
@@ -90,7 +104,7 @@ class SequenceSpec:
     R.-J. Chang and Y.-C. Chien, Actuators 7(2):27, 2018, Section 4 (tracking under
     drift and diffusion flow) and Section 5 (platform at 0.6 mm/s orthogonal to the
     gripper axis, 30-50 um beads); Ruan & Zhao 2005, Acta Mech. Sin. 21:430
-    (rotation and shear).
+    (rotation and shear); A. Einstein, Ann. Phys. 17:549, 1905 (Stokes-Einstein).
 
     Examples
     --------
@@ -98,6 +112,9 @@ class SequenceSpec:
     >>> spec = SequenceSpec(n_frames=10, n_beads=40)
     >>> spec.drift_mm_s, spec.dt_s, spec.jitter_px
     (0.6, 0.1, 0.5)
+    >>> colloids = SequenceSpec(diameter_um=(1.0, 1.0), drift_mm_s=0.0, jitter_px=0.0, brownian=True)
+    >>> round(colloids.diffusion_um2_s(1.0), 3)  # um^2/s in water at 25 C
+    0.491
     """
 
     n_frames: int = 30
@@ -117,6 +134,15 @@ class SequenceSpec:
     focus_um: float = 20.0
     with_tips: bool = False
     tips_z_um: float = 20.0
+    brownian: bool = False
+    temperature_c: float = 25.0
+    viscosity_mpa_s: float = 0.89
+    min_gap_um: float = 5.0
+    appearance: BeadAppearance = field(default_factory=BeadAppearance)
+
+    def diffusion_um2_s(self, diameter_um: float) -> float:
+        """Stokes-Einstein D (um^2/s) of a bead of ``diameter_um`` in this sequence's liquid."""
+        return float(stokes_einstein_um2_s(diameter_um, self.temperature_c, self.viscosity_mpa_s))
 
     def __post_init__(self) -> None:
         for f in fields(self):
@@ -130,6 +156,10 @@ class SequenceSpec:
             raise ConfigError(f"sampling interval dt_s={self.dt_s} must be positive (s)")
         if self.defocus_sd_um < 0:
             raise ConfigError(f"defocus_sd_um={self.defocus_sd_um} must be >= 0 (um)")
+        if self.min_gap_um < 0:
+            raise ConfigError(f"min_gap_um={self.min_gap_um} must be >= 0 (um)")
+        if self.brownian:
+            self.diffusion_um2_s(self.diameter_um[0])  # checks the temperature and viscosity
 
 
 def _source_region(
@@ -237,7 +267,11 @@ def synth_sequence(
         vibration_px=spec.vibration_px,
     )
     r_max_px = spec.diameter_um[1] / 2.0 / pix
-    region = _source_region(motion, spec.n_frames, shape, r_max_px + 3.0 * spec.jitter_px + 2.0)
+    margin = r_max_px + 3.0 * spec.jitter_px + 2.0
+    if spec.brownian:  # beads that diffuse into view: 3 sigma of the whole walk, per axis
+        walk_um = math.sqrt(2.0 * spec.diffusion_um2_s(spec.diameter_um[0]) * spec.dt_s * spec.n_frames)
+        margin += 3.0 * walk_um / pix
+    region = _source_region(motion, spec.n_frames, shape, margin)
     area_ratio = (region[2] - region[0]) * (region[3] - region[1]) / float(rows * cols)
 
     def scaled(n: int) -> int:
@@ -252,8 +286,12 @@ def synth_sequence(
         region_px=region,
         diameter_um=spec.diameter_um,
         pixel_um=pix,
+        min_gap_um=spec.min_gap_um,
     )
     n = layout.xy_px.shape[0]
+    if spec.brownian and n:  # D dt / pixel^2 per bead (px^2 per frame), by Stokes-Einstein
+        d_um2_s = stokes_einstein_um2_s(layout.diameter_um, spec.temperature_c, spec.viscosity_mpa_s)
+        motion = replace(motion, diffusion_px2=tuple((d_um2_s * spec.dt_s / pix**2).tolist()))
     # Heights: resting equator d/2 plus a spread (tilted well, uneven floor), per bead.
     z_um = layout.diameter_um / 2.0 + rng.standard_normal(n) * spec.defocus_sd_um
     groups_z = np.bincount(layout.group, weights=z_um, minlength=layout.group.max() + 1 if n else 0)
@@ -278,6 +316,7 @@ def synth_sequence(
             beads=beads,
             tips=tips,
             shape=shape,
+            appearance=spec.appearance,
             background=background,
             vignetting=vignetting,
             floor_texture=floor_texture,
@@ -312,6 +351,12 @@ def synth_sequence(
         f"({motion.drift_px[0]:.2f}, {motion.drift_px[1]:.2f}) px/frame",
         f"{n} beads in a {region[2] - region[0]:.0f}x{region[3] - region[1]:.0f} px source region",
     )
+    if spec.brownian:
+        d_lo, d_hi = (spec.diffusion_um2_s(d) for d in spec.diameter_um[::-1])
+        notes += (
+            f"Brownian motion by Stokes-Einstein at {spec.temperature_c:g} C, "
+            f"{spec.viscosity_mpa_s:g} mPa s: D = {d_lo:.4g}-{d_hi:.4g} um^2/s",
+        )
     return ImageSequence(
         frames=frames,
         name=name,

@@ -4,10 +4,13 @@ In the style of trackpy, on pandas tables with its column names (``x``, ``y`` in
 px with x = column and y = row, ``frame`` from 1, ``particle``):
 
 * :func:`locate`: the beads of one frame (circular Hough transform refined to
-  sub-pixel, Canny edges, or ZNCC of a bead template);
+  sub-pixel, Canny edges, ZNCC of a bead template, small bright or dark spots by
+  :func:`locate_spots`, or ``kind="auto"``: :func:`choose_detector`);
 * :func:`link`: features of many frames into tracks (nearest neighbour, PCSS,
   the paper's enhanced PCSS, or trackpy itself);
-* :func:`track`: both, for a sequence of frames.
+* :func:`track`: both, for a sequence of frames;
+* :func:`measure_displacements`, :func:`choose_linker`, :func:`motion_summary`: a
+  recording's own motion, the linker it needs, its drift and ensemble MSD.
 
 :class:`DetectorSpec`, :class:`TrackerSpec` and :class:`PatternSpec` hold their
 parameters; :func:`score_tracks` and :func:`chenouard_scores` score tracks against
@@ -33,6 +36,7 @@ True
 from workbench.tracking.api import link, locate, track
 from workbench.tracking.detect import DetectorSpec, bead_template
 from workbench.tracking.linking import MissingPeerError, TrackerFailedError, TrackerSpec
+from workbench.tracking.motion import TrackSpec, choose_linker, measure_displacements, motion_summary
 from workbench.tracking.pcss import PatternSpec
 from workbench.tracking.scores import (
     TrackScores,
@@ -42,22 +46,30 @@ from workbench.tracking.scores import (
     target_followed,
     track_statistics,
 )
+from workbench.tracking.spots import DetectorChoice, choose_detector, locate_spots
 from workbench.tracking.template import Match, match_template, zncc, zncc_direct
 
 __all__ = [
+    "DetectorChoice",
     "DetectorSpec",
     "Match",
     "MissingPeerError",
     "PatternSpec",
     "TrackScores",
+    "TrackSpec",
     "TrackerFailedError",
     "TrackerSpec",
     "bead_template",
     "chenouard_scores",
+    "choose_detector",
+    "choose_linker",
     "id_switches",
     "link",
     "locate",
+    "locate_spots",
     "match_template",
+    "measure_displacements",
+    "motion_summary",
     "score_tracks",
     "target_followed",
     "track",

@@ -18,6 +18,7 @@ from workbench.io.sequences import SequenceFrames
 from workbench.tracking import linking as _linking
 from workbench.tracking.detect import DetectorSpec, bead_template, detect
 from workbench.tracking.linking import TrackerSpec
+from workbench.tracking.spots import resolve
 
 __all__ = ["link", "locate", "track"]
 
@@ -27,10 +28,14 @@ _KEYS = ["frame", "x", "y"]
 def _detector(
     detector: DetectorSpec | None, template: ArrayLike | None, frame: ArrayLike
 ) -> tuple[DetectorSpec, ArrayLike | None]:
-    """The detector (``DetectorSpec()`` when omitted) and its template: learnt from ``frame`` for ``zncc``."""
+    """The detector (``DetectorSpec()`` when omitted) and its template: learnt from ``frame`` for ``zncc``.
+
+    ``kind="auto"`` is resolved here, from ``frame`` (one frame or the sequence's first frames).
+    """
     spec = detector if detector is not None else DetectorSpec()
+    spec = resolve(spec, frame)[0]
     if spec.kind == "zncc" and template is None:
-        template = bead_template(frame, spec)
+        template = bead_template(frame[0] if np.ndim(frame) == 3 else frame, spec)
     return spec, template
 
 
@@ -50,7 +55,8 @@ def locate(
     detector : DetectorSpec, optional
         Detector and its sizes in px; ``DetectorSpec()`` (Hough circles of radius
         5-11 px, each centre refined by the bead's Canny contour or its contrast
-        centroid) when omitted.
+        centroid) when omitted. ``DetectorSpec(kind="spots", polarity="dark")`` finds
+        small dark spots (Crocker & Grier); ``kind="auto"`` chooses from the frame.
     template : array_like, optional
         Bead template for ``detector.kind == "zncc"``; learnt from ``frame`` by
         :func:`~workbench.tracking.detect.bead_template` when omitted.
@@ -237,7 +243,7 @@ def track(
         raise InvalidStackError(
             f"frames have shape {tuple(stack.shape)}; expected a non-empty (n, H, W) stack of grey frames"
         )
-    spec, template = _detector(detector, template, stack[0])
+    spec, template = _detector(detector, template, stack)
     parts = [locate(f, detector=spec, template=template, frame_no=k + 1) for k, f in enumerate(stack)]
     features = pd.concat(parts, ignore_index=True)
     return link(

@@ -27,6 +27,7 @@ from scipy.spatial import cKDTree
 
 from workbench.errors import ConfigError, InvalidImageError
 from workbench.imaging import as_float_image
+from workbench.tracking.spots import locate_spots, resolve
 from workbench.tracking.template import zncc
 
 __all__ = [
@@ -40,7 +41,8 @@ __all__ = [
     "refine_centres",
 ]
 
-DETECTORS = ("hough", "edges", "zncc")
+DETECTORS = ("hough", "edges", "zncc", "spots", "auto")
+POLARITIES = ("bright", "dark")
 REFINEMENTS = ("edges", "centroid", "none")
 COLUMNS = ["x", "y", "r"]
 
@@ -52,10 +54,15 @@ class DetectorSpec:
     Parameters
     ----------
     kind : str
-        ``"hough"`` (OpenCV ``HOUGH_GRADIENT``, refined) or ``"edges"`` (Canny,
-        closed contours, moments, refined).
+        ``"hough"`` (OpenCV ``HOUGH_GRADIENT``, refined), ``"edges"`` (Canny,
+        closed contours, moments, refined), ``"zncc"`` (a learnt bead template),
+        ``"spots"`` (small bright or dark spots, radius about 2-6 px:
+        :func:`~workbench.tracking.spots.locate_spots`) or ``"auto"`` (one of
+        ``spots`` and ``hough``, sizes and polarity estimated from the first frames by
+        :func:`~workbench.tracking.spots.choose_detector`).
     radius_px : (float, float)
-        Bead radius range (px); 30-50 um beads are 6-10 px.
+        Bead radius range (px); 30-50 um beads are 6-10 px. ``spots`` takes the upper
+        value as the radius of its band pass and centroid disk.
     min_dist_px : float
         Least distance between two centres (px); touching beads are 2 r apart.
     canny_high : float
@@ -79,6 +86,13 @@ class DetectorSpec:
         (noise alone peaks near 0.2 over a 640 x 480 frame with a 25 x 25 template).
     template_half_px : int
         ``kind="zncc"``: half-size of the bead template built by :func:`bead_template` (px).
+    polarity : str
+        ``kind="spots"``: ``"bright"`` or ``"dark"`` spots on the background.
+    min_snr : float
+        ``kind="spots"``: least peak of the band-passed frame over its noise for a spot.
+    radius_um : (float, float) or None
+        The radius range in um instead of px: :meth:`in_px` converts it with the
+        recording's calibration (replacing ``radius_px``, and ``min_dist_px`` in proportion).
 
     Raises
     ------
@@ -111,6 +125,29 @@ class DetectorSpec:
     snap_edges_px: float = 1.5
     min_zncc: float = 0.3
     template_half_px: int = 12
+    polarity: str = "bright"
+    min_snr: float = 5.0
+    radius_um: tuple[float, float] | None = None
+
+    def in_px(self, pixel_um: tuple[float, float]) -> DetectorSpec:
+        """This spec with ``radius_um`` turned into ``radius_px`` at ``pixel_um`` (um/px, x and y).
+
+        Returns the spec unchanged when ``radius_um`` is None. ``min_dist_px`` scales with
+        the radius.
+
+        Examples
+        --------
+        >>> from workbench.tracking import DetectorSpec
+        >>> spec = DetectorSpec(kind="spots", radius_um=(1.0, 1.5)).in_px((0.25, 0.25))
+        >>> spec.radius_px, spec.radius_um
+        ((4.0, 6.0), None)
+        """
+        if self.radius_um is None:
+            return self
+        px = 0.5 * (float(pixel_um[0]) + float(pixel_um[1]))
+        lo, hi = self.radius_um[0] / px, self.radius_um[1] / px
+        scale = hi / self.radius_px[1]
+        return replace(self, radius_px=(lo, hi), min_dist_px=self.min_dist_px * scale, radius_um=None)
 
     def __post_init__(self) -> None:
         if self.kind not in DETECTORS:
@@ -130,6 +167,12 @@ class DetectorSpec:
             )
         if not -1.0 <= self.min_zncc <= 1.0:
             raise ConfigError(f"detector min_zncc {self.min_zncc} must lie in [-1, 1] (a ZNCC)")
+        if self.polarity not in POLARITIES:
+            raise ConfigError(f"unknown detector polarity {self.polarity!r}; expected one of {POLARITIES}")
+        if not self.min_snr > 0:
+            raise ConfigError(f"detector min_snr {self.min_snr} must be > 0")
+        if self.radius_um is not None and not 0 < self.radius_um[0] <= self.radius_um[1]:
+            raise ConfigError(f"detector radius range {self.radius_um} um must be 0 < low <= high")
 
 
 def radius_mismatch(spec: DetectorSpec, bead_diameter_px: tuple[float, float] | None) -> str | None:
@@ -802,8 +845,18 @@ def detect_zncc(image: ArrayLike, template: ArrayLike, spec: DetectorSpec | None
 def detect(
     image: ArrayLike, spec: DetectorSpec | None = None, *, template: ArrayLike | None = None
 ) -> pd.DataFrame:
-    """Detect beads in one frame with the detector ``spec.kind`` (``zncc`` needs a bead ``template``)."""
+    """Detect beads in one frame with the detector ``spec.kind`` (``zncc`` needs a bead ``template``).
+
+    ``kind="auto"`` chooses from this frame alone (:func:`~workbench.tracking.spots.resolve`);
+    a recording is better served by choosing once from its first frames.
+    """
     spec = spec or DetectorSpec()
+    if spec.kind == "auto":
+        spec = resolve(spec, image)[0]
+    if spec.kind == "spots":
+        return locate_spots(image, radius_px=spec.radius_px[1], polarity=spec.polarity, min_snr=spec.min_snr)[
+            ["x", "y", "r"]
+        ]
     if spec.kind == "hough":
         return detect_hough(image, spec)
     if spec.kind == "edges":

@@ -1,0 +1,186 @@
+"""``experiment=track``: one recording, one detector, one linker; its tracks, drift and MSD.
+
+The everyday path for a recording of one's own: the frames are streamed
+(:func:`~workbench.io.sequences.open_sequence`, one frame held at a time; a
+``synth_sequence`` dataset is generated whole). The detector is
+``experiment.detector`` (``detector=auto`` by default: size and polarity from the first
+frames, :func:`~workbench.tracking.spots.choose_detector`; sizes in um through
+``experiment.detector.radius_um``). The linker is chosen from the recording's own
+measured displacements (:func:`~workbench.tracking.motion.choose_linker`: trackpy with a
+measured search radius and a memory for diffusing particles, enhanced PCSS for a drifting
+platform), or set by ``experiment.linker``. Both choices are printed and recorded in
+``run.json``. Writes:
+
+* ``tracks.csv``: frame (from 1), particle, x, y (px), x_um, y_um;
+* ``motion.csv``, one row: n_tracks, n_long_tracks (at least ``experiment.min_track_frames``
+  frames), drift_um_s_x, drift_um_s_y, msd_exponent, msd_A_um2_s, diffusion_um2_s (= A / 4);
+* ``emsd.csv``: lag_s, msd_um2, n; ``drift.csv``: frame, x_um, y_um (the drift subtracted);
+* ``features.csv``: frame, n_features (0 where the detector found nothing: a result);
+* ``tracks_overlay.png`` (the tracks over frame ``experiment.overlay_frame``) and
+  ``msd.png`` (the ensemble MSD on log-log axes with its power-law fit).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt
+import numpy as np
+import pandas as pd
+from matplotlib.figure import Figure
+
+from workbench.errors import ConfigError
+from workbench.experiments.datasets import select_option
+from workbench.experiments.tracking_compare import _generate, _given_calibration
+from workbench.io.results import RunOutput
+from workbench.io.sequences import ImageSequence, open_sequence
+from workbench.params import build, call
+from workbench.synth import NoiseSpec
+from workbench.tracking.detect import DetectorSpec, bead_template, detect
+from workbench.tracking.figures import tracks_overlay_figure
+from workbench.tracking.linking import link
+from workbench.tracking.motion import TrackSpec, choose_linker, measure_displacements, motion_summary
+from workbench.tracking.spots import resolve
+
+MOTION_COLUMNS = [
+    "n_tracks",
+    "n_long_tracks",
+    "drift_um_s_x",
+    "drift_um_s_y",
+    "msd_exponent",
+    "msd_A_um2_s",
+    "diffusion_um2_s",
+]
+
+
+def _sequence(cfg: Any) -> ImageSequence:
+    ds = cfg.dataset
+    if ds.kind == "tiff_sequence":
+        return call(
+            open_sequence, ds, ds.path, pixel_um=_given_calibration(ds), select=select_option(ds.select)
+        )
+    if ds.kind == "synth_sequence":
+        return _generate(str(ds.name), ds, int(cfg.seed), build(NoiseSpec, cfg.noise))
+    raise ConfigError(f"dataset kind {ds.kind!r} is not a sequence; expected tiff_sequence or synth_sequence")
+
+
+def _ranges(frames: list[int]) -> str:
+    """``[3, 4, 5, 9]`` as ``"3-5, 9"``."""
+    out, start = [], None
+    for k, f in enumerate(frames):
+        if start is None:
+            start = f
+        if k + 1 == len(frames) or frames[k + 1] != f + 1:
+            out.append(f"{start}" if start == f else f"{start}-{f}")
+            start = None
+    return ", ".join(out)
+
+
+def run(cfg: Any, out: RunOutput) -> dict[str, Any]:
+    """Track one recording; see the module docstring for what is written."""
+    exp = cfg.experiment
+    track_spec = build(TrackSpec, exp)
+    if int(exp.overlay_frame) < 1:
+        raise ConfigError(
+            f"experiment.overlay_frame {exp.overlay_frame} must be >= 1 (frames are numbered from 1)"
+        )
+    seq = _sequence(cfg)
+    notes = list(seq.notes)
+    det_spec = build(DetectorSpec, exp.detector).in_px(seq.pixel_um)
+    det_spec, chosen = resolve(det_spec, seq.frames)
+    if chosen:
+        notes.append(chosen)
+        print(chosen)
+    template = bead_template(seq.frames[0], det_spec) if det_spec.kind == "zncc" else None
+    parts = [detect(f, det_spec, template=template).assign(frame=k + 1) for k, f in enumerate(seq.frames)]
+    features = pd.concat(parts, ignore_index=True)[["frame", "x", "y", "r"]]
+    counts = features.groupby("frame").size().reindex(range(1, seq.n_frames + 1), fill_value=0)
+    empty = [int(k) for k in counts.index[counts.to_numpy() == 0]]
+    if empty:
+        line = f"warning: the detector found no particle in frame(s) {_ranges(empty)} of {seq.n_frames}"
+        notes.append(line)
+        print(line)
+    moves = measure_displacements(features)
+    tracker, why = choose_linker(moves, track_spec)
+    notes.append(why)
+    print(why)
+    if len(features):
+        tracks, stats = link(features, tracker, frames=seq.frames, n_frames=seq.n_frames)
+    else:
+        tracks, stats = pd.DataFrame({"frame": [], "particle": [], "x": [], "y": []}), {}
+    tracks = tracks[["frame", "particle", "x", "y"]].astype(
+        {"frame": np.int64, "particle": np.int64, "x": np.float64, "y": np.float64}
+    )
+    tracks = tracks.assign(x_um=tracks["x"] * seq.pixel_um[0], y_um=tracks["y"] * seq.pixel_um[1])
+    motion, emsd, drift = motion_summary(tracks, seq.pixel_um, seq.dt_s, track_spec)
+    out.write_csv("tracks.csv", tracks)
+    out.write_csv("motion.csv", pd.DataFrame([motion], columns=MOTION_COLUMNS))
+    out.write_csv("emsd.csv", emsd)
+    out.write_csv("drift.csv", drift)
+    out.write_csv("features.csv", pd.DataFrame({"frame": counts.index, "n_features": counts.to_numpy()}))
+    k = min(int(exp.overlay_frame), seq.n_frames)
+    out.save_figure(
+        "tracks_overlay.png",
+        tracks_overlay_figure(
+            np.asarray(seq.frames[k - 1]),
+            tracks,
+            frame_no=k,
+            title=f"{tracker.kind} on {seq.name}, frame {k}",
+        ),
+    )
+    out.save_figure("msd.png", _msd_figure(emsd, motion, seq.name))
+    if exp.print_summary:
+        per_frame = float(counts.mean()) if len(counts) else 0.0
+        print(
+            f"{seq.name}: {per_frame:.0f} particles/frame, {motion['n_tracks']} tracks, "
+            f"{motion['n_long_tracks']} of >= {track_spec.min_track_frames} frames; "
+            f"MSD exponent {motion['msd_exponent']:.3f}, D = {motion['diffusion_um2_s']:.4g} um^2/s; "
+            f"drift ({motion['drift_um_s_x']:.3g}, {motion['drift_um_s_y']:.3g}) um/s"
+        )
+    return {
+        "sequence": seq.name,
+        "source": seq.source,
+        "n_frames": seq.n_frames,
+        "dt_s": seq.dt_s,
+        "pixel_um_x": seq.pixel_um[0],
+        "pixel_um_y": seq.pixel_um[1],
+        "detector": {
+            "kind": det_spec.kind,
+            "polarity": det_spec.polarity,
+            "radius_px": list(det_spec.radius_px),
+        },
+        "detector_choice": chosen,
+        "linker": {
+            "kind": tracker.kind,
+            "search_radius_px": tracker.search_radius_px,
+            "memory_frames": tracker.trackpy_memory,
+        },
+        "linker_choice": why,
+        "measured_drift_px_per_frame": list(moves.drift_px),
+        "measured_step_sigma_px": moves.step_sigma_px,
+        "frames_without_particles": empty,
+        "linker_stats": dict(stats),
+        "sequence_notes": notes,
+        **{k: (None if isinstance(v, float) and math.isnan(v) else v) for k, v in motion.items()},
+    }
+
+
+def _msd_figure(emsd: pd.DataFrame, motion: dict[str, float], name: str) -> Figure:
+    fig, ax = plt.subplots(figsize=(5.0, 3.8), layout="constrained")
+    if len(emsd):
+        ax.loglog(emsd["lag_s"], emsd["msd_um2"], "o", markersize=3, label="ensemble MSD")
+        n, a = motion["msd_exponent"], motion["msd_A_um2_s"]
+        if math.isfinite(n) and math.isfinite(a):
+            t = emsd["lag_s"].to_numpy()
+            ax.loglog(t, a * t**n, "-", label=f"fit A t^n: n = {n:.3f}, A = {a:.3g} um^2/s^n")
+        ax.legend(fontsize=8)
+    else:
+        ax.text(0.5, 0.5, "no track long enough for an MSD", ha="center", va="center", transform=ax.transAxes)
+    ax.set_xlabel("lag time (s)")
+    ax.set_ylabel("MSD (um^2)")
+    ax.set_title(f"Ensemble MSD, {name}", fontsize=9)
+    return fig

@@ -1,0 +1,358 @@
+"""Small spots and the choice of a detector: Crocker-Grier location on OpenCV, and ``detector=auto``.
+
+:func:`locate_spots` finds small bright or dark Gaussian-like spots (radius about 2-6 px,
+the particles trackpy's ``locate`` is made for) by the steps of Crocker & Grier 1996: a
+band pass (Gaussian of 1 px minus a boxcar of the spot's size), local maxima above a noise
+threshold, and the brightness-weighted centroid over a disk of the spot's radius, moved
+until it sits within 0.6 px of its integer centre. The filters are OpenCV's and the
+centroids are computed for all spots at once, so a frame of 600 spots takes a few ms.
+
+:func:`choose_detector` looks at the first frames of a recording and picks a detector:
+the particles' polarity (bright, dark, or both: a bright-field ring or the paper's
+ball-lens beads) from the tails of the frame's contrast, their radius from the mean
+radial profile of the contrast around the strongest particles, then small spots of one
+polarity to :func:`locate_spots` and everything else (rings, beads wider than 6 px) to
+the refined circular Hough transform of :mod:`workbench.tracking.detect`.
+
+Coordinates: x = column, y = row, origin at the centre of pixel (0, 0), px.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+
+import cv2
+import numpy as np
+import pandas as pd
+from numpy.typing import ArrayLike
+from scipy.spatial import cKDTree
+
+from workbench.errors import InvalidImageError
+from workbench.imaging import as_float_image
+
+__all__ = ["DetectorChoice", "choose_detector", "locate_spots"]
+
+#: Largest particle radius (px, second moment: 2 sigma of a Gaussian spot) that ``detector=auto``
+#: gives to the spot locator (whose disk is 1.5 times that, up to 6 px); wider ones go to the Hough path.
+SPOT_RADIUS_MAX_PX = 4.0
+
+
+def _float32(image: ArrayLike) -> np.ndarray:
+    """The frame as float32 in [0, 1] (integer types by their range), checked once."""
+    arr = np.asarray(image)
+    if arr.ndim == 2 and arr.dtype == np.uint8:
+        return arr.astype(np.float32) * np.float32(1.0 / 255.0)
+    return as_float_image(arr).astype(np.float32)
+
+
+def _disk(radius: int) -> np.ndarray:
+    offs = np.arange(-radius, radius + 1)
+    return (offs[:, None] ** 2 + offs[None, :] ** 2 <= radius * radius + 0.5).astype(np.uint8)
+
+
+def locate_spots(
+    image: ArrayLike,
+    *,
+    radius_px: float = 5.0,
+    polarity: str = "bright",
+    min_snr: float = 5.0,
+    separation_px: float | None = None,
+    max_iterations: int = 10,
+) -> pd.DataFrame:
+    """Small bright or dark spots of one frame, sub-pixel (Crocker & Grier 1996, on OpenCV).
+
+    Parameters
+    ----------
+    image : array_like, shape (H, W)
+        Grey frame: integer types scaled by their range, or float in [0, 1].
+    radius_px : float
+        Spot radius (px): the boxcar of the band pass is ``2 ceil(r) + 1`` wide and the
+        centroid is taken over a disk of radius ``ceil(r)``.
+    polarity : {"bright", "dark"}
+        Spots brighter or darker than the background (dark spots are located on the
+        inverted frame).
+    min_snr : float
+        A local maximum of the band-passed frame counts as a spot when it exceeds
+        ``min_snr`` times the frame's noise there (1.4826 x the median absolute
+        deviation of the band-passed frame).
+    separation_px : float, optional
+        Least distance between two spots (px); default ``2 ceil(r) + 1``. Of two closer
+        spots the one of smaller mass is dropped.
+    max_iterations : int
+        Centroid moves at most (each re-centres the disk by whole pixels).
+
+    Returns
+    -------
+    DataFrame
+        Columns ``x``, ``y`` (px), ``r`` (px, the radius used), ``mass`` (summed band-passed
+        brightness over the disk, in [0, 1] levels) and ``snr`` (peak over noise); sorted by
+        ``y`` then ``x``. Spots whose disk crosses the frame edge are left out.
+
+    Raises
+    ------
+    InvalidImageError
+        A frame that is not 2-D, or float outside [0, 1].
+    ConfigError
+        Through :class:`~workbench.tracking.detect.DetectorSpec` when used as a detector.
+
+    References
+    ----------
+    J. C. Crocker and D. G. Grier, J. Colloid Interface Sci. 179:298, 1996 (band pass,
+    local maxima, centroid refinement); D. B. Allan et al., trackpy (the same steps in
+    ``trackpy.locate``); R.-J. Chang and Y.-C. Chien, Actuators 7(2):27, 2018 (the
+    workbench's tracking problem).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from workbench.tracking.spots import locate_spots
+    >>> yy, xx = np.mgrid[0:40, 0:60]
+    >>> frame = 0.6 - 0.3 * np.exp(-((xx - 20.3) ** 2 + (yy - 15.6) ** 2) / (2 * 2.0 ** 2))
+    >>> spots = locate_spots(frame, radius_px=4, polarity="dark")
+    >>> spots[["x", "y"]].round(1).values.tolist()
+    [[20.3, 15.6]]
+    """
+    g = _float32(image)
+    if polarity == "dark":
+        g = 1.0 - g
+    elif polarity != "bright":
+        raise ValueError(f"polarity {polarity!r}: expected 'bright' or 'dark'")
+    r = max(int(np.ceil(radius_px)), 1)
+    size = 2 * r + 1
+    smooth = cv2.GaussianBlur(g, (0, 0), 1.0)
+    bp = smooth - cv2.blur(g, (size, size), borderType=cv2.BORDER_REFLECT)
+    med = float(np.median(bp))
+    noise = 1.4826 * float(np.median(np.abs(bp - med)))
+    bp = np.maximum(bp - med, 0.0)
+    sep = float(separation_px) if separation_px is not None else float(size)
+    sep_r = max(int(np.floor(sep / 2.0)), 1)
+    dil = cv2.dilate(bp, _disk(sep_r))
+    level = max(min_snr * noise, 1e-6)
+    peaks = (bp >= dil) & (bp > level)
+    rows, cols = g.shape
+    peaks[:r, :] = peaks[rows - r :, :] = False
+    peaks[:, :r] = peaks[:, cols - r :] = False
+    cy, cx = np.nonzero(peaks)
+    cols_out = ["x", "y", "r", "mass", "snr"]
+    if cy.size == 0:
+        return pd.DataFrame({c: np.zeros(0) for c in cols_out})
+    offs = np.arange(-r, r + 1)
+    mask = _disk(r).astype(np.float32)
+    ox, oy = offs[None, :].astype(np.float32), offs[:, None].astype(np.float32)
+    fx = np.zeros(cx.size, np.float32)
+    fy = np.zeros(cy.size, np.float32)
+    active = np.ones(cx.size, bool)
+    for _ in range(max(int(max_iterations), 1)):
+        idx = np.flatnonzero(active)
+        if idx.size == 0:
+            break
+        patch = bp[cy[idx, None, None] + offs[None, :, None], cx[idx, None, None] + offs[None, None, :]]
+        patch = patch * mask
+        mass = patch.sum(axis=(1, 2))
+        safe = np.where(mass > 0, mass, 1.0)
+        dx = (patch * ox).sum(axis=(1, 2)) / safe
+        dy = (patch * oy).sum(axis=(1, 2)) / safe
+        fx[idx], fy[idx] = dx, dy
+        move = (np.abs(dx) > 0.6) | (np.abs(dy) > 0.6)
+        step_x = np.where(np.abs(dx) > 0.6, np.sign(dx), 0).astype(np.intp)
+        step_y = np.where(np.abs(dy) > 0.6, np.sign(dy), 0).astype(np.intp)
+        nx, ny = cx[idx] + step_x, cy[idx] + step_y
+        inside = (nx >= r) & (nx < cols - r) & (ny >= r) & (ny < rows - r)
+        move &= inside
+        cx[idx[move]], cy[idx[move]] = nx[move], ny[move]
+        active[idx[~move]] = False
+    patch = bp[cy[:, None, None] + offs[None, :, None], cx[:, None, None] + offs[None, None, :]] * mask
+    mass = patch.sum(axis=(1, 2)).astype(np.float64)
+    x = cx + fx.astype(np.float64)
+    y = cy + fy.astype(np.float64)
+    snr = bp[cy, cx].astype(np.float64) / max(noise, 1e-12)
+    keep = np.ones(x.size, bool)
+    if x.size > 1:  # of two spots closer than the separation, the brighter stays
+        pairs = cKDTree(np.column_stack([x, y])).query_pairs(sep - 1e-9, output_type="ndarray")
+        if len(pairs):
+            order = np.argsort(-mass, kind="stable")
+            rank = np.empty_like(order)
+            rank[order] = np.arange(order.size)
+            for a, b in pairs[np.argsort(np.minimum(rank[pairs[:, 0]], rank[pairs[:, 1]]))]:
+                if keep[a] and keep[b]:
+                    keep[b if rank[a] < rank[b] else a] = False
+    out = pd.DataFrame({"x": x[keep], "y": y[keep], "r": float(r), "mass": mass[keep], "snr": snr[keep]})
+    return out.sort_values(["y", "x"], kind="stable").reset_index(drop=True)
+
+
+@dataclass(frozen=True)
+class DetectorChoice:
+    """What :func:`choose_detector` saw and chose.
+
+    Attributes
+    ----------
+    kind : str
+        ``"spots"`` or ``"hough"``.
+    polarity : str
+        ``"bright"``, ``"dark"`` or ``"both"`` (a ring: bright centre and dark rim, or the reverse).
+    radius_px : float
+        Estimated particle radius (px).
+    reason : str
+        One line saying what was chosen and why.
+
+    References
+    ----------
+    J. C. Crocker and D. G. Grier, J. Colloid Interface Sci. 179:298, 1996; R.-J. Chang
+    and Y.-C. Chien, Actuators 7(2):27, 2018, Section 4.2.
+
+    Examples
+    --------
+    >>> from workbench.tracking import DetectorChoice
+    >>> DetectorChoice("spots", "dark", 2.5, "spots: dark, radius 2.5 px").kind
+    'spots'
+    """
+
+    kind: str
+    polarity: str
+    radius_px: float
+    reason: str
+
+
+def _contrast(frame: np.ndarray) -> np.ndarray:
+    """Frame minus its smooth background (a wide Gaussian): the particles' contrast, float32."""
+    return frame - cv2.GaussianBlur(frame, (0, 0), 12.0)
+
+
+def _radius_by_moments(c: np.ndarray) -> float:
+    """Particle radius (px) from the contrast-weighted second moment of the median particle.
+
+    Blobs: ``|c|`` smoothed by 1 px above 4 noise standard deviations, closed by a 5 px
+    disk (a ring's dark rim and bright centre become one blob); blobs of fewer than 5 px
+    are noise. For each, ``R = sqrt(2 <rho^2>)`` with ``rho`` the distance to its
+    ``|c|``-weighted centroid: the radius of a uniform disc, 2 sigma of a Gaussian spot.
+    Returns the median R (NaN when no blob is left).
+    """
+    a = cv2.GaussianBlur(np.abs(c), (0, 0), 1.0)
+    sigma = _noise_sigma(cv2.GaussianBlur(c, (0, 0), 1.0))
+    mask = (a > 4.0 * sigma + float(np.median(a))).astype(np.uint8)
+    mask = cv2.morphologyEx(mask, cv2.MORPH_CLOSE, _disk(2))
+    n, labels, stats, _ = cv2.connectedComponentsWithStats(mask, connectivity=8)
+    yy, xx = np.nonzero(labels)
+    if yy.size == 0:
+        return float("nan")
+    lab = labels[yy, xx]
+    w = np.abs(c[yy, xx]).astype(np.float64)
+    m0 = np.bincount(lab, w, n)
+    safe = np.where(m0 > 0, m0, 1.0)
+    mx, my = np.bincount(lab, w * xx, n) / safe, np.bincount(lab, w * yy, n) / safe
+    r2 = np.bincount(lab, w * ((xx - mx[lab]) ** 2 + (yy - my[lab]) ** 2), n) / safe
+    ok = (stats[:, cv2.CC_STAT_AREA] >= 5) & (m0 > 0)
+    ok[0] = False
+    if not ok.any():
+        return float("nan")
+    return float(np.sqrt(2.0 * np.median(r2[ok])))
+
+
+def _noise_sigma(c: np.ndarray) -> float:
+    """Robust noise standard deviation of the contrast (1.4826 x its median absolute deviation)."""
+    return 1.4826 * float(np.median(np.abs(c - np.median(c))))
+
+
+def choose_detector(frames: ArrayLike, *, n_frames: int = 3) -> DetectorChoice:
+    """Estimate the particles' size and polarity from the first frames and pick a detector.
+
+    Polarity: the contrast ``c`` (frame minus a 12 px Gaussian background) has a dark tail
+    (median minus its 0.05% quantile) and a bright tail (99.95% quantile minus median),
+    each less the 3.3 noise standard deviations that Gaussian noise alone reaches there;
+    one more than twice the other names the polarity, else the particles are both (a
+    bright-field ring). Radius: the contrast-weighted second moment of
+    the median particle (:func:`_radius_by_moments`).
+    Spots of one polarity up to 4 px in radius go to :func:`locate_spots` with a disk of 1.5
+    times that radius (at least 2 px); others to the refined Hough transform, with radii
+    0.7-1.4 times the estimate.
+
+    Parameters
+    ----------
+    frames : array_like, shape (n, H, W) or (H, W), or SequenceFrames
+        The recording (only the first ``n_frames`` are read).
+    n_frames : int
+        Frames to look at.
+
+    Returns
+    -------
+    DetectorChoice
+        The kind, polarity and radius chosen, and a line saying so.
+
+    Raises
+    ------
+    InvalidImageError
+        No particle stands out of the noise in the frames looked at (a blank or
+        saturated recording): give the detector yourself (``detector=spots`` or ``hough``).
+
+    References
+    ----------
+    J. C. Crocker and D. G. Grier, J. Colloid Interface Sci. 179:298, 1996; R.-J. Chang
+    and Y.-C. Chien, Actuators 7(2):27, 2018, Section 4.2 (Hough circles for the beads).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from workbench.tracking.spots import choose_detector
+    >>> yy, xx = np.mgrid[0:120, 0:160]
+    >>> frame = np.full((120, 160), 0.6)
+    >>> for x0 in range(20, 150, 25):
+    ...     for y0 in range(20, 110, 25):
+    ...         frame -= 0.3 * np.exp(-((xx - x0 - 0.3) ** 2 + (yy - y0) ** 2) / (2 * 2.0**2))
+    >>> choice = choose_detector(frame)
+    >>> choice.kind, choice.polarity, 2.0 <= choice.radius_px <= 6.0
+    ('spots', 'dark', True)
+    """
+    arr = frames if getattr(frames, "ndim", np.ndim(frames)) == 3 else np.asarray(frames)[None]
+    n = min(int(n_frames), len(arr))
+    cs = [_contrast(_float32(arr[k])) for k in range(n)]
+    c = np.concatenate([x.ravel() for x in cs])
+    med = float(np.median(c))
+    lo, hi = np.quantile(c, [0.0005, 0.9995])
+    floor = 3.3 * _noise_sigma(c)
+    dark, bright = max(med - float(lo) - floor, 0.0), max(float(hi) - med - floor, 0.0)
+    if dark > 2.0 * bright:
+        polarity = "dark"
+    elif bright > 2.0 * dark:
+        polarity = "bright"
+    else:
+        polarity = "both"
+    radii = [r for r in (_radius_by_moments(x) for x in cs) if np.isfinite(r)]
+    if not radii or max(dark, bright) <= 0.0:
+        raise InvalidImageError(
+            f"detector=auto found no particle standing out of the noise in the first {n} frame(s)"
+        )
+    radius = float(np.median(radii))
+    tails = f"contrast above noise: dark {dark:.3f}, bright {bright:.3f}"
+    if polarity != "both" and radius <= SPOT_RADIUS_MAX_PX:
+        return DetectorChoice(
+            "spots",
+            polarity,
+            radius,
+            f"detector=auto chose spots: {polarity} particles of radius {radius:.1f} px, "
+            f"centroid disk {max(round(1.5 * radius), 2)} px "
+            f"(frames 1-{n}: {tails})",
+        )
+    why = "bright and dark parts (rings)" if polarity == "both" else f"radius above {SPOT_RADIUS_MAX_PX:g} px"
+    return DetectorChoice(
+        "hough",
+        polarity,
+        radius,
+        f"detector=auto chose hough: {polarity} particles of radius {radius:.1f} px, {why} "
+        f"(frames 1-{n}: {tails})",
+    )
+
+
+def resolve(spec: object, frames: ArrayLike) -> tuple[object, str | None]:
+    """``spec`` with ``kind="auto"`` replaced by :func:`choose_detector`'s choice, and its line.
+
+    A spec of another kind is returned as it is, with None.
+    """
+    if getattr(spec, "kind", None) != "auto":
+        return spec, None
+    choice = choose_detector(frames)
+    r = choice.radius_px
+    if choice.kind == "spots":
+        disk = float(max(round(1.5 * r), 2))
+        return replace(spec, kind="spots", polarity=choice.polarity, radius_px=(disk, disk)), choice.reason
+    lo, hi = max(0.7 * r, 2.0), max(1.4 * r, 3.0)
+    return replace(spec, kind="hough", radius_px=(lo, hi), min_dist_px=max(1.6 * lo, 3.0)), choice.reason
