@@ -217,7 +217,8 @@ SynthSequenceConfig = schema(
 #: * ``bead_diameter_um``: the particles' diameters [low, high] (um), to check the detector's sizes
 #:   (px) against; null: unknown.
 #: * ``drift_mm_s``: the fastest drift the recording may hold (mm/s), to check the trackers' search
-#:   radii (px per frame) against; default the paper's platform speed; 0 checks nothing.
+#:   radii (px per frame) against; null (default): the step measured on the recording's own
+#:   detections; 0 checks nothing.
 TiffSequenceConfig = schema(
     open_sequence,
     name="TiffSequenceConfig",
@@ -230,7 +231,7 @@ TiffSequenceConfig = schema(
         ("target", int | None, None),
         ("select", Any, None),
         ("bead_diameter_um", list[float] | None, list(K.BEAD_DIAMETER_UM)),
-        ("drift_mm_s", float, K.PLATFORM_SPEED_MM_S),
+        ("drift_mm_s", float | None, None),
     ),
 )
 

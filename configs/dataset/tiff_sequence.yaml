@@ -6,8 +6,9 @@
 # type's own range); the detector's Canny thresholds are 8-bit levels of that scale.
 # Calibration and frame interval: the file's (OME PhysicalSizeX/Y, TimeIncrement; ImageJ resolution,
 # finterval; a video's frame rate), else 2.494 x 2.491 um/px and 0.1 s; dataset.pixel_um_x/y and
-# dataset.dt_s override them. dataset.drift_mm_s (default the paper's 0.6) is the fastest drift the
-# recording may hold: a tracker whose search radius (px per frame) cannot follow it gets a warning.
+# dataset.dt_s override them. A tracker whose search radius (px per frame) cannot follow the motion
+# gets a warning: the motion is measured on the recording's detections, or dataset.drift_mm_s (mm/s)
+# when given (0 checks nothing).
 defaults:
   - /schema/dataset/tiff_sequence@_here_
   - override /noise@_global_.noise: none

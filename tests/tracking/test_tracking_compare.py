@@ -247,8 +247,10 @@ def test_a_tracker_whose_radius_misses_the_paper_s_drift_in_a_recording_gets_a_w
     ]
     run_experiment(_compose_recording(rec, *fine), tmp_path / "a")  # 70 px at 1.25 um/px: 0.875 mm/s, enough
     assert "warning" not in capsys.readouterr().out
+    # the paper's platform speed, given: at 1.25 um/px it is 48 px a frame
+    paper = "dataset.drift_mm_s=0.6"
     run_experiment(
-        _compose_recording(rec, *fine, "experiment.trackers.pcss.search_radius_px=30"), tmp_path / "b"
+        _compose_recording(rec, *fine, paper, "experiment.trackers.pcss.search_radius_px=30"), tmp_path / "b"
     )
     printed = capsys.readouterr().out
     assert (
@@ -260,7 +262,7 @@ def test_a_tracker_whose_radius_misses_the_paper_s_drift_in_a_recording_gets_a_w
     notes = json.loads((tmp_path / "b" / "run.json").read_text())["tracker_notes"]
     assert list(notes) == ["rec"] and len(notes["rec"]) == 1
     # at the paper's calibration a longer interval moves the beads as far
-    slower = [*common, "dataset.dt_s=0.2", "experiment.trackers.pcss.search_radius_px=30"]
+    slower = [*common, paper, "dataset.dt_s=0.2", "experiment.trackers.pcss.search_radius_px=30"]
     run_experiment(_compose_recording(rec, *slower), tmp_path / "c")
     assert "tracker pcss follows drifts up to 0.37 mm/s" in capsys.readouterr().out
     # a platform known to move slower needs no more reach: 0.3 mm/s is 12 px a frame at 1.25 um/px
@@ -273,6 +275,13 @@ def test_a_tracker_whose_radius_misses_the_paper_s_drift_in_a_recording_gets_a_w
         "below the 1.5 mm/s the recording may drift by (dataset.drift_mm_s): set "
         "experiment.trackers.pcss.search_radius_px to at least 144" in capsys.readouterr().out
     )
+    # with no speed given the motion is measured on the detections: 24 px a frame, beyond 15 px
+    run_experiment(
+        _compose_recording(rec, *fine, "experiment.trackers.pcss.search_radius_px=15"), tmp_path / "f"
+    )
+    printed = capsys.readouterr().out
+    assert "tracker pcss searches 15 px a frame, less than the" in printed
+    assert "measured on its detections" in printed
 
 
 def test_recorded_sequence_takes_one_channel_of_an_ome_tiff(tmp_path):
