@@ -17,6 +17,16 @@ noise, 26 dB; drift 0.6 mm/s; seeds fixed):
   frames, the measured SNR; ``met`` is ``fps >= 100`` and faster than trackpy at an
   alpha at least trackpy's.
 
+``tracking dense, 600 dark 1 um spots on 640 x 424 (per frame)`` (:func:`dense_entry`): the
+dense small-particle case of trackpy's walkthrough, synthetic (:data:`DENSE_SPEC`: 600 dark
+1 um colloids per field, 0.3509 um/px, 24 fps, Brownian by Stokes-Einstein, 2 um out of focus,
+the paper's noise; seeded), tracked by the workbench's defaults as ``experiment=track`` runs them
+(:func:`workbench_default_pipeline`: ``detector=auto``, then the linker chosen from the measured
+displacements) against ``trackpy.batch`` + ``trackpy.link`` (:data:`TRACKPY_DENSE`) on the same
+frames; ``met`` is faster than trackpy. Every tracking entry carries ``alpha_*``, ``tracks_*``
+(tracks), ``long_tracks_*`` (of at least 25 frames) and ``per_frame_*`` (positions per frame)
+for ``ours``, ``reference`` and the ``true`` sequence.
+
 ``stream N frames: tracking_compare ...`` (N = 500 and 2000; :func:`stream_entries`): the
 whole experiment on a recorded TIFF of N frames, streamed; ``peak_rss_mb`` should not grow
 with N.
@@ -34,19 +44,23 @@ import argparse
 import sys
 import warnings
 from collections.abc import Callable
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import pandas as pd
 
-from workbench.synth import NoiseSpec
+from workbench.synth import Camera, NoiseSpec, Optics
+from workbench.synth.scene import BeadAppearance
 from workbench.synth.sequence import SequenceSpec, synth_sequence
 from workbench.tracking import detect as det_mod
 from workbench.tracking.detect import DetectorSpec, bead_template, detect
 from workbench.tracking.linking import TrackerSpec, link
+from workbench.tracking.motion import TrackSpec, choose_linker, measure_displacements
 from workbench.tracking.pcss import PatternSpec
 from workbench.tracking.scores import score_tracks
+from workbench.tracking.spots import resolve
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from harness import Entry, Timing, entry, time_call, time_streams
@@ -60,6 +74,19 @@ TARGET = "fps >= 100 and faster than trackpy at >= alpha"
 #: linked within 35 px (25-50 tried; memory 1-2 does not help) with its drift predictor (24 px of
 #: drift per frame: without it alpha falls to about 0.83 at 40 beads and 0.30 at 150).
 TRACKPY = {"diameter": 15, "minmass": 700.0, "search_range_px": 35.0, "predictor": "drift"}
+#: The dense small-particle case (trackpy's walkthrough sample, synthetic): 600 dark 1 um colloids
+#: per 640 x 424 field at 0.3509 um/px and 24 fps, diffusing (Stokes-Einstein, water at 25 C),
+#: 2 um out of focus (0.5 um spread), the paper's noise.
+DENSE_SPEC = SequenceSpec(
+    n_beads=600, diameter_um=(1.0, 1.0), drift_mm_s=0.0, jitter_px=0.0, dt_s=0.04171, brownian=True,
+    min_gap_um=0.5, defocus_sd_um=0.5, focus_um=2.5, appearance=BeadAppearance(-0.8, 0.22, -0.8, -0.8),
+)  # fmt: skip
+DENSE_OPTICS = Optics(na=0.4, pixel_um_x=0.3509, pixel_um_y=0.3509)
+DENSE_CAMERA = Camera(640, 424)
+#: trackpy on the dense case: dark features (invert) of 7 px, minmass 100 (7-11 px and minmass
+#: 0-100 tried: 7 px has the best alpha, minmass 100 leaves about 500 features per frame where
+#: lower ones add noise maxima), linked within 5 px with memory 3 (the walkthrough's settings).
+TRACKPY_DENSE = {"diameter": 7, "minmass": 100.0, "search_range_px": 5.0, "memory": 3}
 PIPELINE_DETECTOR = DetectorSpec()
 PIPELINE_TRACKER = TrackerSpec()
 TRACKERS = {
@@ -89,6 +116,86 @@ def _sequence(n_beads: int, n_frames: int):
         noise=NoiseSpec(),
         noise_rng=np.random.default_rng([1, n_beads]),
     )
+
+
+def _dense_sequence(n_frames: int):
+    """The dense small-particle case (:data:`DENSE_SPEC`), seeded."""
+    return synth_sequence(
+        replace(DENSE_SPEC, n_frames=n_frames),
+        rng=np.random.default_rng([0, 600, 1]),
+        noise=NoiseSpec(),
+        noise_rng=np.random.default_rng([1, 600, 1]),
+        optics=DENSE_OPTICS,
+        camera=DENSE_CAMERA,
+    )
+
+
+def workbench_default_pipeline(frames: np.ndarray) -> tuple[pd.DataFrame, str]:
+    """``experiment=track``'s choices without the CLI: ``detector=auto``, then the linker of the motion."""
+    spec, _ = resolve(DetectorSpec(kind="auto"), frames)
+    features = detect_all(frames, spec)[["frame", "x", "y", "r"]]
+    tracker, _ = choose_linker(measure_displacements(features), TrackSpec())
+    tracks, _ = link(features, tracker, frames=frames, n_frames=len(frames))
+    return tracks, f"{spec.kind} ({spec.polarity}, radius {spec.radius_px[1]:g} px) + {tracker.kind} " + (
+        f"(search {tracker.search_radius_px:g} px, memory {tracker.trackpy_memory})"
+    )
+
+
+def trackpy_dense(frames: np.ndarray) -> pd.DataFrame:
+    """trackpy's locate (dark features, :data:`TRACKPY_DENSE`) of every frame, then ``trackpy.link``."""
+    import trackpy
+
+    trackpy.quiet()
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")  # trackpy 0.7 on pandas 3 (deprecations in trackpy's code)
+        found = trackpy.batch(
+            frames, TRACKPY_DENSE["diameter"], minmass=TRACKPY_DENSE["minmass"], invert=True, processes=1
+        )
+        found["frame"] = found["frame"].astype(np.int64) + 1
+        return trackpy.link(found, TRACKPY_DENSE["search_range_px"], memory=TRACKPY_DENSE["memory"])
+
+
+def _counts(truth: pd.DataFrame, tracks: pd.DataFrame, suffix: str) -> dict[str, Any]:
+    """Alpha against the truth, tracks, tracks of >= 25 frames, features per frame, for ``suffix``."""
+    lengths = tracks.groupby("particle").size()
+    return {
+        f"alpha_{suffix}": round(score_tracks(truth, tracks).alpha, 4),
+        f"tracks_{suffix}": len(lengths),
+        f"long_tracks_{suffix}": int((lengths >= 25).sum()),
+        f"per_frame_{suffix}": round(len(tracks) / max(tracks["frame"].nunique(), 1), 1),
+    }
+
+
+def dense_entry(quick: bool) -> Entry:
+    """``tracking dense, 600 spots``: the workbench's defaults against trackpy's locate + link."""
+    n_frames, repeats, ref_repeats, warmup = (5, 1, 1, 0) if quick else (40, 5, 2, 1)
+    seq = _dense_sequence(n_frames)
+    frames, n = seq.frames, seq.n_frames
+    ours, (tracks, chosen) = _time_kept(lambda: workbench_default_pipeline(frames), n, repeats, 1)
+    true_len = seq.truth.groupby("particle").size()
+    extra: dict[str, Any] = {
+        "fps": round(1.0 / ours.median_s, 1),
+        **_counts(seq.truth, tracks, "ours"),
+        "tracks_true": len(true_len),
+        "long_tracks_true": int((true_len >= 25).sum()),
+        "per_frame_true": round(len(seq.truth) / n, 1),
+        "frames": n,
+        "snr_db": round(float(np.mean(seq.snr_db_frames)), 2),
+    }
+    name = "tracking dense, 600 dark 1 um spots on 640 x 424 (per frame)"
+    note = f"workbench defaults (detector=auto, experiment=track's linker): {chosen}"
+    if not _have_trackpy():
+        return entry(name, ours, target="faster than trackpy", note=f"{note}; trackpy not installed", **extra)
+    ref, ref_tracks = _time_kept(lambda: trackpy_dense(frames), n, ref_repeats, warmup)
+    extra.update(_counts(seq.truth, ref_tracks, "reference"))
+    note += (
+        f"; trackpy.batch(diameter={TRACKPY_DENSE['diameter']}, minmass={TRACKPY_DENSE['minmass']:g}, "
+        f"invert=True, processes=1) then trackpy.link({TRACKPY_DENSE['search_range_px']:g} px, "
+        f"memory={TRACKPY_DENSE['memory']})"
+    )
+    e = entry(name, ours, "trackpy locate+link", ref, target="faster than trackpy", note=note, **extra)
+    e.met = bool(e.ratio is not None and e.ratio > 1.0)
+    return e
 
 
 def detect_all(frames: np.ndarray, spec: DetectorSpec = PIPELINE_DETECTOR, template=None) -> pd.DataFrame:
@@ -223,11 +330,13 @@ def _details(seq, n_beads: int, repeats: int, warmup: int, quick: bool) -> list[
 def _entry(seq, n_beads: int, repeats: int, ref_repeats: int, warmup: int) -> Entry:
     frames, n = seq.frames, seq.n_frames
     ours, tracks = _time_kept(lambda: pipeline(frames), n, repeats, 1)
-    alpha_ours = score_tracks(seq.truth, tracks).alpha
     fps = 1.0 / ours.median_s
+    true_len = seq.truth.groupby("particle").size()
     extra: dict[str, Any] = {
         "fps": round(fps, 1),
-        "alpha_ours": round(alpha_ours, 4),
+        **_counts(seq.truth, tracks, "ours"),
+        "tracks_true": len(true_len),
+        "per_frame_true": round(len(seq.truth) / n, 1),
         "frames": n,
         "snr_db": round(float(np.mean(seq.snr_db_frames)), 2),
     }
@@ -237,8 +346,8 @@ def _entry(seq, n_beads: int, repeats: int, ref_repeats: int, warmup: int) -> En
         note = f"{detector}; trackpy not installed: no reference"
         return entry(name, ours, target=TARGET, note=note, **extra)
     ref, ref_tracks = _time_kept(lambda: trackpy_pipeline(frames), n, ref_repeats, warmup)
-    alpha_ref = score_tracks(seq.truth, ref_tracks).alpha
-    extra["alpha_reference"] = round(alpha_ref, 4)
+    extra.update(_counts(seq.truth, ref_tracks, "reference"))
+    alpha_ours, alpha_ref = extra["alpha_ours"], extra["alpha_reference"]
     note = (
         f"{detector}; trackpy.batch(diameter={TRACKPY['diameter']}, minmass={TRACKPY['minmass']:g}) then "
         f"trackpy.link (search_range {TRACKPY['search_range_px']:g} px, DriftPredict), its best alpha "
@@ -256,7 +365,7 @@ def measure(quick: bool) -> tuple[list[Entry], pd.DataFrame]:
     one warm-up, and in quick mode without a warm-up.
     """
     n_frames, repeats, ref_repeats, warmup = (5, 1, 1, 0) if quick else (40, 7, 3, 1)
-    entries, rows = [], []
+    entries, rows = [dense_entry(quick)], []
     for n_beads in DENSITIES:
         seq = _sequence(n_beads, n_frames)
         entries.append(_entry(seq, n_beads, repeats, ref_repeats, warmup))
