@@ -50,7 +50,7 @@ if __name__ != "workbench.rig":
     raise ImportError(f"{__name__!r} is not a package of its own; import workbench.rig")
 
 import importlib
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 #: Public name -> the module that defines it (imported on first access).
 _EXPORTS = {
@@ -93,75 +93,7 @@ _EXPORTS = {
     "RigError": "workbench.rig.errors",
 }
 
-__all__ = [
-    "Aborted",
-    "AxisRange",
-    "Camera",
-    "Clock",
-    "Condition",
-    "DeviceError",
-    "DeviceTimeout",
-    "FaultSpec",
-    "FocusDrive",
-    "FrameDropped",
-    "GraspFailure",
-    "GraspOutcome",
-    "GraspProcedure",
-    "GraspSpec",
-    "GripperAmplifier",
-    "JawModel",
-    "LimitReached",
-    "NotHomed",
-    "OperatorStop",
-    "Platform",
-    "Rig",
-    "RigError",
-    "TrialLog",
-    "TrialResult",
-    "World",
-    "WorldSpec",
-    "XYZStage",
-    "conditions_grid",
-    "make_sim_rig",
-    "run_trials",
-    "summarise",
-    "wilson_interval",
-]
-
-if TYPE_CHECKING:  # pragma: no cover - names for type checkers and editors
-    from workbench.rig.errors import (
-        Aborted,
-        DeviceError,
-        DeviceTimeout,
-        FrameDropped,
-        GraspFailure,
-        LimitReached,
-        NotHomed,
-        RigError,
-    )
-    from workbench.rig.grasp import GraspOutcome, GraspProcedure, GraspSpec, OperatorStop
-    from workbench.rig.protocols import (
-        AxisRange,
-        Camera,
-        Clock,
-        FocusDrive,
-        GripperAmplifier,
-        JawModel,
-        Platform,
-        Rig,
-        XYZStage,
-    )
-    from workbench.rig.sim.devices import make_sim_rig
-    from workbench.rig.sim.world import FaultSpec, World, WorldSpec
-    from workbench.rig.trial_log import TrialLog
-    from workbench.rig.trials import (
-        Condition,
-        TrialResult,
-        conditions_grid,
-        run_trials,
-        summarise,
-        wilson_interval,
-    )
+__all__ = sorted(_EXPORTS)
 
 
 def __getattr__(name: str) -> Any:

@@ -280,15 +280,12 @@ class TrackingCompareConfig:
 #: :class:`TrackSpec` (linker choice, memory, long-track length, MSD lags), with the detector
 #: (``detector`` group: ``auto`` by default) under ``experiment.detector``; ``overlay_frame`` is the
 #: frame (from 1) the tracks are drawn over.
+#: What ``experiment=track`` shows beside its tables: the frame of the overlay figure, the summary.
+_TRACK_OUTPUT: tuple[Extra, ...] = (("overlay_frame", int, 1), ("print_summary", bool, True))
 TrackConfig = schema(
     TrackSpec,
     name="TrackConfig",
-    extra=(
-        ("name", str, "track"),
-        ("detector", DetectorConfig, DetectorConfig()),
-        ("overlay_frame", int, 1),
-        ("print_summary", bool, True),
-    ),
+    extra=(("name", str, "track"), ("detector", DetectorConfig, DetectorConfig()), *_TRACK_OUTPUT),
 )
 
 
