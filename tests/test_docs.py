@@ -208,15 +208,22 @@ def test_the_fast_pages_have_commands():
 @pytest.mark.parametrize("rel", _pages())
 def test_a_pages_commands_run_as_written(rel, tmp_path):
     """Every command and Python block of the page, in order, from a copy of the project root."""
-    (tmp_path / ".venv").symlink_to(ROOT / ".venv")
+    project = tmp_path / "project"
+    project.mkdir()
+    (project / ".venv").symlink_to(ROOT / ".venv")
     for name in ("configs", "datasets_synth"):
-        (tmp_path / name).symlink_to(ROOT / name)
+        (project / name).symlink_to(ROOT / name)
+    # the shared real recordings lie beside the project, as beside a clone (../shared)
+    if (ROOT.parent / "shared").is_dir():
+        (tmp_path / "shared").symlink_to(ROOT.parent / "shared")
     env = {k: v for k, v in os.environ.items() if k != "HYDRA_FULL_ERROR"}
     for kind, code in _blocks(DOCS / rel):
+        if "../shared/" in code and not (tmp_path / "shared").is_dir():
+            pytest.skip("the shared real recordings are not beside this project")
         if kind == "python":
-            args = [str(tmp_path / ".venv" / "bin" / "python"), "-c", code]
+            args = [str(project / ".venv" / "bin" / "python"), "-c", code]
         else:
             args = ["bash", "-euo", "pipefail", "-c", code]
-        result = subprocess.run(args, cwd=tmp_path, env=env, capture_output=True, text=True, timeout=600)
+        result = subprocess.run(args, cwd=project, env=env, capture_output=True, text=True, timeout=600)
         assert result.returncode == 0, f"{code}\n{result.stdout[-2000:]}\n{result.stderr[-2000:]}"
-    shutil.rmtree(tmp_path / "results", ignore_errors=True)
+    shutil.rmtree(project / "results", ignore_errors=True)
