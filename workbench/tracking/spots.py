@@ -9,16 +9,19 @@ centroids are computed for all spots at once, so a frame of 600 spots takes a fe
 
 :func:`choose_detector` looks at the first frames of a recording and picks a detector:
 the particles' polarity (bright, dark, or both: a bright-field ring or the paper's
-ball-lens beads) from the tails of the frame's contrast, their radius from the mean
-radial profile of the contrast around the strongest particles, then small spots of one
-polarity to :func:`locate_spots` and everything else (rings, beads wider than 6 px) to
-the refined circular Hough transform of :mod:`workbench.tracking.detect`.
+ball-lens beads) from the tails of the frame's contrast, their extent from the contrast's
+second moment about each particle, and the size of small spots by scale-space selection
+(the scale at which the scale-normalised Laplacian of Gaussian peaks, Lindeberg 1998),
+which thresholds do not bias. Small spots of one polarity go to :func:`locate_spots`;
+everything else (rings, beads wider than 6 px) to the refined circular Hough transform of
+:mod:`workbench.tracking.detect`.
 
 Coordinates: x = column, y = row, origin at the centre of pixel (0, 0), px.
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, replace
 
 import cv2
@@ -32,9 +35,18 @@ from workbench.imaging import as_float_image
 
 __all__ = ["DetectorChoice", "choose_detector", "locate_spots"]
 
-#: Largest particle radius (px, second moment: 2 sigma of a Gaussian spot) that ``detector=auto``
-#: gives to the spot locator (whose disk is 1.5 times that, up to 6 px); wider ones go to the Hough path.
-SPOT_RADIUS_MAX_PX = 4.0
+#: Largest spot radius (px, 2 sigma of a Gaussian spot: 2 x its scale-space scale) that
+#: ``detector=auto`` gives to the spot locator; wider particles go to the Hough path.
+SPOT_RADIUS_MAX_PX = 7.0
+#: Largest extent (px, the radius of a uniform disc of the particle's second moment above the
+#: noise, :func:`_radius_by_moments`) of a particle that can be a spot: beyond it (the paper's
+#: 30-50 um beads, 6-10 px) it is a bead for the Hough path whatever its fine structure's scale.
+SPOT_EXTENT_MAX_PX = 6.0
+#: Scales of the scale-space search (px, Gaussian sigma): 0.7 to 6.8 px in steps of 10%.
+SCALES_PX = tuple(float(0.7 * 1.1**k) for k in range(25))
+#: Centroid disk of the spot locator, as a multiple of the spot's radius (2 sigma): 2.5 sigma,
+#: which holds 96% of a Gaussian spot's mass.
+DISK_PER_RADIUS = 1.25
 
 
 def _float32(image: ArrayLike) -> np.ndarray:
@@ -76,8 +88,9 @@ def locate_spots(
         ``min_snr`` times the frame's noise there (1.4826 x the median absolute
         deviation of the band-passed frame).
     separation_px : float, optional
-        Least distance between two spots (px); default ``2 ceil(r) + 1``. Of two closer
-        spots the one of smaller mass is dropped.
+        Least distance between two spots (px); default ``ceil(r) + 1``: two maxima closer than
+        that share more than half their disks, one spot. Of two closer spots the one of
+        smaller mass is dropped.
     max_iterations : int
         Centroid moves at most (each re-centres the disk by whole pixels).
 
@@ -124,7 +137,7 @@ def locate_spots(
     med = float(np.median(bp))
     noise = 1.4826 * float(np.median(np.abs(bp - med)))
     bp = np.maximum(bp - med, 0.0)
-    sep = float(separation_px) if separation_px is not None else float(size)
+    sep = float(separation_px) if separation_px is not None else float(r + 1)
     sep_r = max(int(np.floor(sep / 2.0)), 1)
     dil = cv2.dilate(bp, _disk(sep_r))
     level = max(min_snr * noise, 1e-6)
@@ -191,9 +204,13 @@ class DetectorChoice:
     polarity : str
         ``"bright"``, ``"dark"`` or ``"both"`` (a ring: bright centre and dark rim, or the reverse).
     radius_px : float
-        Estimated particle radius (px).
+        Estimated particle radius (px): for spots 2 sigma (twice their scale-space scale),
+        for Hough particles their extent (the radius of a disc of their second moment).
     reason : str
         One line saying what was chosen and why.
+    disk_px : float
+        ``kind="spots"``: the centroid disk for :func:`locate_spots` (:func:`spot_disk_px`);
+        NaN for ``"hough"``.
 
     References
     ----------
@@ -211,6 +228,7 @@ class DetectorChoice:
     polarity: str
     radius_px: float
     reason: str
+    disk_px: float = math.nan
 
 
 def _contrast(frame: np.ndarray) -> np.ndarray:
@@ -248,6 +266,41 @@ def _radius_by_moments(c: np.ndarray) -> float:
     return float(np.sqrt(2.0 * np.median(r2[ok])))
 
 
+def _scale_by_log(c: np.ndarray) -> float:
+    """Characteristic scale (px, Gaussian sigma) of the particles of one polarity: scale-space selection.
+
+    ``c`` is the contrast with the particles positive. Its scale-normalised Laplacian of
+    Gaussian ``L(x, y, s) = -s^2 (laplacian of G_s * c)`` (Lindeberg 1998) is computed at
+    :data:`SCALES_PX`; a particle is a local maximum of ``L`` over position and scale
+    (3 x 3 x 3) above 5 times the robust noise of ``L`` at that scale, and its scale is that of
+    the maximum, refined by a parabola in log-scale. For a Gaussian spot of standard deviation
+    ``sigma`` the maximum lies at ``s = sigma``; for a uniform disc of radius R at R/sqrt(2).
+    Returns the median scale of the stronger half of the particles (NaN when none).
+    """
+    stack = np.empty((len(SCALES_PX), *c.shape), np.float32)
+    for k, s in enumerate(SCALES_PX):
+        g = cv2.GaussianBlur(c, (0, 0), s)
+        stack[k] = np.float32(-s * s) * cv2.Laplacian(g, cv2.CV_32F, ksize=1)
+    noise = np.array([_noise_sigma(x) for x in stack], np.float32)
+    box = np.ones((3, 3), np.uint8)
+    planar = np.stack([cv2.dilate(x, box) for x in stack])
+    across = planar.copy()
+    across[1:] = np.maximum(across[1:], planar[:-1])
+    across[:-1] = np.maximum(across[:-1], planar[1:])
+    peak = (stack >= across) & (stack > 5.0 * noise[:, None, None])
+    peak[0] = peak[-1] = False  # a maximum at the ends of the range is not located in scale
+    k, yy, xx = np.nonzero(peak)
+    if k.size == 0:
+        return float("nan")
+    resp = stack[k, yy, xx].astype(np.float64)
+    lo, hi = stack[k - 1, yy, xx].astype(np.float64), stack[k + 1, yy, xx].astype(np.float64)
+    curv = lo - 2.0 * resp + hi
+    shift = np.where(curv < 0, 0.5 * (lo - hi) / np.where(curv < 0, curv, -1.0), 0.0)
+    log_s = np.log(np.asarray(SCALES_PX))[k] + np.clip(shift, -0.5, 0.5) * np.log(1.1)
+    strong = resp >= np.median(resp)
+    return float(np.exp(np.median(log_s[strong])))
+
+
 def _noise_sigma(c: np.ndarray) -> float:
     """Robust noise standard deviation of the contrast (1.4826 x its median absolute deviation)."""
     return 1.4826 * float(np.median(np.abs(c - np.median(c))))
@@ -260,11 +313,15 @@ def choose_detector(frames: ArrayLike, *, n_frames: int = 3) -> DetectorChoice:
     (median minus its 0.05% quantile) and a bright tail (99.95% quantile minus median),
     each less the 3.3 noise standard deviations that Gaussian noise alone reaches there;
     one more than twice the other names the polarity, else the particles are both (a
-    bright-field ring). Radius: the contrast-weighted second moment of
-    the median particle (:func:`_radius_by_moments`).
-    Spots of one polarity up to 4 px in radius go to :func:`locate_spots` with a disk of 1.5
-    times that radius (at least 2 px); others to the refined Hough transform, with radii
-    0.7-1.4 times the estimate.
+    bright-field ring). Extent: the contrast-weighted second moment of
+    the median particle (:func:`_radius_by_moments`; it counts only the contrast above the
+    noise, so it is short of a smooth spot's size but tells a spot from a bead). Particles of
+    one polarity and an extent up to :data:`SPOT_EXTENT_MAX_PX` are spots; their radius is
+    2 sigma, with sigma the median scale at which the particles' scale-normalised Laplacian of
+    Gaussian peaks (:func:`_scale_by_log`: exact for Gaussian spots of any size, free of the
+    threshold). Spots up to :data:`SPOT_RADIUS_MAX_PX` go to :func:`locate_spots` with a
+    centroid disk of :func:`spot_disk_px` (1.25 times the radius, at least 2 px); others to
+    the refined Hough transform, with radii 0.7-1.4 times the extent.
 
     Parameters
     ----------
@@ -286,8 +343,9 @@ def choose_detector(frames: ArrayLike, *, n_frames: int = 3) -> DetectorChoice:
 
     References
     ----------
-    J. C. Crocker and D. G. Grier, J. Colloid Interface Sci. 179:298, 1996; R.-J. Chang
-    and Y.-C. Chien, Actuators 7(2):27, 2018, Section 4.2 (Hough circles for the beads).
+    J. C. Crocker and D. G. Grier, J. Colloid Interface Sci. 179:298, 1996; T. Lindeberg,
+    Int. J. Comput. Vision 30:79, 1998 (scale selection by the normalised Laplacian); R.-J.
+    Chang and Y.-C. Chien, Actuators 7(2):27, 2018, Section 4.2 (Hough circles for the beads).
 
     Examples
     --------
@@ -299,8 +357,8 @@ def choose_detector(frames: ArrayLike, *, n_frames: int = 3) -> DetectorChoice:
     ...     for y0 in range(20, 110, 25):
     ...         frame -= 0.3 * np.exp(-((xx - x0 - 0.3) ** 2 + (yy - y0) ** 2) / (2 * 2.0**2))
     >>> choice = choose_detector(frame)
-    >>> choice.kind, choice.polarity, 2.0 <= choice.radius_px <= 6.0
-    ('spots', 'dark', True)
+    >>> choice.kind, choice.polarity, round(choice.radius_px)  # 2 sigma of the spots
+    ('spots', 'dark', 4)
     """
     arr = frames if getattr(frames, "ndim", np.ndim(frames)) == 3 else np.asarray(frames)[None]
     n = min(int(n_frames), len(arr))
@@ -323,16 +381,23 @@ def choose_detector(frames: ArrayLike, *, n_frames: int = 3) -> DetectorChoice:
         )
     radius = float(np.median(radii))
     tails = f"contrast above noise: dark {dark:.3f}, bright {bright:.3f}"
-    if polarity != "both" and radius <= SPOT_RADIUS_MAX_PX:
-        return DetectorChoice(
-            "spots",
-            polarity,
-            radius,
-            f"detector=auto chose spots: {polarity} particles of radius {radius:.1f} px, "
-            f"centroid disk {max(round(1.5 * radius), 2)} px "
-            f"(frames 1-{n}: {tails})",
-        )
-    why = "bright and dark parts (rings)" if polarity == "both" else f"radius above {SPOT_RADIUS_MAX_PX:g} px"
+    why = "bright and dark parts (rings)" if polarity == "both" else f"extent above {SPOT_EXTENT_MAX_PX:g} px"
+    if polarity != "both" and radius <= SPOT_EXTENT_MAX_PX:
+        sign = -1.0 if polarity == "dark" else 1.0
+        scales = [v for v in (_scale_by_log(sign * x) for x in cs) if np.isfinite(v)]
+        spot_r = 2.0 * float(np.median(scales)) if scales else radius
+        if spot_r <= SPOT_RADIUS_MAX_PX:
+            disk = spot_disk_px(spot_r, radius)
+            return DetectorChoice(
+                "spots",
+                polarity,
+                spot_r,
+                f"detector=auto chose spots: {polarity} particles of radius {spot_r:.1f} px "
+                f"(2 x their scale-space scale; {radius:.1f} px above the noise), centroid disk "
+                f"{disk:g} px (frames 1-{n}: {tails})",
+                disk,
+            )
+        why = f"radius {spot_r:.1f} px (scale space) above {SPOT_RADIUS_MAX_PX:g} px"
     return DetectorChoice(
         "hough",
         polarity,
@@ -340,6 +405,23 @@ def choose_detector(frames: ArrayLike, *, n_frames: int = 3) -> DetectorChoice:
         f"detector=auto chose hough: {polarity} particles of radius {radius:.1f} px, {why} "
         f"(frames 1-{n}: {tails})",
     )
+
+
+def spot_disk_px(radius_px: float, extent_px: float = math.inf) -> float:
+    """The spot locator's centroid disk (px) for spots of ``radius_px`` (2 sigma) and ``extent_px``.
+
+    :data:`DISK_PER_RADIUS` times the radius (2.5 sigma), but no more than one pixel beyond 1.5
+    times the extent above the noise (:func:`_radius_by_moments`): on faint spots a wider disk
+    only adds noise and neighbours to the centroid. At least 2 px.
+
+    Examples
+    --------
+    >>> from workbench.tracking.spots import spot_disk_px
+    >>> spot_disk_px(3.2), spot_disk_px(1.0), spot_disk_px(4.9, extent_px=2.0)
+    (4.0, 2.0, 4.0)
+    """
+    cap = round(1.5 * extent_px) + 1 if math.isfinite(extent_px) else math.inf
+    return float(max(min(round(DISK_PER_RADIUS * radius_px), cap), 2))
 
 
 def resolve(spec: object, frames: ArrayLike) -> tuple[object, str | None]:
@@ -352,7 +434,7 @@ def resolve(spec: object, frames: ArrayLike) -> tuple[object, str | None]:
     choice = choose_detector(frames)
     r = choice.radius_px
     if choice.kind == "spots":
-        disk = float(max(round(1.5 * r), 2))
+        disk = choice.disk_px
         return replace(spec, kind="spots", polarity=choice.polarity, radius_px=(disk, disk)), choice.reason
     lo, hi = max(0.7 * r, 2.0), max(1.4 * r, 3.0)
     return replace(spec, kind="hough", radius_px=(lo, hi), min_dist_px=max(1.6 * lo, 3.0)), choice.reason
