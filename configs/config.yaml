@@ -18,4 +18,6 @@ hydra:
     dir: ${paths.results}/multirun/${experiment.name}/${now:%Y-%m-%d_%H-%M-%S}
     subdir: ${hydra.job.num}
   job:
+    # the run's log is workbench.log, whichever module starts the Hydra application
+    name: workbench
     chdir: false

@@ -76,7 +76,7 @@ def test_joblib_jobs_each_write_only_their_own_directory(joblib_sweep):
         overrides = {o.split("=")[0]: o.split("=")[1] for o in info["overrides"]}
         seen.add((overrides["noise.variance"], overrides["seed"]))
         # every file is one this job listed as its own output (plus Hydra's own log and .hydra folder)
-        files = {p.name for p in job.iterdir()} - {".hydra", "cli.log"}
+        files = {p.name for p in job.iterdir()} - {".hydra", "workbench.log"}
         assert files == set(info["outputs"]), job
         assert not list(job.glob("*.partial")) and not (job / ".staging").exists()
         cfg = (job / "config.yaml").read_text()

@@ -299,7 +299,12 @@ def test_tracking_runs_on_recorded_sequences_get_a_section(tmp_path):
     twelve_bit = np.rint(seq.frames * (4095 / 255)).astype(np.uint16)  # the same frames from a 12-bit camera
     write_sequence(tmp_path / "rec.tif", twelve_bit)
     root = tmp_path / "results"
-    slow_camera = ["dataset.dt_s=0.2", "experiment.trackers.pcss.search_radius_px=30"]  # reach 0.37 mm/s
+    # reach 0.37 mm/s, below the paper's platform speed given as the recording's drift
+    slow_camera = [
+        "dataset.dt_s=0.2",
+        "experiment.trackers.pcss.search_radius_px=30",
+        "dataset.drift_mm_s=0.6",
+    ]
     for name, extra in (("scored", [f"dataset.truth={tmp_path / 'truth.csv'}"]), ("untruthed", slow_camera)):
         extra = [*extra, "dataset.bit_depth=12"]
         with initialize_config_dir(config_dir=CONFIG_DIR, version_base="1.3"):
