@@ -119,3 +119,39 @@ def test_frames_without_particles_are_reported(tmp_path):
     assert info["frames_without_particles"] == [5, 6]
     counts = pd.read_csv(tmp_path / "run" / "features.csv")
     assert counts["n_features"].tolist()[-2:] == [0, 0]
+
+
+@pytest.mark.slow
+def test_walkthrough_like_recording_with_turnover(tmp_path):
+    """About 600 dark 1 um colloids per 640 x 424 frame (0.3509 um/px, 24 fps), diffusing in water
+    and carried slowly across the field (12.6 um/s, 1.5 px/frame: particles leave and enter), as a
+    TIFF; ``experiment=track`` with the calibration and interval only, as the issue's condition runs it.
+    """
+    from workbench.io.sequences import write_sequence
+    from workbench.synth import Camera, NoiseSpec, Optics, SequenceSpec, synth_sequence
+    from workbench.synth.scene import BeadAppearance
+
+    spec = SequenceSpec(n_frames=400, n_beads=600, diameter_um=(1.0, 1.0), drift_mm_s=0.0126, jitter_px=0.0,
+                        dt_s=0.04171, brownian=True, min_gap_um=0.5, defocus_sd_um=0.5, focus_um=2.5,
+                        appearance=BeadAppearance(-0.8, 0.22, -0.8, -0.8))  # fmt: skip
+    optics = Optics(na=0.4, pixel_um_x=0.3509, pixel_um_y=0.3509)
+    seq = synth_sequence(spec, rng=np.random.default_rng(0), optics=optics, camera=Camera(640, 424),
+                         noise=NoiseSpec(), noise_rng=np.random.default_rng(1))  # fmt: skip
+    true_lengths = seq.truth.groupby("particle").size()
+    path = write_sequence(tmp_path / "colloids.tif", seq.frames)
+    cfg = _compose(f"dataset.path={path}", "dataset.pixel_um_x=0.3509", "dataset.pixel_um_y=0.3509",
+                   "dataset.dt_s=0.04171")  # fmt: skip
+    info = run_experiment(cfg, tmp_path / "run")
+    per_frame = pd.read_csv(tmp_path / "run" / "features.csv")["n_features"].mean()
+    d_true = spec.diffusion_um2_s(1.0)
+    print(
+        f"\nturnover check: {len(seq.truth) / spec.n_frames:.0f} true, {per_frame:.0f} found per frame; "
+        f"{int((true_lengths >= 25).sum())} true and {info['n_long_tracks']} tracked tracks of >= 25 frames "
+        f"({info['n_tracks']} tracks); MSD exponent {info['msd_exponent']:.3f}; "
+        f"D {info['diffusion_um2_s']:.4f} um^2/s against {d_true:.4f}; drift {info['drift_um_s_x']:.2f} um/s"
+    )
+    assert info["detector"]["kind"] == "spots" and info["linker"]["kind"] == "trackpy"
+    assert per_frame >= 400 and info["n_long_tracks"] >= 1000
+    assert 0.9 <= info["msd_exponent"] <= 1.2
+    assert info["diffusion_um2_s"] == pytest.approx(d_true, rel=0.25)
+    assert info["drift_um_s_x"] == pytest.approx(12.6, rel=0.1)
