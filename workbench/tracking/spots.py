@@ -281,7 +281,7 @@ def _scale_by_log(c: np.ndarray) -> float:
     for k, s in enumerate(SCALES_PX):
         g = cv2.GaussianBlur(c, (0, 0), s)
         stack[k] = np.float32(-s * s) * cv2.Laplacian(g, cv2.CV_32F, ksize=1)
-    noise = np.array([_noise_sigma(x) for x in stack], np.float32)
+    noise = np.array([_noise_sigma(x[::2, ::2]) for x in stack], np.float32)  # a quarter of the pixels
     box = np.ones((3, 3), np.uint8)
     planar = np.stack([cv2.dilate(x, box) for x in stack])
     across = planar.copy()
