@@ -43,6 +43,7 @@ def test_brownian_off_keeps_the_sequence_bytes():
     assert np.array_equal(a.frames, b.frames)
 
 
+@pytest.mark.slow  # detection and linking of 200 frames; the truth's MSD is checked in the fast suite
 def test_tracked_brownian_recovers_d(brownian):
     from workbench.tracking import DetectorSpec, link, locate
     from workbench.tracking.motion import choose_linker, measure_displacements
