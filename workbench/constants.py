@@ -67,6 +67,10 @@ FOCUS_TRAVEL_UM: tuple[float, float] = (-400.0, 700.0)
 #: Polystyrene beads of 30-50 um diameter (12-20 px at the calibration above).
 BEAD_DIAMETER_UM: tuple[float, float] = (30.0, 50.0)
 
+#: The well's water at 25 C: its viscosity (mPa s) sets the beads' Stokes-Einstein diffusion.
+WATER_TEMPERATURE_C = 25.0
+WATER_VISCOSITY_MPA_S = 0.89
+
 # ----------------------------------------------------------------------------------- noise (Eq. 8)
 
 #: Gaussian white noise of variance 0.0008 on [0, 1] images gave 26 +/- 0.2 dB (Section 3.2).

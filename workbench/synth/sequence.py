@@ -135,8 +135,8 @@ class SequenceSpec:
     with_tips: bool = False
     tips_z_um: float = 20.0
     brownian: bool = False
-    temperature_c: float = 25.0
-    viscosity_mpa_s: float = 0.89
+    temperature_c: float = K.WATER_TEMPERATURE_C
+    viscosity_mpa_s: float = K.WATER_VISCOSITY_MPA_S
     min_gap_um: float = 5.0
     appearance: BeadAppearance = field(default_factory=BeadAppearance)
 
