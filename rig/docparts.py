@@ -1,17 +1,13 @@
 """The docstring sections the rig's modules share, registered once (see :mod:`workbench.docstrings`).
 
-A rig module whose docstrings name a section as ``{{name}}`` ends with
-``fill_module(globals())``: importing this module registers the sections, and the
-call fills them into the docstrings of everything the module defines, so no
-docstring is left with a bare ``{{name}}`` for want of a decorator.
+A rig module whose docstrings name a section as ``{{name}}`` imports
+:func:`~workbench.docstrings.fill_module` from here (which registers the sections)
+and ends with ``fill_module(globals())``.
 """
 
 from __future__ import annotations
 
-import inspect
-from typing import Any
-
-from workbench.docstrings import fill, fill_text, register
+from workbench.docstrings import fill_module, register
 
 __all__ = ["fill_module"]
 
@@ -40,26 +36,3 @@ Parameters
 message : str
     What was commanded and what the limit or expectation was (one line).""",
 )
-
-
-def fill_module(namespace: dict[str, Any]) -> None:
-    """Fill the shared sections of a module's docstring and of its classes', methods' and functions'.
-
-    Parameters
-    ----------
-    namespace : dict
-        The module's ``globals()``; only what the module itself defines is filled.
-    """
-    name = namespace["__name__"]
-    if namespace.get("__doc__"):
-        namespace["__doc__"] = fill_text(namespace["__doc__"])
-    for obj in list(namespace.values()):
-        if getattr(obj, "__module__", None) != name:
-            continue
-        if inspect.isclass(obj):
-            fill(obj)
-            for member in vars(obj).values():
-                if inspect.isfunction(member):
-                    fill(member)
-        elif inspect.isfunction(obj):
-            fill(obj)

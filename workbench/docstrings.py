@@ -25,10 +25,11 @@ image : array_like
 
 from __future__ import annotations
 
+import inspect
 import re
 from typing import Any, TypeVar
 
-__all__ = ["fill", "fill_text", "register"]
+__all__ = ["fill", "fill_module", "fill_text", "register"]
 
 T = TypeVar("T")
 
@@ -113,3 +114,29 @@ def fill(obj: T) -> T:
     if doc:
         obj.__doc__ = fill_text(doc)
     return obj
+
+
+def fill_module(namespace: dict[str, Any]) -> None:
+    """Fill the shared sections of a module's docstring and of its classes', methods' and functions'.
+
+    A module ends with ``fill_module(globals())``, so that no docstring it defines is
+    left with a bare ``{{name}}`` for want of a decorator.
+
+    Parameters
+    ----------
+    namespace : dict
+        The module's ``globals()``; only what the module itself defines is filled.
+    """
+    name = namespace["__name__"]
+    if namespace.get("__doc__"):
+        namespace["__doc__"] = fill_text(namespace["__doc__"])
+    for obj in list(namespace.values()):
+        if getattr(obj, "__module__", None) != name:
+            continue
+        if inspect.isclass(obj):
+            fill(obj)
+            for member in vars(obj).values():
+                if inspect.isfunction(member):
+                    fill(member)
+        elif inspect.isfunction(obj):
+            fill(obj)

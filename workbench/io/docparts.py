@@ -4,8 +4,9 @@
 same parameters (section ``io_stack_parameters``), as do
 :func:`~workbench.io.open_sequence` and :func:`~workbench.io.read_sequence`
 (``io_sequence_parameters``); the TIFF options both families take are written once.
-A reader imports :func:`fill` from here, so the sections are registered before
-its docstring is filled.
+The examples of the readers and writers start from one set-up
+(``io_example_setup``: a temporary folder). A reader imports :func:`fill` from
+here, so the sections are registered before its docstrings are filled.
 """
 
 from __future__ import annotations
@@ -77,4 +78,13 @@ bit_depth : int, optional
     levels), so a 12-bit sequence read on the 16-bit range looks nearly blank.
 {_SERIES}"""
 
-register(io_stack_parameters=_STACK, io_sequence_parameters=_SEQUENCE)
+register(
+    io_stack_parameters=_STACK,
+    io_sequence_parameters=_SEQUENCE,
+    io_example_setup="""\
+>>> import tempfile
+>>> from pathlib import Path
+>>> import numpy as np
+>>> import workbench as wb
+>>> tmp = tempfile.TemporaryDirectory()""",
+)

@@ -60,6 +60,7 @@ DEFAULT_DT_S = 0.1
 TRUTH_COLUMNS = ("frame", "particle", "x", "y")
 
 
+@fill
 class SequenceFrames:
     """The frames of a recorded sequence, read from its file when they are used.
 
@@ -85,11 +86,7 @@ class SequenceFrames:
 
     Examples
     --------
-    >>> import tempfile
-    >>> from pathlib import Path
-    >>> import numpy as np
-    >>> import workbench as wb
-    >>> tmp = tempfile.TemporaryDirectory()
+    {{io_example_setup}}
     >>> frames = np.random.default_rng(0).integers(0, 256, (4, 8, 8), dtype=np.uint8)
     >>> path = wb.io.write_sequence(Path(tmp.name) / "seq.tif", frames)
     >>> seq_frames = wb.io.open_sequence(path).frames
@@ -222,6 +219,7 @@ class ImageSequence(HasFrames):
         return self._frame_size()
 
 
+@fill
 def read_truth_csv(path: str | Path, *, n_frames: int | None = None) -> pd.DataFrame:
     """Read a truth table with columns ``frame, particle, x, y`` (px, frames from 1).
 
@@ -246,11 +244,7 @@ def read_truth_csv(path: str | Path, *, n_frames: int | None = None) -> pd.DataF
 
     Examples
     --------
-    >>> import tempfile
-    >>> from pathlib import Path
-    >>> import numpy as np
-    >>> import workbench as wb
-    >>> tmp = tempfile.TemporaryDirectory()
+    {{io_example_setup}}
     >>> path = Path(tmp.name) / "truth.csv"
     >>> import pandas as pd
     >>> pd.DataFrame({"frame": [2, 1], "particle": [0, 0], "x": [11.5, 10.0], "y": [3.0, 3.0]}).to_csv(
@@ -394,11 +388,7 @@ def open_sequence(
 
     Examples
     --------
-    >>> import tempfile
-    >>> from pathlib import Path
-    >>> import numpy as np
-    >>> import workbench as wb
-    >>> tmp = tempfile.TemporaryDirectory()
+    {{io_example_setup}}
     >>> frames = np.random.default_rng(0).integers(0, 256, (6, 8, 8), dtype=np.uint8)
     >>> path = wb.io.write_sequence(Path(tmp.name) / "seq.tif", frames)
     >>> seq = wb.io.open_sequence(path)
@@ -520,11 +510,7 @@ def read_sequence(
 
     Examples
     --------
-    >>> import tempfile
-    >>> from pathlib import Path
-    >>> import numpy as np
-    >>> import workbench as wb
-    >>> tmp = tempfile.TemporaryDirectory()
+    {{io_example_setup}}
     >>> frames = np.random.default_rng(0).integers(0, 256, (3, 8, 8), dtype=np.uint8)
     >>> seq = wb.io.read_sequence(wb.io.write_sequence(Path(tmp.name) / "seq.tif", frames))
     >>> type(seq.frames).__name__, bool(np.array_equal(seq.frames, frames))
@@ -545,6 +531,7 @@ def read_sequence(
     return replace(seq, frames=np.asarray(seq.frames))
 
 
+@fill
 def write_sequence(
     path: str | Path,
     sequence: ImageSequence | np.ndarray | SequenceFrames,
@@ -577,11 +564,7 @@ def write_sequence(
 
     Examples
     --------
-    >>> import tempfile
-    >>> from pathlib import Path
-    >>> import numpy as np
-    >>> import workbench as wb
-    >>> tmp = tempfile.TemporaryDirectory()
+    {{io_example_setup}}
     >>> path = wb.io.write_sequence(Path(tmp.name) / "seq.tif", np.zeros((2, 4, 4), np.uint8))
     >>> wb.io.read_sequence(path).frames.shape
     (2, 4, 4)

@@ -236,11 +236,7 @@ def read_stack(
 
     Examples
     --------
-    >>> import tempfile
-    >>> from pathlib import Path
-    >>> import numpy as np
-    >>> import workbench as wb
-    >>> tmp = tempfile.TemporaryDirectory()
+    {{io_example_setup}}
     >>> frames = np.random.default_rng(0).integers(0, 256, (4, 16, 24), dtype=np.uint8)
     >>> path = wb.io.write_stack(Path(tmp.name) / "stack.tif", frames)
     >>> stack = wb.io.read_stack(path, z_step_um=22.2)
@@ -316,6 +312,7 @@ def stack_metadata(stack: FocusStack | StackReader) -> dict[str, object]:
     return meta
 
 
+@fill
 def write_stack(path: str | Path, stack: FocusStack | np.ndarray) -> Path:
     """Write frames as a multi-page TIFF (one page per frame, dtype kept), atomically.
 
@@ -341,11 +338,7 @@ def write_stack(path: str | Path, stack: FocusStack | np.ndarray) -> Path:
 
     Examples
     --------
-    >>> import tempfile
-    >>> from pathlib import Path
-    >>> import numpy as np
-    >>> import workbench as wb
-    >>> tmp = tempfile.TemporaryDirectory()
+    {{io_example_setup}}
     >>> frames = np.zeros((3, 8, 8), dtype=np.uint16)
     >>> path = wb.io.write_stack(Path(tmp.name) / "zeros.tif", frames)
     >>> path.name, wb.io.read_stack(path).frames.shape
@@ -367,6 +360,7 @@ def write_stack(path: str | Path, stack: FocusStack | np.ndarray) -> Path:
 # --- streaming ---------------------------------------------------------------------------
 
 
+@fill
 @dataclass(frozen=True)
 class StackReader:
     """A focus stack on disk, read one frame at a time by :meth:`iter_frames`.
@@ -377,11 +371,7 @@ class StackReader:
 
     Examples
     --------
-    >>> import tempfile
-    >>> from pathlib import Path
-    >>> import numpy as np
-    >>> import workbench as wb
-    >>> tmp = tempfile.TemporaryDirectory()
+    {{io_example_setup}}
     >>> frames = np.random.default_rng(0).integers(0, 256, (3, 8, 8), dtype=np.uint8)
     >>> reader = wb.io.open_stack(wb.io.write_stack(Path(tmp.name) / "s.tif", frames))
     >>> reader.n_frames, reader.frame_shape, reader.dtype
@@ -526,11 +516,7 @@ def open_stack(
 
     Examples
     --------
-    >>> import tempfile
-    >>> from pathlib import Path
-    >>> import numpy as np
-    >>> import workbench as wb
-    >>> tmp = tempfile.TemporaryDirectory()
+    {{io_example_setup}}
     >>> frames = np.random.default_rng(0).integers(0, 256, (5, 16, 16), dtype=np.uint8)
     >>> reader = wb.io.open_stack(wb.io.write_stack(Path(tmp.name) / "s.tif", frames), z_step_um=22.2)
     >>> curves = wb.focus.curve(reader, ["e_phf2"])  # scored a frame at a time
@@ -643,6 +629,7 @@ def _float_range(reader: StackReader) -> tuple[float, float]:
     return lo, hi
 
 
+@fill
 def write_stack_frames(
     path: str | Path,
     frames: Iterable[np.ndarray],
@@ -684,11 +671,7 @@ def write_stack_frames(
 
     Examples
     --------
-    >>> import tempfile
-    >>> from pathlib import Path
-    >>> import numpy as np
-    >>> import workbench as wb
-    >>> tmp = tempfile.TemporaryDirectory()
+    {{io_example_setup}}
     >>> frames = (np.full((4, 6), k, dtype=np.uint8) for k in range(3))
     >>> path = wb.io.write_stack_frames(Path(tmp.name) / "s.tif", frames, n_frames=3,
     ...                                 frame_shape=(4, 6), dtype=np.uint8)
