@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import dataclasses
 import inspect
-import math
 from pathlib import Path
 from typing import Any
 
@@ -87,15 +86,7 @@ def _check(node: Any, source: Any, set_by_file: dict[str, Any], *, exclude: tupl
                 _check(node[name], nested, given or {})
             continue
         expected = given if name in set_by_file else default
-        assert _equal(values[name], expected), f"{name}: config {values[name]!r}, expected {expected!r}"
-
-
-def _equal(a: Any, b: Any) -> bool:
-    if isinstance(a, float | int) and isinstance(b, float | int) and not isinstance(a, bool):
-        return math.isclose(a, b, rel_tol=0, abs_tol=0) or a == b
-    if isinstance(a, list) and isinstance(b, list):
-        return len(a) == len(b) and all(_equal(x, y) for x, y in zip(a, b, strict=True))
-    return a == b
+        assert values[name] == expected, f"{name}: config {values[name]!r}, expected {expected!r}"
 
 
 def _options(group: str) -> list[str]:
