@@ -14,10 +14,11 @@ from hydra import compose, initialize_config_dir
 
 from workbench.cli import CONFIG_DIR, config_error_line, run_experiment
 from workbench.datatypes import FocusStack
-from workbench.experiments.datasets import noise_spec, rng_for
+from workbench.experiments.datasets import rng_for
 from workbench.focus import score_stack
 from workbench.io import read_stack, write_stack
-from workbench.synth import apply_noise
+from workbench.params import build
+from workbench.synth import NoiseSpec, apply_noise
 
 CONFIGS = Path(CONFIG_DIR)
 GROUPS = ["dataset", "noise", "focus", "experiment"]
@@ -135,7 +136,7 @@ def test_recorded_stack_streams_and_scores_as_the_loaded_stack(tmp_path, default
     expected = score_stack(noisy.frames, list(cfg.focus.measures), z_um=noisy.z_um, stack_name="rec")
     np.testing.assert_allclose(curves["value"], expected.curves["value"], rtol=1e-12)
     # the noise drawn frame by frame is the noise drawn for the whole stack at once
-    whole, _ = apply_noise(frames, noise_spec(cfg.noise), rng_for(cfg.seed, 1))
+    whole, _ = apply_noise(frames, build(NoiseSpec, cfg.noise), rng_for(cfg.seed, 1))
     np.testing.assert_array_equal(noisy.frames, whole)
 
 

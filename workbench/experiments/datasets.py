@@ -77,11 +77,6 @@ def open_focus_stack(dataset: Any, seed: int) -> FocusStack | StackReader:
     return load_focus_stack(dataset, seed)
 
 
-def noise_spec(noise: Any) -> NoiseSpec:
-    """A :class:`NoiseSpec` from a ``noise`` config."""
-    return build(NoiseSpec, noise)
-
-
 #: The dataset kinds that hold recorded data: their option files default to ``noise=none``.
 RECORDED_KINDS = ("tiff_stack", "tiff_sequence")
 

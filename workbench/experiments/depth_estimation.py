@@ -23,7 +23,7 @@ import pandas as pd
 
 from workbench.datatypes import FocusStack
 from workbench.errors import ConfigError, DataReadError
-from workbench.experiments.datasets import load_focus_stack, noise_spec, recorded_noise, rng_for
+from workbench.experiments.datasets import load_focus_stack, recorded_noise, rng_for
 from workbench.focus import get_measure, score_stack
 from workbench.focus.criteria import step_from_z
 from workbench.focus.depth import M_OBJECT_LEN_UM, check_template, estimate_depth, template_scores
@@ -31,7 +31,7 @@ from workbench.focus.figures import depth_curve_figure, template_scores_figure
 from workbench.io import read_stack, write_stack
 from workbench.io.results import RunOutput
 from workbench.params import build, call
-from workbench.synth import Camera, Optics, apply_noise
+from workbench.synth import Camera, NoiseSpec, Optics, apply_noise
 from workbench.synth.two_plane import TwoPlaneStack, synth_two_plane_stack
 
 
@@ -85,7 +85,7 @@ def _template(cfg: Any, noisy: np.ndarray, two_plane: TwoPlaneStack | None) -> t
         return crop.copy(), f"frame {k} box {[x0, y0, w, h]}"
     assert two_plane is not None, "run() refuses a stack without a tips capture or template"
     # a separate noisy capture at the tips' plane (the paper captures it before the search)
-    full, _ = apply_noise(two_plane.template_full[None], noise_spec(cfg.noise), rng_for(cfg.seed, 2))
+    full, _ = apply_noise(two_plane.template_full[None], build(NoiseSpec, cfg.noise), rng_for(cfg.seed, 2))
     x0, y0, w, h = two_plane.template_box_px
     return full[
         0, y0 : y0 + h, x0 : x0 + w
@@ -109,10 +109,11 @@ def run(cfg: Any, out: RunOutput) -> dict[str, Any]:
         stack = two_plane.stack
     else:
         stack = load_focus_stack(cfg.dataset, cfg.seed)
-    added = recorded_noise(cfg.dataset, noise_spec(cfg.noise))  # noise on the user's own stack, by choice
+    noise = build(NoiseSpec, cfg.noise)
+    added = recorded_noise(cfg.dataset, noise)  # noise on the user's own stack, by choice
     if added is not None:
         print(f"stack: {added['note']}")
-    noisy, snr = apply_noise(stack.frames, noise_spec(cfg.noise), rng_for(cfg.seed, 1))
+    noisy, snr = apply_noise(stack.frames, noise, rng_for(cfg.seed, 1))
     template, template_source = _template(cfg, noisy, two_plane)
     check_template(template, noisy[0])
 

@@ -31,13 +31,14 @@ import numpy as np
 
 from workbench.datatypes import FocusStack
 from workbench.errors import ConfigError
-from workbench.experiments.datasets import noise_spec, open_focus_stack, recorded_noise, rng_for
+from workbench.experiments.datasets import open_focus_stack, recorded_noise, rng_for
 from workbench.figures import focus_curves_figure
 from workbench.focus import StackScorer, get_measure, summarise_curves
 from workbench.focus.crops import crop_notes
 from workbench.focus.wavelet import boundary_notes
 from workbench.io import StackReader, stack_metadata, write_stack_frames
 from workbench.io.results import RunOutput
+from workbench.params import build
 from workbench.synth import NoiseSpec, apply_noise
 
 WAVELET_OPTIONS = ("wavelet", "method")
@@ -71,7 +72,7 @@ def run(cfg: Any, out: RunOutput) -> dict[str, Any]:
     shape = stack.frame_shape if roi is None else (roi[3], roi[2])
     scorer = StackScorer(measures, options=options, name=stack.name)
     snr: list[float] = []
-    noise = noise_spec(cfg.noise)
+    noise = build(NoiseSpec, cfg.noise)
     added = recorded_noise(cfg.dataset, noise)  # noise on the user's own stack: recorded as a choice
     frames = _noised_and_scored(stack, noise, rng_for(cfg.seed, 1), scorer, snr, roi)
     if cfg.experiment.save_stack:
