@@ -345,6 +345,9 @@ class WorkbenchConfig:
     paths: PathsConfig = field(default_factory=PathsConfig)
     #: The rig group (``rig=sim``, ``rig=mmcore``), set by experiments that drive one (a plugin's schema).
     rig: Any = None
+    #: Progress bars on long work (a sweep's jobs, grasp trials, long recordings) when the output is a
+    #: terminal; ``progress=false`` turns them off (they are always off when it is not a terminal).
+    progress: bool = True
 
 
 #: The schema of each option file, stored in Hydra's ConfigStore under ``schema/<key>``, outside
