@@ -21,7 +21,8 @@ import pandas as pd
 from workbench.errors import WorkbenchError
 from workbench.reports.page import render_page
 from workbench.reports.runs import Discovery, ReportInputError, Run, Skipped, discover
-from workbench.reports.sections import BUILDERS, GROUP_BUILDERS, Section, add_table
+from workbench.reports.sections import BUILDERS, GROUP_BUILDERS, GroupBuilder, Section, add_table
+from workbench.reports.sweeps import sweep_section
 
 
 def _anchor(run: Run, results: Path) -> str:
@@ -29,14 +30,48 @@ def _anchor(run: Run, results: Path) -> str:
     return "-".join(rel.parts) or "run"
 
 
+def _sweep_key(run: Run) -> tuple[Path, str] | None:
+    """The sweep a run is a job of: its multirun folder (Hydra's ``multirun.yaml`` beside it) and experiment.
+
+    A run of an experiment with a group builder (``focus_noise_sweep``) is grouped with
+    the runs beside it even outside a multirun folder.
+    """
+    parent = run.path.parent
+    if (parent / "multirun.yaml").is_file() or run.experiment in GROUP_BUILDERS:
+        return parent, run.experiment
+    return None
+
+
+def _group_builder(experiment: str, runs: list[Run]) -> GroupBuilder | None:
+    """The builder of a sweep's one section; None for a sweep of one job, which gets the run's own."""
+    if experiment in GROUP_BUILDERS:
+        return GROUP_BUILDERS[experiment]
+    return sweep_section if len(runs) > 1 else None
+
+
 def build_sections(found: Discovery, results: Path, staging: Path) -> tuple[list[Section], list[Skipped]]:
-    """A section for every reportable run; the others join the skipped list."""
+    """A section for every reportable run, one for every sweep; the others join the skipped list."""
     sections, skipped = [], list(found.skipped)
-    sweeps: dict[Path, list[Run]] = {}
+    sweeps: dict[tuple[Path, str], list[Run]] = {}
     for run in found.runs:
-        if run.experiment in GROUP_BUILDERS:
-            sweeps.setdefault(run.path.parent, []).append(run)
+        key = _sweep_key(run)
+        if key is not None:
+            sweeps.setdefault(key, []).append(run)
+    singles = [r for r in found.runs if _sweep_key(r) is None]
+    for (parent, experiment), runs in sorted(sweeps.items()):
+        make_group = _group_builder(experiment, runs)
+        if make_group is None:
+            singles.extend(runs)
             continue
+        anchor = "-".join(parent.relative_to(results).parts) or "sweep"
+        if sum(1 for p, _ in sweeps if p == parent) > 1:  # two experiments in one folder
+            anchor += f"-{experiment}"
+        try:
+            sections.append(make_group(runs, staging / anchor, anchor))
+        except (ReportInputError, ValueError, KeyError, WorkbenchError) as exc:
+            shutil.rmtree(staging / anchor, ignore_errors=True)
+            skipped.append(Skipped(parent, str(exc), "bad_input"))
+    for run in sorted(singles, key=lambda r: r.path):
         make = BUILDERS.get(run.experiment)
         if make is None:
             skipped.append(
@@ -49,13 +84,6 @@ def build_sections(found: Discovery, results: Path, staging: Path) -> tuple[list
         except (ReportInputError, ValueError, KeyError, WorkbenchError) as exc:
             shutil.rmtree(staging / anchor, ignore_errors=True)
             skipped.append(Skipped(run.path, str(exc), "bad_input"))
-    for parent, runs in sorted(sweeps.items()):
-        anchor = "-".join(parent.relative_to(results).parts) or "sweep"
-        try:
-            sections.append(GROUP_BUILDERS[runs[0].experiment](runs, staging / anchor, anchor))
-        except (ReportInputError, ValueError, KeyError, WorkbenchError) as exc:
-            shutil.rmtree(staging / anchor, ignore_errors=True)
-            skipped.append(Skipped(parent, str(exc), "bad_input"))
     for section in sections:
         _copy_config(section, staging)
     sections.sort(key=lambda sec: (ORDER.get(sec.run.experiment, len(ORDER)), sec.anchor))
@@ -76,13 +104,15 @@ ORDER = {name: k for k, name in enumerate(_PAGE_ORDER)}
 
 
 def _copy_config(section: Section, staging: Path) -> None:
-    """Put the run's resolved config beside its figures, so the page can link to it."""
+    """Put the run's resolved config (a sweep's ``multirun.yaml``) beside its figures, for the page's link."""
     source = section.run.path / "config.yaml"
+    if not source.is_file():
+        source = section.run.path / "multirun.yaml"
     if source.is_file():
-        target = staging / section.anchor / "config.yaml"
+        target = staging / section.anchor / source.name
         target.parent.mkdir(parents=True, exist_ok=True)
         shutil.copyfile(source, target)
-        section.config_file = f"{section.anchor}/config.yaml"
+        section.config_file = f"{section.anchor}/{source.name}"
 
 
 BENCH_COLUMNS = [

@@ -54,7 +54,7 @@ def _section_html(section: Section) -> str:
         f'data-experiment="{html.escape(section.run.experiment)}">',
         f"<h2>{html.escape(section.title)}</h2>",
         '<p class="meta">'
-        f"command <code>{html.escape(section.run.command)}</code> · "
+        f"command <code>{html.escape(section.command or section.run.command)}</code> · "
         f"run directory <code>{html.escape(section.anchor)}</code> · "
         f"commit <code>{html.escape(str(info.get('commit', 'unknown')))}</code> · "
         f"seed <code>{html.escape(str(info.get('seed', '')))}</code>"
@@ -89,9 +89,14 @@ def _section_html(section: Section) -> str:
         links = " ".join(
             f'<a href="{html.escape(f)}">{html.escape(f.rsplit(".", 1)[1])}</a>' for f in table.files
         )
+        shown = (
+            to_html(table.frame)
+            if table.shown
+            else f'<p class="meta">{len(table.frame)} rows: see the files</p>'
+        )
         parts.append(
             f'<div class="table" data-table="{html.escape(table.name)}">'
-            f'<h3>{html.escape(table.caption)}</h3><p class="meta">{links}</p>{to_html(table.frame)}</div>'
+            f'<h3>{html.escape(table.caption)}</h3><p class="meta">{links}</p>{shown}</div>'
         )
     parts.append("</section>")
     return "\n".join(parts)

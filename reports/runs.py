@@ -7,6 +7,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from workbench.collect import is_derived, unfinished_runs
+
 #: The run-directory layout this builder reads (``results_schema`` in run.json).
 SUPPORTED_SCHEMA = 1
 
@@ -98,14 +100,14 @@ def discover(results: Path) -> Discovery:
             )
             continue
         found.runs.append(Run(run_dir, info))
-    incomplete = sorted(
-        {p.parent for p in results.rglob("*.csv") if not (p.parent / "run.json").exists()}
-        - {results / "bench"}
-        - {d for d in run_dirs}
-    )
-    for d in incomplete:
-        if d.name != "collected":  # workbench.collect's derived tables: the report recomputes them
-            found.skipped.append(
-                Skipped(d, "tables without run.json (an incomplete or interrupted run)", "incomplete")
-            )
+    unfinished = dict(unfinished_runs(results))  # Hydra job folders without run.json (killed runs)
+    tables = {
+        p.parent
+        for p in results.rglob("*.csv")
+        if not (p.parent / "run.json").exists() and not is_derived(p.parent, results)
+    }
+    for d in sorted(tables - {results / "bench"} - set(run_dirs) - set(unfinished)):
+        unfinished[d] = "tables without run.json (an incomplete or interrupted run)"
+    for d, reason in sorted(unfinished.items()):
+        found.skipped.append(Skipped(d, reason, "incomplete"))
     return found

@@ -38,6 +38,7 @@ class Table:
     caption: str
     frame: pd.DataFrame
     files: list[str] = field(default_factory=list)
+    shown: bool = True  # False: too long for the page, only its files are linked
 
 
 class Claim(NamedTuple):
@@ -60,6 +61,7 @@ class Section:
     tables: list[Table] = field(default_factory=list)
     claims: list[Claim] = field(default_factory=list)
     config_file: str | None = None  # the run's resolved config.yaml, relative to the page
+    command: str | None = None  # the command line as typed, when it is not the run's own (a sweep's)
 
 
 Builder = Callable[[Run, Path, str], Section]
@@ -356,8 +358,9 @@ def group_builder(experiment: str) -> Callable[[GroupBuilder], GroupBuilder]:
 @group_builder("focus_noise_sweep")
 def noise_sweep_section(runs: list[Run], folder: Path, rel: str) -> Section:
     """Accuracy and width against SNR per measure, and the ranking at 26 dB, over a sweep's runs."""
-    from workbench.collect import by_snr, ranking
+    from workbench.collect import by_snr, ranking, sweep_commands
     from workbench.focus.figures import criterion_vs_snr_figure
+    from workbench.reports.sweeps import sweep_run
 
     tables = []
     for run in runs:
@@ -368,8 +371,10 @@ def noise_sweep_section(runs: list[Run], folder: Path, rel: str) -> Section:
     rank = ranking(table, 26.0)
     level = float(rank["snr_db_target"].iloc[0])
     section = Section(
-        rel, f"Focus measures against noise ({len(runs)} runs) — {runs[0].path.parent.name}", runs[0]
+        rel, f"Focus measures against noise ({len(runs)} runs) — {runs[0].path.parent.name}", sweep_run(runs)
     )
+    commands = sweep_commands(runs[0].path.parent)
+    section.command = commands[0] if len(commands) == 1 else None
     for column, label, name in (
         ("error_steps", "mean |peak - true| (steps)", "accuracy_vs_snr.png"),
         ("width50_steps", "mean width at 50% (steps)", "width_vs_snr.png"),
