@@ -152,10 +152,13 @@ def benchmark_section(results: Path, staging: Path) -> Section | None:
         return None
     title = "Benchmarks (make bench)"
     machine = bench / "bench_machine.json"
-    if machine.is_file():
-        m = json.loads(machine.read_text(encoding="utf-8"))
+    m = json.loads(machine.read_text(encoding="utf-8")) if machine.is_file() else {}
+    if m:
         title += f" on {m.get('cpu', '?')}, {m.get('cores', '?')} cores, {m.get('date', '')}"
-    section = Section("bench", title, Run(bench, {"overrides": [], "commit": "", "seed": ""}))
+    # the benchmarks draw their inputs from seeds fixed in their code
+    info = {"overrides": [], "commit": m.get("commit", "not recorded"), "seed": "fixed in each benchmark"}
+    section = Section("bench", title, Run(bench, info))
+    section.command = str(m.get("command", "make bench"))
     if entries.is_file():
         caption = "bench.json: ours against the reference (ratio = reference time / ours)"
         add_table(section, staging / "bench", "bench", "bench", caption, _bench_entries(entries))

@@ -4,9 +4,10 @@ Runs ``workbench experiment=paper`` into ``results/reproduce/`` (one
 sub-directory per step: focus comparison, and the other experiments of the
 paper as ``configs/experiment/paper.yaml`` lists them), then the per-frame focus
 benchmark, then ``workbench-report --results results/reproduce --out reports/out``,
-and prints the total time. The last ``make bench``'s ``results/bench/bench.json``, if
-there is one, is copied beside the focus benchmark so the page shows it too (and
-``reports/out/bench.json`` stays).
+and prints the total time. Before the report it writes the times of the first two
+stages to ``results/reproduce/make_reproduce.json``, which the report shows. The last
+``make bench``'s ``results/bench/bench.json``, if there is one, is copied beside the
+focus benchmark so the page shows it too (and ``reports/out/bench.json`` stays).
 """
 
 from __future__ import annotations
@@ -31,6 +32,17 @@ def _copy_bench_results(target: Path) -> None:
             shutil.copyfile(BENCH_RESULTS / name, target / name)
 
 
+#: The stages of ``make reproduce``, in order (the names ``make_reproduce.json`` gives their times).
+STAGES = ("paper set", "focus benchmark", "report")
+
+
+def _record_times(stages: dict[str, float], wall_s: float) -> None:
+    """Write the times so far (s) to ``make_reproduce.json`` beside the paper run, for the report to show."""
+    from workbench.io.results import write_json_atomic
+
+    write_json_atomic(RESULTS / "make_reproduce.json", {"wall_s": round(wall_s, 2), "stages": dict(stages)})
+
+
 def main() -> int:
     """Run the paper set and build the report; stop at the first failure with its exit status."""
     start = time.perf_counter()
@@ -39,10 +51,15 @@ def main() -> int:
         [sys.executable, str(BENCH), "--out", str(RESULTS / "bench")],
         [sys.executable, "-m", "workbench.reports.build", "--results", str(RESULTS), "--out", str(REPORT)],
     ]
-    for k, command in enumerate(commands):
+    stages: dict[str, float] = {}
+    (RESULTS / "make_reproduce.json").unlink(missing_ok=True)  # the times of this run only
+    for k, (name, command) in enumerate(zip(STAGES, commands, strict=True)):
         if k == 2:
             _copy_bench_results(RESULTS / "bench")
+            _record_times(stages, time.perf_counter() - start)
+        begin = time.perf_counter()
         result = subprocess.run(command, check=False)
+        stages[name] = round(time.perf_counter() - begin, 2)
         if result.returncode != 0:
             print(
                 f"make reproduce: {' '.join(command[2:])} failed (exit {result.returncode})", file=sys.stderr

@@ -495,3 +495,37 @@ def test_bench_json_becomes_a_table_and_stays_in_the_report(results, tmp_path):
     assert [s.path for s in skipped if s.kind == "bench"] == [stored / "bench"]
     assert [s["path"] for s in _page(out).skipped if s["kind"] == "bench"] == [str(stored / "bench")]
     assert "bench" not in _page(out).sections
+
+
+def test_bench_and_paper_sections_carry_their_provenance_and_the_runs_own_times(tmp_path):
+    stored = tmp_path / "results"
+    paper = stored / "reproduce"
+    steps = pd.DataFrame(
+        {"step": ["focus", "depth"], "command": ["workbench a", "workbench b"], "exit_status": [0, 0],
+         "wall_s": [12.5, 7.25]}
+    )  # fmt: skip
+    paper.mkdir(parents=True)
+    steps.to_csv(paper / "steps.csv", index=False)
+    info = {"results_schema": 1, "experiment": "paper", "commit": "abc123", "seed": 3, "overrides": []}
+    (paper / "run.json").write_text(json.dumps({**info, "wall_s": 21.0}))
+    for name, wall in (("focus", 9.5), ("depth", 4.0)):  # the steps' own run.json
+        (paper / name).mkdir()
+        (paper / name / "run.json").write_text(json.dumps({"experiment": "x", "wall_s": wall}))
+    stages = {"paper set": 21.4, "focus benchmark": 30.2}
+    (paper / "make_reproduce.json").write_text(json.dumps({"wall_s": 52.0, "stages": stages}))
+    (stored / "bench").mkdir()
+    (stored / "bench" / "bench.json").write_text(json.dumps([{"name": "x", "median_s": 0.1}]))
+    machine = {"cpu": "Test CPU", "cores": 2, "commit": "def456", "command": "python benchmarks/run.py"}
+    (stored / "bench" / "bench_machine.json").write_text(json.dumps(machine))
+    out = tmp_path / "out"
+    sections, _ = build_report(stored, out)
+    by_anchor = {s.anchor: s for s in sections}
+    claims = {c.key: c.measured for c in by_anchor["reproduce"].claims}
+    assert _numbers(claims["paper_time"]) == [21, 2]  # the paper run's run.json, not the sum of steps.csv
+    assert _numbers(claims["reproduce_time"]) == [52, 21, 30]
+    table = pd.read_csv(out / "reproduce" / "steps.csv")
+    assert table["run_wall_s"].tolist() == [9.5, 4.0] and table["wall_s"].tolist() == [12.5, 7.25]
+    page = (out / "index.html").read_text()
+    assert "commit <code>abc123</code> · seed <code>3</code>" in page
+    assert "command <code>python benchmarks/run.py</code>" in page
+    assert "commit <code>def456</code> · seed <code>fixed in each benchmark</code>" in page
