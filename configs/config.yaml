@@ -21,3 +21,7 @@ hydra:
     # the run's log is workbench.log, whichever module starts the Hydra application
     name: workbench
     chdir: false
+  callbacks:
+    # a sweep's jobs done / total in the launching process; the run's progress=false for every bar
+    progress:
+      _target_: workbench.progress.SweepProgress
