@@ -41,6 +41,7 @@ import numpy as np
 import pandas as pd
 
 from workbench.errors import ConfigError
+from workbench.progress import progress_bar
 from workbench.rig.docparts import fill_module
 from workbench.rig.errors import RigError
 from workbench.rig.grasp import GraspOutcome, GraspProcedure, GraspSpec, OperatorStop, classify_error
@@ -372,7 +373,8 @@ def run_trials(
     stop : OperatorStop, optional
         Checked between and within trials; once requested, the remaining trials are not started.
     progress : bool
-        Show a progress bar (rich) on the terminal.
+        Show a progress bar (rich, :func:`workbench.progress.progress_bar`) when stderr is a
+        terminal and the run's top-level ``progress`` is true.
     rig_info : dict, optional
         What the log keeps of the rig with every trial (a Micro-Manager rig's configuration
         file, its SHA-256, the role map and the adapters: :func:`workbench.rig.mmcore.core_record`).
@@ -410,16 +412,18 @@ def run_trials(
     run_id = run_id or uuid.uuid4().hex[:12]
     stop = stop or OperatorStop()
     results: list[TrialResult] = []
-    total = len(conds) * n_trials
-    bar = _Progress(total, enabled=progress)
-    with bar:
+    successes = 0
+    with progress_bar(len(conds) * n_trials, "grasp trials", progress, status="ok 0") as bar:
         for cond in conds:
             for k in range(1, n_trials + 1):
                 if stop.requested:
                     break
-                bar.describe(f"{cond.speed_mm_s:g} mm/s {cond.concentration_per_mm2:g}/mm² {k}/{n_trials}")
+                bar.describe(
+                    f"grasp trials {cond.speed_mm_s:g} mm/s {cond.concentration_per_mm2:g}/mm² {k}/{n_trials}"
+                )
                 results.append(_one_trial(cond, k, make_rig, log, grasp, backend, run_id, stop, rig_info))
-                bar.advance(results[-1])
+                successes += results[-1].status == "success"
+                bar.advance(status=f"ok {successes}")
     return results
 
 
@@ -475,48 +479,6 @@ def _one_trial(
         safe=outcome.safe,
     )
     return TrialResult(tid, cond, k, status, reason, outcome.time_to_grip_s, sim_s, wall_s)
-
-
-class _Progress:
-    """A rich progress bar with the running success count (silent when disabled or rich is missing)."""
-
-    def __init__(self, total: int, enabled: bool) -> None:
-        self.total = total
-        self.enabled = enabled
-        self.successes = 0
-        self.done = 0
-        self._bar: Any = None
-        self._task: Any = None
-
-    def __enter__(self) -> _Progress:
-        if self.enabled:
-            from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
-
-            self._bar = Progress(
-                TextColumn("grasp trials {task.description}"),
-                BarColumn(),
-                MofNCompleteColumn(),
-                TextColumn("ok {task.fields[ok]}"),
-                TimeElapsedColumn(),
-                transient=False,
-            )
-            self._bar.__enter__()
-            self._task = self._bar.add_task("", total=self.total, ok=0)
-        return self
-
-    def describe(self, text: str) -> None:
-        if self._bar is not None:
-            self._bar.update(self._task, description=text)
-
-    def advance(self, result: TrialResult) -> None:
-        self.done += 1
-        self.successes += result.status == "success"
-        if self._bar is not None:
-            self._bar.update(self._task, advance=1, ok=self.successes)
-
-    def __exit__(self, *exc: Any) -> None:
-        if self._bar is not None:
-            self._bar.__exit__(*exc)
 
 
 def summarise(trials: pd.DataFrame) -> pd.DataFrame:

@@ -170,3 +170,19 @@ def test_the_callback_is_registered_for_every_run():
         cfg = compose("config", return_hydra_config=True)
     assert cfg.hydra.callbacks.progress._target_ == "workbench.progress.SweepProgress"
     assert cfg.progress is True
+
+
+def test_grasp_trials_count_on_the_shared_bar(terminal, tmp_path, monkeypatch):
+    import workbench.rig.trials as trials
+
+    def one_trial(cond, k, *args):  # the bar's part of run_trials, without a simulated rig
+        return trials.TrialResult(k, cond, k, "success" if k % 2 else "failed", "", 1.0, 1.0, 0.0)
+
+    monkeypatch.setattr(trials, "_one_trial", one_trial)
+    results = trials.run_trials([trials.Condition()], 3, None, None)
+    assert len(results) == 3
+    text = terminal.file.getvalue()
+    assert "grasp trials 0.6 mm/s 13/mm² 3/3" in text and "3/3" in text and "ok 2" in text
+    terminal.file.truncate(0)
+    trials.run_trials([trials.Condition()], 3, None, None, progress=False)
+    assert terminal.file.getvalue() == ""
