@@ -51,7 +51,7 @@ def test_no_bar_when_stderr_is_not_a_terminal(capfd):
 def test_a_terminal_shows_k_of_n(terminal):
     assert _count_to(3).shown
     text = terminal.file.getvalue()
-    assert "frames" in text and "1/3" in text and "3/3" in text and "elapsed" in text
+    assert "frames" in text and "1/3" in text and "3/3" in text and "left" in text
 
 
 def test_switched_off_by_the_caller_or_by_the_run(terminal, monkeypatch):

@@ -122,12 +122,10 @@ def _time_left(task: Task) -> str:
 
 
 class _TimesColumn(ProgressColumn):
-    """``0:00:12 elapsed, ~0:00:30 left``."""
+    """Time elapsed and time left: ``0:00:12, ~0:00:30 left``."""
 
     def render(self, task: Task) -> Text:
-        return Text(
-            f"{_clock(task.elapsed or 0.0)} elapsed, ~{_time_left(task)} left", style="progress.elapsed"
-        )
+        return Text(f"{_clock(task.elapsed or 0.0)}, ~{_time_left(task)} left", style="progress.elapsed")
 
 
 class Bar:
@@ -206,9 +204,12 @@ class Bar:
 
 def _new_progress(console: Console, transient: bool, auto_refresh: bool = True) -> Progress:
     return Progress(
-        TextColumn("{task.description}"),
+        # the counts and times keep their width; a long description is cut short instead
+        TextColumn(
+            "{task.description}", table_column=Column(no_wrap=True, overflow="ellipsis", max_width=40)
+        ),
         BarColumn(bar_width=30),  # narrower when the line is short of room
-        MofNCompleteColumn(),
+        MofNCompleteColumn(table_column=Column(no_wrap=True)),
         TextColumn("{task.fields[status]}"),
         _TimesColumn(table_column=Column(no_wrap=True)),
         console=console,
