@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from workbench.errors import ConfigError
 from workbench.tracking.pcss import PatternSpec, neighbour_patterns, similarity, similarity_above
@@ -88,3 +90,90 @@ def test_similarity_above_rho_is_exact_for_the_pairs_it_keeps():
         np.testing.assert_array_equal(s_above[above], s[above])
         np.testing.assert_array_equal(r_above[above], r[above])
         assert np.all(s_above[~above] <= 0.7)
+
+
+def _literal_patterns(points: np.ndarray, spec: PatternSpec) -> list[list[tuple[float, float]]]:
+    """Each point's neighbours within R (by index) as (r, theta): the definition, point by point."""
+    rows = []
+    for i, (x, y) in enumerate(points):
+        row = []
+        for j, (u, v) in enumerate(points):
+            dx, dy = u - x, v - y
+            if j != i and dx * dx + dy * dy <= spec.radius_px * spec.radius_px:
+                row.append((float(np.hypot(dx, dy)), float(np.arctan2(dy, dx))))
+        rows.append(row)
+    return rows
+
+
+def _literal_similarity(pa, pb, i: int, j: int, spec: PatternSpec) -> tuple[float, int, float]:
+    """Eqs. 10-11 for one pair, neighbour by neighbour: normalised S, M and the residual."""
+    eps_r, eps_t = spec.eps_r_px, np.deg2rad(spec.eps_theta_deg)
+    (ra, ta, va), (rb, tb, vb) = pa, pb
+    devs = []
+    for m in np.flatnonzero(va[i]):
+        best = np.inf
+        for k in np.flatnonzero(vb[j]):
+            dr = abs(ra[i, m] - rb[j, k])
+            dt = abs(ta[i, m] - tb[j, k])
+            dt = min(dt, 2.0 * np.pi - dt)
+            if eps_r - dr > 0 and eps_t - dt > 0:
+                best = min(best, dr / eps_r + dt / eps_t)
+        if np.isfinite(best):
+            devs.append(best)
+    s, m_count, n_count = len(devs), int(va[i].sum()), int(vb[j].sum())
+    if spec.normalisation == "s_over_m":
+        score = s / max(m_count, 1)
+    else:
+        score = min(2.0 * s / max(m_count + n_count, 1), 1.0)
+    return score, m_count, sum(devs) / max(s, 1)
+
+
+_points = st.integers(0, 40).flatmap(
+    lambda n: st.lists(
+        st.tuples(st.integers(0, 60), st.integers(0, 45)), min_size=n, max_size=n
+    )  # a 5 px lattice: repeated distances and angles, pairs at exactly R
+)
+
+
+@settings(max_examples=60, deadline=None)
+@given(points=_points, radius=st.sampled_from([5.0, 12.5, 25.0, 80.0, 400.0]))
+def test_radius_patterns_equal_the_definition(points, radius):
+    pts = 5.0 * np.array(points, dtype=np.float64).reshape(-1, 2)
+    spec = PatternSpec(radius_px=radius)
+    r, theta, valid = neighbour_patterns(pts, spec)
+    want = _literal_patterns(pts, spec)
+    assert valid.shape[0] == len(pts)
+    for k, row in enumerate(want):
+        assert valid[k].sum() == len(row) and valid[k, : len(row)].all()  # real entries first
+        assert [
+            (float(a), float(b)) for a, b in zip(r[k, : len(row)], theta[k, : len(row)], strict=True)
+        ] == row
+        assert not r[k, len(row) :].any() and not theta[k, len(row) :].any()
+
+
+@settings(max_examples=40, deadline=None)
+@given(
+    seed=st.integers(0, 2**16),
+    eps_theta=st.sampled_from([1.0, 5.0, 30.0, 90.0, 170.0]),
+    normalisation=st.sampled_from(["s_over_m", "2s_mn"]),
+    neighbours=st.sampled_from(["radius", "knn"]),
+    rho=st.floats(0.0, 1.0),
+)
+def test_similarity_equals_eq10_neighbour_by_neighbour(seed, eps_theta, normalisation, neighbours, rho):
+    rng = np.random.default_rng(seed)
+    n = int(rng.integers(2, 30))
+    p = np.round(rng.uniform(0, 120, (n, 2)))  # whole px: angles at +-pi, ties in r and theta
+    q = p + np.round(rng.normal(0.0, 2.0, p.shape)) + rng.integers(-20, 20, 2)
+    spec = PatternSpec(
+        radius_px=60.0, eps_theta_deg=eps_theta, normalisation=normalisation, neighbours=neighbours, k=5
+    )
+    pa, pb = neighbour_patterns(p, spec), neighbour_patterns(q, spec)
+    pi, pj = np.repeat(np.arange(n), n), np.tile(np.arange(n), n)
+    score, m_count, residual = similarity(pa, pb, pi, pj, spec, return_residual=True)
+    above = similarity_above(pa, pb, pi, pj, spec, rho)
+    for c, (i, j) in enumerate(zip(pi, pj, strict=True)):
+        s, m, res = _literal_similarity(pa, pb, i, j, spec)
+        assert (score[c], m_count[c]) == (pytest.approx(s, abs=1e-12), m)
+        assert residual[c] == pytest.approx(res, rel=1e-12, abs=1e-12)
+        if s > rho:
+            assert (above[0][c], above[2][c]) == (score[c], residual[c])

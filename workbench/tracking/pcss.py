@@ -27,7 +27,13 @@ from scipy.spatial import cKDTree
 
 from workbench.errors import ConfigError
 
-__all__ = ["NORMALISATIONS", "PatternSpec", "neighbour_patterns", "similarity", "similarity_above"]
+__all__ = [
+    "NORMALISATIONS",
+    "PatternSpec",
+    "neighbour_patterns",
+    "similarity",
+    "similarity_above",
+]
 
 NORMALISATIONS = ("s_over_m", "2s_mn")
 NEIGHBOURS = ("radius", "knn")
@@ -112,29 +118,25 @@ def neighbour_patterns(points: np.ndarray, spec: PatternSpec) -> tuple[np.ndarra
     if n < 2:
         return np.zeros((n, 0)), np.zeros((n, 0)), np.zeros((n, 0), bool)
     tree = cKDTree(pts)
+    x, y = pts[:, 0].copy(), pts[:, 1].copy()  # contiguous: gathers and ufuncs on 1-D runs
     if spec.neighbours == "knn":
         k = min(spec.k + 1, n)
         dist, idx = tree.query(pts, k=k)
-        dist, idx = dist[:, 1:], idx[:, 1:]
-        valid = np.isfinite(dist)
-    else:
-        # All pairs within R at once, both ways round, grouped by pole (ragged rows padded).
-        pairs = tree.query_pairs(spec.radius_px, output_type="ndarray")
-        pole = np.concatenate([pairs[:, 0], pairs[:, 1]])
-        other = np.concatenate([pairs[:, 1], pairs[:, 0]])
-        order = np.argsort(pole * n + other)  # by pole, then neighbour index
-        pole, other = pole[order], other[order]
-        count = np.bincount(pole, minlength=n)
-        width = int(count.max()) if count.size else 0
-        slot = np.arange(pole.size) - np.repeat(np.cumsum(count) - count, count)
-        idx = np.zeros((n, width), dtype=np.int64)
-        valid = np.zeros((n, width), dtype=bool)
-        idx[pole, slot] = other
-        valid[pole, slot] = True
-    d = pts[idx] - pts[:, None, :]
-    r = np.where(valid, np.hypot(d[..., 0], d[..., 1]), 0.0)
-    theta = np.where(valid, np.arctan2(d[..., 1], d[..., 0]), 0.0)
-    return r, theta, valid
+        valid = np.isfinite(dist[:, 1:])
+        dx, dy = x[idx[:, 1:]] - x[:, None], y[idx[:, 1:]] - y[:, None]
+        return np.where(valid, np.hypot(dx, dy), 0.0), np.where(valid, np.arctan2(dy, dx), 0.0), valid
+    # All pairs within R at once, both ways round, grouped by pole (ragged rows padded); the polar
+    # coordinates of the pairs alone, then scattered into the padded rows.
+    pairs = tree.query_pairs(spec.radius_px, output_type="ndarray")
+    key = np.sort(np.concatenate([pairs[:, 0] * n + pairs[:, 1], pairs[:, 1] * n + pairs[:, 0]]))
+    pole, other = np.divmod(key, n)  # by pole, then neighbour index
+    count = np.bincount(pole, minlength=n)
+    width = int(count.max())
+    at = pole * width + np.arange(pole.size) - np.repeat(np.cumsum(count) - count, count)  # flat (row, slot)
+    dx, dy = x[other] - x[pole], y[other] - y[pole]
+    r, theta, valid = np.zeros(n * width), np.zeros(n * width), np.zeros(n * width, bool)
+    r[at], theta[at], valid[at] = np.hypot(dx, dy), np.arctan2(dy, dx), True
+    return r.reshape(n, width), theta.reshape(n, width), valid.reshape(n, width)
 
 
 def similarity(
@@ -279,9 +281,12 @@ def _closest(
     dr = np.abs(np.ascontiguousarray(ra).ravel()[m_index] - buckets.r[cand])
     dtheta = np.abs(np.ascontiguousarray(ta).ravel()[m_index] - buckets.theta[cand])
     dtheta = np.minimum(dtheta, 2.0 * np.pi - dtheta)  # wrapped to (-pi, pi], then |.|
-    hit = (eps_r - dr > 0) & (eps_t - dtheta > 0)
+    hit = np.flatnonzero((eps_r - dr > 0) & (eps_t - dtheta > 0))
     dev = np.full(count.size, np.inf)
-    np.minimum.at(dev, triple[hit], (dr / eps_r + dtheta / eps_t)[hit])
+    if hit.size:  # the least deviation of each (pair, m): triple is sorted, so per run of equal values
+        owner = triple[hit]
+        first = np.flatnonzero(np.concatenate([[True], owner[1:] != owner[:-1]]))
+        dev[owner[first]] = np.minimum.reduceat(dr[hit] / eps_r + dtheta[hit] / eps_t, first)
     return dev.reshape(c, slots)
 
 
@@ -309,8 +314,8 @@ def _residual(dev: np.ndarray, s_once: np.ndarray) -> np.ndarray:
 class _AngleBuckets:
     """The neighbours of every pattern row in buckets of angle, for band look-ups.
 
-    Every row's angles, and their copies + 2 pi (for bands across +-pi), go in
-    buckets of width eps / 2 (row-major, one flat array). A band ``t +- eps``
+    Every row's angles, and copies + 2 pi of those a band across -pi can reach, go
+    in buckets of width eps / 2 (row-major, one flat array). A band ``t +- eps``
     then touches at most 5 buckets (2.5 eps), a run of consecutive entries: a
     superset of the neighbours n with ``|wrap(t - theta_n)| < eps``, each at
     most once while eps < pi.
@@ -320,16 +325,21 @@ class _AngleBuckets:
         self.eps = eps
         self.inv_width = 2.0 / eps
         self.base = -np.pi - 2.0 * eps - 1.0  # below every bucketed angle and every band
-        self.n_buckets = int(np.ceil((3.0 * np.pi + 2.0 * eps + 1.0 - self.base) * self.inv_width)) + 2
+        # Bands end below pi + 2.5 eps (a band reaching below -pi is read shifted by 2 pi): only the
+        # copies of angles below -pi + 3 eps + 1 are ever read, and the buckets end there.
+        top = np.pi + 3.0 * eps + 1.0
+        self.n_buckets = int(np.ceil((top - self.base) * self.inv_width)) + 2
         row, col = np.nonzero(valid)
         t_real, r_real = theta[row, col], r[row, col]
-        bucket = np.floor((np.concatenate([t_real, t_real + 2.0 * np.pi]) - self.base) * self.inv_width)
-        key = np.concatenate([row, row]) * self.n_buckets + bucket.astype(np.int64)
+        wrap = t_real + 2.0 * np.pi < top
+        t_all = np.concatenate([t_real, t_real[wrap]])  # the real angle, also for the copies
+        bucket = np.floor((np.concatenate([t_real, t_real[wrap] + 2.0 * np.pi]) - self.base) * self.inv_width)
+        key = np.concatenate([row, row[wrap]]) * self.n_buckets + bucket.astype(np.int64)
         order = np.argsort(key, kind="stable")
-        self.theta = np.concatenate([t_real, t_real])[order]  # the real angle, also for the copies
-        self.r = np.concatenate([r_real, r_real])[order]
-        counts = np.bincount(key, minlength=theta.shape[0] * self.n_buckets)
-        self.start = np.concatenate([[0], np.cumsum(counts)])
+        self.theta = t_all[order]
+        self.r = np.concatenate([r_real, r_real[wrap]])[order]
+        self.start = np.zeros(theta.shape[0] * self.n_buckets + 1, dtype=np.int64)
+        np.cumsum(np.bincount(key, minlength=theta.shape[0] * self.n_buckets), out=self.start[1:])
 
     def band(
         self, theta_a: np.ndarray, rows_a: np.ndarray, rows_b: np.ndarray
