@@ -4,18 +4,21 @@ the sweep's job counter, and the same output bytes with a bar as without."""
 from __future__ import annotations
 
 import io
+import json
 import pickle
 import re
 import time
 from pathlib import Path
 
+import numpy as np
 import pytest
 from hydra import compose, initialize_config_dir
 from omegaconf import OmegaConf
 from rich.console import Console
 
 import workbench.progress as wp
-from workbench.cli import CONFIG_DIR
+from workbench.cli import CONFIG_DIR, run_experiment
+from workbench.io.sequences import write_sequence
 
 BASIC_SWEEPER = "hydra._internal.core_plugins.basic_sweeper.BasicSweeper"
 BASIC_LAUNCHER = "hydra._internal.core_plugins.basic_launcher.BasicLauncher"
@@ -172,6 +175,48 @@ def test_the_callback_is_registered_for_every_run():
     assert cfg.progress is True
 
 
+def _recording(path: Path) -> Path:
+    """Six frames of dark spots drifting one px a frame."""
+    rng = np.random.default_rng(3)
+    yy, xx = np.mgrid[0:80, 0:100]
+    xy = rng.uniform(12, 68, (8, 2))
+    frames = []
+    for k in range(6):
+        frame = np.full((80, 100), 0.6)
+        for x0, y0 in xy:
+            frame -= 0.3 * np.exp(-((xx - x0 - k) ** 2 + (yy - y0) ** 2) / 8.0)
+        frames.append(frame + rng.normal(0, 0.01, frame.shape))
+    return write_sequence(path, np.clip(np.stack(frames), 0, 1).astype(np.float32))
+
+
+def _outputs(run_dir: Path) -> dict[str, bytes]:
+    """Every output file's bytes; run.json without its wall time."""
+    files = {p.name: p.read_bytes() for p in run_dir.iterdir() if p.is_file()}
+    info = json.loads(files.pop("run.json"))
+    info.pop("wall_s")
+    files["run.json"] = json.dumps(info, sort_keys=True).encode()
+    return files
+
+
+def test_experiment_track_writes_the_same_bytes_with_and_without_a_bar(tmp_path, monkeypatch):
+    path = _recording(tmp_path / "rec.tif")
+    overrides = ["experiment=track", "dataset=tiff_sequence", f"dataset.path={path}", "detector=spots",
+                 "experiment.detector.polarity=dark", "experiment.detector.radius_px=[2,2]",
+                 "experiment.min_track_frames=3", "experiment.print_summary=false"]  # fmt: skip
+    with initialize_config_dir(config_dir=CONFIG_DIR, version_base="1.3"):
+        cfg = compose("config", overrides=overrides)
+        quiet = compose("config", overrides=[*overrides, "progress=false"])
+    console = _terminal()
+    monkeypatch.setattr(wp, "stderr_console", lambda: console)
+    run_experiment(quiet, tmp_path / "off")
+    assert console.file.getvalue() == ""  # progress=false: no bar even on a terminal
+    run_experiment(cfg, tmp_path / "on")
+    assert "track rec: frames" in console.file.getvalue() and "6/6" in console.file.getvalue()
+    on, off = _outputs(tmp_path / "on"), _outputs(tmp_path / "off")
+    assert off.pop("config.yaml").replace(b"progress: false", b"progress: true") == on.pop("config.yaml")
+    assert on == off
+
+
 def test_grasp_trials_count_on_the_shared_bar(terminal, tmp_path, monkeypatch):
     import workbench.rig.trials as trials
 
@@ -186,3 +231,18 @@ def test_grasp_trials_count_on_the_shared_bar(terminal, tmp_path, monkeypatch):
     terminal.file.truncate(0)
     trials.run_trials([trials.Condition()], 3, None, None, progress=False)
     assert terminal.file.getvalue() == ""
+
+
+def test_tracking_compare_counts_its_detections_and_trackers(terminal, tmp_path):
+    overrides = [
+        "experiment=tracking_compare",
+        "dataset.n_frames=3",
+        "experiment.only_sequences=[paper_drift]",
+        "experiment.only=[nearest]",
+        "experiment.detector_variants=[]",
+        "experiment.print_table=false",
+    ]
+    with initialize_config_dir(config_dir=CONFIG_DIR, version_base="1.3"):
+        run_experiment(compose("config", overrides=overrides), tmp_path / "run")
+    text = terminal.file.getvalue()
+    assert "paper_drift: nearest" in text and "2/2" in text  # its last step, drawn as the bar stops

@@ -35,12 +35,13 @@ from matplotlib.figure import Figure
 
 from workbench.errors import ConfigError
 from workbench.experiments.datasets import select_option
-from workbench.experiments.tracking_compare import _generate, _given_calibration
+from workbench.experiments.tracking_compare import _detect_all, _generate, _given_calibration
 from workbench.io.results import RunOutput
 from workbench.io.sequences import ImageSequence, open_sequence
 from workbench.params import build, call
+from workbench.progress import progress_bar
 from workbench.synth import NoiseSpec
-from workbench.tracking.detect import DetectorSpec, bead_template, detect
+from workbench.tracking.detect import DetectorSpec
 from workbench.tracking.figures import tracks_overlay_figure
 from workbench.tracking.linking import link
 from workbench.tracking.motion import TrackSpec, choose_linker, measure_displacements, motion_summary
@@ -95,23 +96,24 @@ def run(cfg: Any, out: RunOutput) -> dict[str, Any]:
     if chosen:
         notes.append(chosen)
         print(chosen)
-    template = bead_template(seq.frames[0], det_spec) if det_spec.kind == "zncc" else None
-    parts = [detect(f, det_spec, template=template).assign(frame=k + 1) for k, f in enumerate(seq.frames)]
-    features = pd.concat(parts, ignore_index=True)[["frame", "x", "y", "r"]]
-    counts = features.groupby("frame").size().reindex(range(1, seq.n_frames + 1), fill_value=0)
-    empty = [int(k) for k in counts.index[counts.to_numpy() == 0]]
-    if empty:
-        line = f"warning: the detector found no particle in frame(s) {_ranges(empty)} of {seq.n_frames}"
-        notes.append(line)
-        print(line)
-    moves = measure_displacements(features)
-    tracker, why = choose_linker(moves, track_spec)
-    notes.append(why)
-    print(why)
-    if len(features):
-        tracks, stats = link(features, tracker, frames=seq.frames, n_frames=seq.n_frames)
-    else:
-        tracks, stats = pd.DataFrame({"frame": [], "particle": [], "x": [], "y": []}), {}
+    # a bar of the recording's frames (detection), then the linking: the long part of a long recording
+    with progress_bar(seq.n_frames, f"track {seq.name}: frames", bool(cfg.get("progress", True))) as bar:
+        features, _ = _detect_all(seq.frames, det_spec, bar)
+        counts = features.groupby("frame").size().reindex(range(1, seq.n_frames + 1), fill_value=0)
+        empty = [int(k) for k in counts.index[counts.to_numpy() == 0]]
+        if empty:
+            line = f"warning: the detector found no particle in frame(s) {_ranges(empty)} of {seq.n_frames}"
+            notes.append(line)
+            print(line)
+        moves = measure_displacements(features)
+        tracker, why = choose_linker(moves, track_spec)
+        notes.append(why)
+        print(why)
+        bar.describe(f"track {seq.name}: linking ({tracker.kind})")
+        if len(features):
+            tracks, stats = link(features, tracker, frames=seq.frames, n_frames=seq.n_frames)
+        else:
+            tracks, stats = pd.DataFrame({"frame": [], "particle": [], "x": [], "y": []}), {}
     tracks = tracks[["frame", "particle", "x", "y"]].astype(
         {"frame": np.int64, "particle": np.int64, "x": np.float64, "y": np.float64}
     )

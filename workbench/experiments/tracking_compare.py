@@ -66,6 +66,7 @@ from workbench.io import write_stack
 from workbench.io.results import RunOutput
 from workbench.io.sequences import ImageSequence, SequenceFrames, open_sequence, write_sequence
 from workbench.params import build, call
+from workbench.progress import Bar, progress_bar
 from workbench.synth import Camera, NoiseSpec, Optics, apply_noise
 from workbench.synth.motion import drift_px_per_frame
 from workbench.synth.sequence import SequenceSpec, synth_sequence
@@ -173,12 +174,18 @@ def _default_target(seq: ImageSequence, target: int | None) -> int | None:
     return int(first["particle"].to_numpy()[int(np.argmin(d))])
 
 
-def _detect_all(frames: np.ndarray | SequenceFrames, spec: DetectorSpec) -> tuple[pd.DataFrame, float]:
-    """Detections of every frame (``frame`` from 1) and the seconds taken; one pass over the frames."""
+def _detect_all(
+    frames: np.ndarray | SequenceFrames, spec: DetectorSpec, bar: Bar | None = None
+) -> tuple[pd.DataFrame, float]:
+    """Detections of every frame (``frame`` from 1) and the seconds taken; one pass over the frames.
+
+    ``bar``: the pass moves its open step frame by frame (:meth:`workbench.progress.Bar.within`).
+    """
     start = time.perf_counter()
     # The zncc detector learns its bead template from the strongest Hough beads of frame 1.
     template = bead_template(frames[0], spec) if spec.kind == "zncc" else None
-    parts = [detect(f, spec, template=template).assign(frame=k + 1) for k, f in enumerate(frames)]
+    passing = frames if bar is None else bar.within(frames, len(frames))
+    parts = [detect(f, spec, template=template).assign(frame=k + 1) for k, f in enumerate(passing)]
     elapsed = time.perf_counter() - start
     det = pd.concat(parts, ignore_index=True) if parts else pd.DataFrame(columns=["x", "y", "r", "frame"])
     return det[["frame", "x", "y", "r"]], elapsed
@@ -360,113 +367,119 @@ def run(cfg: Any, out: RunOutput) -> dict[str, Any]:
     failures: list[dict[str, str]] = []
     stats: dict[str, dict[str, dict[str, int]]] = {}
     overlay = None
-    for seq, sweeps, params, target in seqs:
-        det_all, det_s = _detect_all(seq.frames, det_spec)
-        det = det_all
-        # frames without a detection are a result: counted (0 included), said on one line
-        counts, empty_note = _empty_frames_note(det_all, seq.n_frames)
-        count_tables.append(
-            pd.DataFrame({"sequence": seq.name, "frame": counts.index, "n_detections": counts.to_numpy()})
-        )
-        if empty_note:
-            previous = detector_notes.get(seq.name)
-            detector_notes[seq.name] = empty_note if previous is None else f"{previous}; {empty_note}"
-            print(f"warning: sequence {seq.name}: {empty_note}")
-        if kind == "tiff_sequence":
-            # the trackers' radii are px per frame: say which cannot follow the recording's motion, the
-            # speed given (dataset.drift_mm_s) or else the step measured on its detections
-            drift = cfg.dataset.drift_mm_s
-            step = measured_step_px(det_all)
-            measured[seq.name] = step
-            for tname, spec in trackers.items():
-                warning = reach_warning(
-                    tname,
-                    spec,
-                    seq.pixel_um,
-                    seq.dt_s,
-                    None if drift is None else float(drift),
-                    measured_px=step,
-                    frame_px=max(seq.shape),
-                )
-                if warning:
-                    tracker_notes.setdefault(seq.name, []).append(warning)
-                    print(f"warning: sequence {seq.name}: {warning}")
-        drop = float(params.get("drop_detections", 0.0))
-        if drop > 0.0:  # the detector misses beads (faint, occluded, merged): seeded by the name
-            rng = np.random.default_rng([int(cfg.seed), 300, zlib.crc32(seq.name.encode("utf-8"))])
-            det = det_all[rng.random(len(det_all)) >= drop].reset_index(drop=True)
-        snr = [s for s in (*seq.snr_db_frames, *noise_snr.values()) if math.isfinite(s)]
-        seq_rows.append(
-            {
-                "sequence": seq.name,
-                "source": seq.source,
-                **params,
-                "sweeps": ";".join(sweeps),
-                "target": target,
-                "snr_db": float(np.mean(snr)) if snr else math.nan,
-                "n_detections": int(counts.sum()),
-                "frames_without_detections": int((counts == 0).sum()),
-            }
-        )
-        if exp.save_sequences and kind == "synth_sequence":
-            write_sequence(out.path(f"sequence_{seq.name}.tif"), seq.frames)
-            out.write_csv(f"truth_{seq.name}.csv", seq.truth)
-        if seq.truth is not None:
-            truth_tables.append(seq.truth.assign(sequence=seq.name))
-            for label in variants:
-                spec = replace(det_spec, **DETECTOR_VARIANTS[label])
-                try:
-                    d, s = (det_all, det_s) if spec == det_spec else _detect_all(seq.frames, spec)
-                except InvalidImageError:  # no bead in frame 1 to learn the zncc template from
-                    d, s = det.iloc[0:0], math.nan
-                rmse, recall, precision = _detection_scores(seq.truth, d, eps)
-                det_rows.append(
-                    {
-                        "sequence": seq.name,
-                        "detector": label,
-                        "rmse_px": rmse,
-                        "recall": recall,
-                        "precision": precision,
-                        "ms_per_frame": 1000.0 * s / seq.n_frames,
-                    }
-                )
-        for tname, spec in trackers.items():
-            start = time.perf_counter()
-            try:
-                tracks, st = link(det, spec, frames=seq.frames, n_frames=seq.n_frames)
-            except TrackerFailedError as exc:  # recorded in its row; the other trackers go on
-                failures.append({"sequence": seq.name, "tracker": tname, "error": str(exc)})
-                metric_rows.append(
-                    {
-                        "sequence": seq.name,
-                        "tracker": tname,
-                        **dict.fromkeys(METRIC_COLUMNS[2:]),
-                        "error": str(exc),
-                    }
-                )
-                print(f"warning: sequence {seq.name}: tracker {tname} failed: {exc}")
-                continue
-            link_s = time.perf_counter() - start
-            stats.setdefault(seq.name, {})[tname] = st
-            track_tables[tname].append(tracks.assign(sequence=seq.name))
-            row: dict[str, Any] = {"sequence": seq.name, "tracker": tname}
+    # the bar's steps: each sequence's detection, its detector comparison (with truth), its trackers
+    steps = sum(1 + len(trackers) + (len(variants) if s.truth is not None else 0) for s, *_ in seqs)
+    with progress_bar(steps, "tracking_compare", bool(cfg.get("progress", True))) as bar:
+        for seq, sweeps, params, target in seqs:
+            bar.step(f"{seq.name}: detecting")
+            det_all, det_s = _detect_all(seq.frames, det_spec, bar)
+            det = det_all
+            # frames without a detection are a result: counted (0 included), said on one line
+            counts, empty_note = _empty_frames_note(det_all, seq.n_frames)
+            count_tables.append(
+                pd.DataFrame({"sequence": seq.name, "frame": counts.index, "n_detections": counts.to_numpy()})
+            )
+            if empty_note:
+                previous = detector_notes.get(seq.name)
+                detector_notes[seq.name] = empty_note if previous is None else f"{previous}; {empty_note}"
+                print(f"warning: sequence {seq.name}: {empty_note}")
+            if kind == "tiff_sequence":
+                # the trackers' radii are px per frame: say which cannot follow the recording's motion, the
+                # speed given (dataset.drift_mm_s) or else the step measured on its detections
+                drift = cfg.dataset.drift_mm_s
+                step = measured_step_px(det_all)
+                measured[seq.name] = step
+                for tname, spec in trackers.items():
+                    warning = reach_warning(
+                        tname,
+                        spec,
+                        seq.pixel_um,
+                        seq.dt_s,
+                        None if drift is None else float(drift),
+                        measured_px=step,
+                        frame_px=max(seq.shape),
+                    )
+                    if warning:
+                        tracker_notes.setdefault(seq.name, []).append(warning)
+                        print(f"warning: sequence {seq.name}: {warning}")
+            drop = float(params.get("drop_detections", 0.0))
+            if drop > 0.0:  # the detector misses beads (faint, occluded, merged): seeded by the name
+                rng = np.random.default_rng([int(cfg.seed), 300, zlib.crc32(seq.name.encode("utf-8"))])
+                det = det_all[rng.random(len(det_all)) >= drop].reset_index(drop=True)
+            snr = [s for s in (*seq.snr_db_frames, *noise_snr.values()) if math.isfinite(s)]
+            seq_rows.append(
+                {
+                    "sequence": seq.name,
+                    "source": seq.source,
+                    **params,
+                    "sweeps": ";".join(sweeps),
+                    "target": target,
+                    "snr_db": float(np.mean(snr)) if snr else math.nan,
+                    "n_detections": int(counts.sum()),
+                    "frames_without_detections": int((counts == 0).sum()),
+                }
+            )
+            if exp.save_sequences and kind == "synth_sequence":
+                write_sequence(out.path(f"sequence_{seq.name}.tif"), seq.frames)
+                out.write_csv(f"truth_{seq.name}.csv", seq.truth)
             if seq.truth is not None:
-                sc = score_tracks(seq.truth, tracks, eps_px=eps, target=target)
-                row.update(
-                    alpha=sc.alpha,
-                    beta=sc.beta,
-                    jsc=sc.jsc,
-                    jsc_theta=sc.jsc_theta,
-                    rmse_px=sc.rmse_px,
-                    id_switches=sc.id_switches,
-                    target_followed=sc.target_followed,
-                )
-            row["ms_per_frame"] = 1000.0 * (det_s + link_s) / seq.n_frames
-            row.update(track_statistics(tracks, seq.pixel_um, seq.dt_s))
-            row["error"] = ""
-            metric_rows.append(row)
-            if (seq.name, tname) == overlay_choice:
-                overlay = (seq, tname, tracks)
+                truth_tables.append(seq.truth.assign(sequence=seq.name))
+                for label in variants:
+                    spec = replace(det_spec, **DETECTOR_VARIANTS[label])
+                    bar.step(f"{seq.name}: detector {label}")
+                    try:
+                        d, s = (det_all, det_s) if spec == det_spec else _detect_all(seq.frames, spec, bar)
+                    except InvalidImageError:  # no bead in frame 1 to learn the zncc template from
+                        d, s = det.iloc[0:0], math.nan
+                    rmse, recall, precision = _detection_scores(seq.truth, d, eps)
+                    det_rows.append(
+                        {
+                            "sequence": seq.name,
+                            "detector": label,
+                            "rmse_px": rmse,
+                            "recall": recall,
+                            "precision": precision,
+                            "ms_per_frame": 1000.0 * s / seq.n_frames,
+                        }
+                    )
+            for tname, spec in trackers.items():
+                bar.step(f"{seq.name}: {tname}")
+                start = time.perf_counter()
+                try:
+                    tracks, st = link(det, spec, frames=seq.frames, n_frames=seq.n_frames)
+                except TrackerFailedError as exc:  # recorded in its row; the other trackers go on
+                    failures.append({"sequence": seq.name, "tracker": tname, "error": str(exc)})
+                    metric_rows.append(
+                        {
+                            "sequence": seq.name,
+                            "tracker": tname,
+                            **dict.fromkeys(METRIC_COLUMNS[2:]),
+                            "error": str(exc),
+                        }
+                    )
+                    print(f"warning: sequence {seq.name}: tracker {tname} failed: {exc}")
+                    continue
+                link_s = time.perf_counter() - start
+                stats.setdefault(seq.name, {})[tname] = st
+                track_tables[tname].append(tracks.assign(sequence=seq.name))
+                row: dict[str, Any] = {"sequence": seq.name, "tracker": tname}
+                if seq.truth is not None:
+                    sc = score_tracks(seq.truth, tracks, eps_px=eps, target=target)
+                    row.update(
+                        alpha=sc.alpha,
+                        beta=sc.beta,
+                        jsc=sc.jsc,
+                        jsc_theta=sc.jsc_theta,
+                        rmse_px=sc.rmse_px,
+                        id_switches=sc.id_switches,
+                        target_followed=sc.target_followed,
+                    )
+                row["ms_per_frame"] = 1000.0 * (det_s + link_s) / seq.n_frames
+                row.update(track_statistics(tracks, seq.pixel_um, seq.dt_s))
+                row["error"] = ""
+                metric_rows.append(row)
+                if (seq.name, tname) == overlay_choice:
+                    overlay = (seq, tname, tracks)
 
     metrics = pd.DataFrame(metric_rows, columns=METRIC_COLUMNS)
     sequences = pd.DataFrame(seq_rows)
