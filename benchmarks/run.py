@@ -1,6 +1,6 @@
 """``make bench``: every benchmark in this folder, one table, and ``bench.json``.
 
-Usage: ``python benchmarks/run.py [--quick] [--only NAME ...] [--out DIR]``.
+Usage: ``python benchmarks/run.py [--quick] [--only NAME ...] [--out DIR] [--no-progress]``.
 Each module ``bench_<name>.py`` here exposes ``run(quick) -> list[Entry]``
 (:mod:`harness`). The entries, each tagged with its module as ``group``, go to
 ``DIR/bench.json`` (default ``results/bench``, where the report reads them) and are
@@ -8,7 +8,9 @@ copied to ``reports/out/bench.json``; with ``--only``, the other groups' entries
 already in ``DIR/bench.json`` are kept, so one group can be re-measured alone; the
 machine they were measured on goes to ``DIR/bench_machine.json``. ``--quick``
 shortens every benchmark (fewer repeats, smaller sweeps) to check that they run;
-its figures are not the ones to quote.
+its figures are not the ones to quote. On a terminal a bar (stderr) shows the groups done
+and the one running; it draws only between groups, so nothing runs beside a measurement;
+``--no-progress`` turns it off.
 """
 
 from __future__ import annotations
@@ -22,6 +24,8 @@ import shutil
 import sys
 import time
 from pathlib import Path
+
+from workbench.progress import progress_bar
 
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parent
@@ -104,15 +108,19 @@ def main(argv: list[str] | None = None) -> int:
         default=str(ROOT / "reports" / "out" / "bench.json"),
         help="where the copy for the report goes ('' for none)",
     )
+    parser.add_argument("--no-progress", action="store_true", help="no progress bar on the terminal")
     args = parser.parse_args(argv)
     sys.path.insert(0, str(HERE))
     rows: list[dict] = []
-    for name in args.only or MODULES:
-        module = importlib.import_module(f"bench_{name}")
-        start = time.perf_counter()
-        entries = module.run(quick=args.quick)
-        print(f"bench_{name}: {len(entries)} entries in {time.perf_counter() - start:.0f} s", flush=True)
-        rows.extend({"group": name, **e.as_dict()} for e in entries)
+    groups = args.only or MODULES
+    with progress_bar(len(groups), "bench", not args.no_progress, auto_refresh=False) as bar:
+        for name in groups:
+            bar.step(f"bench_{name}")
+            module = importlib.import_module(f"bench_{name}")
+            start = time.perf_counter()
+            entries = module.run(quick=args.quick)
+            print(f"bench_{name}: {len(entries)} entries in {time.perf_counter() - start:.0f} s", flush=True)
+            rows.extend({"group": name, **e.as_dict()} for e in entries)
     args.out.mkdir(parents=True, exist_ok=True)
     target = args.out / "bench.json"
     if args.only and target.is_file():

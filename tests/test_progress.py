@@ -3,12 +3,15 @@ the sweep's job counter, and the same output bytes with a bar as without."""
 
 from __future__ import annotations
 
+import importlib.util
 import io
 import json
 import pickle
 import re
+import sys
 import time
 from pathlib import Path
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
@@ -19,6 +22,7 @@ from rich.console import Console
 import workbench.progress as wp
 from workbench.cli import CONFIG_DIR, run_experiment
 from workbench.io.sequences import write_sequence
+from workbench.runinfo import PROJECT_ROOT
 
 BASIC_SWEEPER = "hydra._internal.core_plugins.basic_sweeper.BasicSweeper"
 BASIC_LAUNCHER = "hydra._internal.core_plugins.basic_launcher.BasicLauncher"
@@ -246,3 +250,23 @@ def test_tracking_compare_counts_its_detections_and_trackers(terminal, tmp_path)
         run_experiment(compose("config", overrides=overrides), tmp_path / "run")
     text = terminal.file.getvalue()
     assert "paper_drift: nearest" in text and "2/2" in text  # its last step, drawn as the bar stops
+
+
+def test_benchmark_groups_on_the_bar_and_no_progress(terminal, tmp_path, monkeypatch):
+    monkeypatch.setattr(sys, "path", list(sys.path))  # main() puts the benchmarks' folder on it
+    spec = importlib.util.spec_from_file_location("bench_main", PROJECT_ROOT / "benchmarks" / "run.py")
+    bench = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(bench)
+    fake = SimpleNamespace(run=lambda quick: [])
+    real_import = importlib.import_module
+    monkeypatch.setattr(
+        bench.importlib, "import_module", lambda n: fake if n.startswith("bench_") else real_import(n)
+    )
+    monkeypatch.setattr(bench, "machine", dict)
+    args = ["--only", "focus", "rig", "--out", str(tmp_path), "--report-copy", ""]
+    assert bench.main(args) == 0
+    text = terminal.file.getvalue()
+    assert "bench_rig" in text and "2/2" in text
+    terminal.file.truncate(0)
+    assert bench.main([*args, "--no-progress"]) == 0
+    assert terminal.file.getvalue() == ""
