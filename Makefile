@@ -5,7 +5,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: setup reproduce test test-slow docs docs-serve bench bench-quick lint format clean
+.PHONY: setup reproduce test test-slow docs docs-serve bench bench-quick costs lint format clean
 
 setup: $(STAMP)
 
@@ -39,6 +39,11 @@ bench: setup
 
 bench-quick: setup
 	$(BIN)/python benchmarks/run.py --quick
+
+# Every documented command run and timed, each experiment's default too, with make reproduce and
+# make test, into results/costs/costs.json; the docs show each time under its command.
+costs: setup
+	$(BIN)/python -m workbench.reports.costs run --make
 
 lint: setup
 	$(BIN)/ruff check .

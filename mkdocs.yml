@@ -77,6 +77,7 @@ nav:
       - The width of E_PHF2's curve: science/width.md
   - Results: results.md
   - Benchmarks: benchmarks.md
+  - What each command costs: costs.md
   - API reference:
       - api/index.md
       - wb.focus: api/focus.md

@@ -82,6 +82,20 @@ def _tiny_studies(tmp: Path, results: Path) -> Path:
     return studies
 
 
+#: The time stored for every documented command in the tiny costs (s): an unlikely figure to find.
+_TINY_COST_S = 17.3
+
+
+def _tiny_costs(tmp: Path) -> Path:
+    """Stored costs of every documented command, each :data:`_TINY_COST_S`."""
+    from workbench.reports.costs import Cost, documented_commands, write_costs
+
+    costs = [
+        Cost(d.source, d.command, d.command, _TINY_COST_S, 0) for d in documented_commands() if d.runnable
+    ]
+    return write_costs(costs, tmp / "costs.json")
+
+
 @pytest.fixture(scope="module")
 def site(tmp_path_factory):
     """The site built with --strict from tiny stored results and studies."""
@@ -91,6 +105,7 @@ def site(tmp_path_factory):
         **os.environ,
         "WORKBENCH_DOCS_RESULTS": str(results),
         "WORKBENCH_DOCS_STUDIES": str(_tiny_studies(tmp, results)),
+        "WORKBENCH_DOCS_COSTS": str(_tiny_costs(tmp)),
         "NO_MKDOCS_2_WARNING": "1",
     }
     out = tmp / "site"
@@ -142,6 +157,21 @@ def test_results_pages_come_from_the_stored_results(site):
     assert "Focus functions compared" in results and "<img" in results and "Skipped results" not in results
     bench = (site / "benchmarks.html").read_text(encoding="utf-8")
     assert "e_phf2 frame" in bench
+
+
+def test_every_documented_command_shows_its_stored_cost(site):
+    from workbench.reports.costs import documented_commands
+
+    commands = documented_commands()
+    table = (site / "costs.html").read_text(encoding="utf-8")
+    assert table.count("<tr>") == len(commands) + 1  # a row per command, and the header
+    assert table.count(f"<td>{_TINY_COST_S} s</td>") == sum(d.runnable for d in commands)
+    for page in {d.source for d in commands} - {"README.md", "experiments"}:
+        text = (site / page.replace(".md", ".html")).read_text(encoding="utf-8")
+        shown = {d.command for d in commands if d.source == page}
+        # each block of commands is followed by its cost line, on the machine of the stored costs
+        assert text.count("Cost on ") == len({d.block for d in commands if d.source == page}), page
+        assert text.count(f"{_TINY_COST_S} s") >= min(1, len(shown)), page
 
 
 def test_science_notes_draw_their_tables_from_the_stored_runs(site):
