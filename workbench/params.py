@@ -50,6 +50,33 @@ Extra = tuple[str, Any, Any]
 
 _SCHEMAS: dict[tuple[Any, ...], type] = {}
 _GENERATED: set[type] = set()
+#: Generated schemas by class name, the first of each name: found as ``workbench.params.<Name>``, so
+#: that a composed config (whose nodes name their schema) pickles by reference, not by value.
+_BY_NAME: dict[str, type] = {}
+
+
+def __getattr__(name: str) -> type:
+    """A generated schema by its class name (``workbench.params.SynthStackConfig``), as pickle finds it.
+
+    A process that unpickles a config before it imported the workbench's configs (a joblib
+    worker) generates them here: :mod:`workbench.config` and the plugins' modules.
+    """
+    if name.endswith("Config") and name not in _BY_NAME:
+        _generate_project_schemas()
+    try:
+        return _BY_NAME[name]
+    except KeyError:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}") from None
+
+
+def _generate_project_schemas() -> None:
+    import importlib
+    from importlib.metadata import entry_points
+
+    from workbench.config import PLUGIN_GROUP
+
+    for plugin in entry_points(group=PLUGIN_GROUP):
+        importlib.import_module(plugin.module)
 
 
 def _is_optional(tp: Any) -> tuple[bool, Any]:
@@ -195,7 +222,9 @@ def schema(
     ConfigError
         A parameter whose type a config cannot hold, and which is not excluded.
     """
-    key = (source, name, exclude, extra, tuple(sorted((defaults or {}).items(), key=lambda kv: kv[0])))
+    label = name or f"{getattr(source, '__name__', 'Params').title().replace('_', '')}Config"
+    # by its label: the schema of a nested parameter set (named by default) is the one named so
+    key = (source, label, exclude, extra, tuple(sorted((defaults or {}).items(), key=lambda kv: kv[0])))
     try:
         return _SCHEMAS[key]
     except (KeyError, TypeError):
@@ -213,10 +242,10 @@ def schema(
                 raise ConfigError(f"{source.__name__}.{pname} has no default; exclude it or give one")
             continue  # a function's required positional input (a scene, an image): not a config value
         fields.append((pname, *_field(_config_type(annotation), default)))
-    label = name or f"{getattr(source, '__name__', 'Params').title().replace('_', '')}Config"
     doc = f"Config schema of :{'class' if isinstance(source, type) else 'func'}:`{_qualname(source)}`."
     cls = dataclasses.make_dataclass(label, fields, namespace={"__doc__": doc, "__module__": __name__})
     _GENERATED.add(cls)
+    _BY_NAME.setdefault(label, cls)
     try:
         _SCHEMAS[key] = cls
     except TypeError:  # unhashable defaults: not cached
