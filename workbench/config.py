@@ -13,14 +13,21 @@ come from its plugin (:mod:`workbench.rig.plugin`).
 
 from __future__ import annotations
 
+import copy
+import hashlib
+import io
 import math
+import os
+import pickle
 import warnings
+from collections import OrderedDict
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from importlib.metadata import entry_points
 from typing import Any
 
-from hydra.core.config_store import ConfigStore
-from omegaconf import MISSING, OmegaConf
+from hydra.core.config_store import ConfigNode, ConfigStore
+from omegaconf import MISSING, DictConfig, OmegaConf
 
 from workbench import constants as K
 from workbench.focus.depth import estimate_depth
@@ -387,13 +394,19 @@ JOBLIB_SCHEMA_MATCH = r"\s*'hydra/launcher/joblib' is validated against ConfigSt
 
 
 def register_configs() -> None:
-    """Store the schemas in Hydra's ConfigStore, then let each installed plugin register (idempotent)."""
+    """Store the schemas in Hydra's ConfigStore, then let each installed plugin register (idempotent).
+
+    It also puts the composition cache in place (:func:`install_compose_cache`), unless the
+    environment sets ``WORKBENCH_COMPOSE_CACHE=0``.
+    """
     warnings.filterwarnings("ignore", message=JOBLIB_SCHEMA_MATCH, category=UserWarning)
     cs = ConfigStore.instance()
     for plugin in entry_points(group=PLUGIN_GROUP):
         plugin.load()(cs)
     cs.store(name="workbench_schema", node=WorkbenchConfig)
     store_schemas(cs, SCHEMAS)
+    if os.environ.get("WORKBENCH_COMPOSE_CACHE", "1") != "0":
+        install_compose_cache()
 
 
 def store_schemas(cs: ConfigStore, schemas: dict[str, type]) -> None:
@@ -401,6 +414,240 @@ def store_schemas(cs: ConfigStore, schemas: dict[str, type]) -> None:
     for key, node in schemas.items():
         group, _, name = key.rpartition("/")
         cs.store(group=f"schema/{group}".rstrip("/"), name=name, node=node)
+
+
+# ------------------------------------------------------------- composing the jobs of a sweep
+
+#: Composed results kept per process (defaults lists and configs before the value overrides).
+COMPOSE_CACHE_SIZE = 64
+
+
+class _Cache:
+    """A small LRU of composition results; each entry keeps alive what its key names by ``id``."""
+
+    def __init__(self, size: int) -> None:
+        self.size, self.entries = size, OrderedDict()
+        self.hits = self.misses = 0
+
+    def get(self, key: Any) -> Any:
+        found = self.entries.get(key)
+        if found is None:
+            self.misses += 1
+            return None
+        self.hits += 1
+        self.entries.move_to_end(key)
+        return found[0]
+
+    def put(self, key: Any, value: Any, keep: Any) -> None:
+        self.entries[key] = (value, keep)
+        while len(self.entries) > self.size:
+            self.entries.popitem(last=False)
+
+
+_DEFAULTS_LISTS = _Cache(COMPOSE_CACHE_SIZE)
+_COMPOSED = _Cache(COMPOSE_CACHE_SIZE)
+_STORE_DIGESTS: dict[int, tuple[tuple[int, ...], list[ConfigNode], str]] = {}
+
+
+def _store_nodes(tree: dict[str, Any]) -> list[ConfigNode]:
+    out: list[ConfigNode] = []
+    for value in tree.values():
+        out.extend(_store_nodes(value) if isinstance(value, dict) else [value])
+    return out
+
+
+class _NamingPickler(pickle.Pickler):
+    """Pickle that writes a class as its qualified name.
+
+    Hydra re-imports its plugins' modules whenever it re-discovers plugins (in a joblib
+    worker, for every job), so their schema classes are new objects of the same definition.
+    """
+
+    def reducer_override(self, obj: Any) -> Any:
+        if isinstance(obj, type):
+            return _class_named, (f"{obj.__module__}.{obj.__qualname__}",)
+        return NotImplemented
+
+
+def _class_named(name: str) -> str:
+    return name
+
+
+def _store_stamp(store: ConfigStore) -> tuple[str, list[ConfigNode]]:
+    """A digest of what ``store`` holds (its pickle), recomputed only when its nodes change."""
+    nodes = _store_nodes(store.repo)
+    ids = tuple(id(n) for n in nodes)
+    known = _STORE_DIGESTS.get(id(store))
+    if known is not None and known[0] == ids:
+        return known[2], nodes
+    buffer = io.BytesIO()
+    try:
+        _NamingPickler(buffer, protocol=5).dump(store.repo)
+        digest = hashlib.blake2b(buffer.getvalue(), digest_size=16).hexdigest()
+    except (pickle.PicklingError, TypeError, AttributeError):  # a value pickle cannot write
+        digest = f"ids:{ids}"  # these nodes, kept alive beside the entry, so no id is reused
+    _STORE_DIGESTS.clear()  # one store in use at a time (a joblib worker gets a new one per job)
+    _STORE_DIGESTS[id(store)] = (ids, nodes, digest)
+    return digest, nodes
+
+
+def _tree_stamp(path: str) -> tuple[tuple[str, int, int], ...]:
+    """Every file under ``path`` with its modification time and size (a config file edited or added)."""
+    found = []
+    for folder, dirs, files in os.walk(os.path.abspath(path)):
+        dirs.sort()
+        for name in sorted(files):
+            full = os.path.join(folder, name)
+            try:
+                st = os.stat(full)
+            except OSError:
+                continue
+            found.append((full, st.st_mtime_ns, st.st_size))
+    return tuple(found)
+
+
+def _sources_stamp(repo: Any) -> tuple[tuple[Any, ...], list[Any]]:
+    """What the configs come from: each source of ``repo`` with the state of its files or store."""
+    stamp, keep = [], []
+    for source in repo.get_sources():
+        part: tuple[Any, ...] = (source.scheme(), source.provider, source.path)
+        store = getattr(source, "store", None)
+        if isinstance(store, ConfigStore):
+            digest, nodes = _store_stamp(store)
+            part, keep = (*part, digest), [*keep, nodes]
+        elif source.scheme() == "file":
+            part = (*part, _tree_stamp(source.path))
+        stamp.append(part)
+    return tuple(stamp), keep
+
+
+def _override_key(override: Any) -> str:
+    return repr(
+        (override.type, override.key_or_group, override.package, override.value_type, override._value)
+    )
+
+
+def _cached_defaults_list(create: Callable[..., Any]) -> Callable[..., Any]:
+    """Hydra's ``create_defaults_list``, computed once per choice of config groups.
+
+    The defaults list depends on the primary config and the overrides that pick config group
+    options, not on the value overrides (``seed=3``), which is all the jobs of a sweep differ by.
+    The overrides are told apart as Hydra's ``Overrides`` does (a key that names a config group,
+    with a value that is not a dict, picks an option); a cached list is returned with the job's
+    own value overrides.
+    """
+    from hydra._internal.defaults_list import DefaultsList
+
+    def create_defaults_list(
+        repo: Any, config_name: str | None, overrides_list: list[Any], prepend_hydra: bool, skip_missing: bool
+    ) -> Any:
+        groups, values = [], []  # the key of each option choice; the value overrides, in order
+        for override in overrides_list:
+            sweep = override.is_sweep_override()  # not in a job's overrides; Hydra ignores one
+            if not sweep and (
+                isinstance(override.value(), dict) or not repo.group_exists(override.key_or_group)
+            ):
+                values.append(override)
+            else:
+                groups.append(_override_key(override))
+        sources, keep = _sources_stamp(repo)
+        key = (config_name, prepend_hydra, skip_missing, tuple(groups), sources)
+        found = _DEFAULTS_LISTS.get(key)
+        if found is None:
+            found = create(repo, config_name, overrides_list, prepend_hydra, skip_missing)
+            _DEFAULTS_LISTS.put(key, found, keep)
+        chosen = copy.copy(found.overrides)
+        chosen.config_overrides = values
+        return DefaultsList(
+            defaults=found.defaults,
+            defaults_tree=found.defaults_tree,
+            config_overrides=values,
+            overrides=chosen,
+        )
+
+    return create_defaults_list
+
+
+def _cached_compose(compose: Callable[..., DictConfig]) -> Callable[..., DictConfig]:
+    """Hydra's merge of the configs of a defaults list, done once per defaults list (then copied)."""
+
+    def _compose_config_from_defaults_list(self: Any, defaults: list[Any], repo: Any) -> DictConfig:
+        sources, keep = _sources_stamp(repo)
+        key = (
+            tuple(
+                (d.config_path, d.parent, d.package, d.is_self, d.primary, d.override_key) for d in defaults
+            ),
+            sources,
+        )
+        found = _COMPOSED.get(key)
+        if found is None:
+            found = compose(self, defaults, repo)
+            _COMPOSED.put(key, found, keep)
+        return copy.deepcopy(found)
+
+    return _compose_config_from_defaults_list
+
+
+def _sharing_store(init: Callable[..., None]) -> Callable[..., None]:
+    """Hydra's per-composition copy of the config repository, sharing its ConfigStore.
+
+    Hydra deep-copies the repository for every composition so that re-initialising its
+    sources cannot change the original; that copy included every stored schema. The store
+    is never changed by a composition (its ``load`` returns a copy of each node), so the copy
+    shares it.
+    """
+
+    def __init__(self: Any, delegate: Any) -> None:
+        stores = [getattr(s, "store", None) for s in delegate.get_sources()]
+        memo = {id(s): s for s in stores if isinstance(s, ConfigStore)}
+        init(self, _DeepcopyWith(delegate, memo))
+
+    return __init__
+
+
+class _DeepcopyWith:
+    """``delegate``, which ``copy.deepcopy`` copies with ``memo`` (objects to share, not to copy)."""
+
+    def __init__(self, delegate: Any, memo: dict[int, Any]) -> None:
+        self.delegate, self.memo = delegate, memo
+
+    def __deepcopy__(self, memo: dict[int, Any]) -> Any:
+        memo.update(self.memo)
+        return copy.deepcopy(self.delegate, memo)
+
+
+def clear_compose_cache() -> None:
+    """Forget every cached defaults list and composed config of this process."""
+    for cache in (_DEFAULTS_LISTS, _COMPOSED):
+        cache.entries.clear()
+    _STORE_DIGESTS.clear()
+
+
+def install_compose_cache() -> None:
+    """Cache what Hydra recomputes for every job of a sweep (idempotent).
+
+    Hydra composes each job of a sweep from the start, twice (the sweeper checks every job's
+    config before the launcher starts it, and the launcher composes it again, in a worker
+    for joblib): it copies the config repository with every stored schema, reads and parses
+    each YAML file, builds the defaults list and merges the configs into their schemas; a
+    job's own overrides are only the last step. Here the defaults list and the merged config
+    are kept per process, keyed by what they depend on (the config group choices, the
+    defaults list, and the state of every config source: the files' modification times and
+    sizes, a digest of the ConfigStore), so each job of a sweep costs one copy of the
+    composed config and its value overrides. Errors come from Hydra's own code: a choice
+    or file that fails to compose is not cached, and a value override (a mistyped key, a
+    wrong type) is applied by Hydra to every job as before.
+    """
+    from hydra._internal import config_loader_impl, config_repository
+
+    loader = config_loader_impl.ConfigLoaderImpl
+    if getattr(loader, "_workbench_cached", False):
+        return
+    config_loader_impl.create_defaults_list = _cached_defaults_list(config_loader_impl.create_defaults_list)
+    loader._compose_config_from_defaults_list = _cached_compose(loader._compose_config_from_defaults_list)
+    repository = config_repository.CachingConfigRepository
+    repository.__init__ = _sharing_store(repository.__init__)
+    loader._workbench_cached = True
 
 
 def non_finite_value(cfg: Any) -> str | None:
