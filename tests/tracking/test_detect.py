@@ -5,12 +5,17 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from workbench.errors import ConfigError
 from workbench.synth import Optics, render
 from workbench.synth.scene import Bead, Scene
 from workbench.tracking.detect import (
     DetectorSpec,
+    _ring_median,
+    _VoronoiSplit,
+    _Windows,
     bead_template,
     detect,
     detect_edges,
@@ -139,3 +144,52 @@ def test_a_detector_sized_for_another_magnification_is_named():
         "set experiment.detector.radius_px=[11,21] (and min_dist_px to about 22)"
     )
     assert radius_mismatch(DetectorSpec(radius_px=(11.0, 21.0)), (24.0, 40.0)) is None
+
+
+@settings(max_examples=40, deadline=None)
+@given(seed=st.integers(0, 2**16), n=st.integers(1, 12), fill=st.floats(0.0, 0.6))
+def test_ring_median_is_the_lower_median_of_the_ring_pixels(seed, n, fill):
+    rng = np.random.default_rng(seed)
+    patch = np.round(rng.random((n, 9, 9)) * 255.0) / 255.0  # grey levels: ties in the values
+    ring = rng.random((n, 9, 9)) < fill
+    bg, has_ring = _ring_median(patch, ring)
+    for k in range(n):
+        values = np.sort(patch[k][ring[k]])
+        assert has_ring[k] == (values.size > 0)
+        assert bg[k] == (values[(values.size - 1) // 2] if values.size else 0.0)
+
+
+@settings(max_examples=30, deadline=None)
+@given(seed=st.integers(0, 2**16), n_others=st.integers(0, 12))
+def test_voronoi_split_keeps_the_pixels_no_nearer_to_another_close_centre(seed, n_others):
+    rng = np.random.default_rng(seed)
+    centres = rng.uniform(10.0, 40.0, (3, 2))
+    neighbours = np.vstack([centres, np.round(rng.uniform(0.0, 50.0, (n_others, 2)))])  # whole px: ties
+    reach = 15.0
+    cx, cy = np.rint(centres[:, 0]).astype(np.intp), np.rint(centres[:, 1]).astype(np.intp)
+    offs = np.arange(-6, 7)
+    px, py = cx[:, None] + offs, cy[:, None] + offs
+    mine = _VoronoiSplit(neighbours, reach).mine(centres, px, py)
+    if neighbours.shape[0] < 2:
+        assert mine is None
+        return
+    for i, (x0, y0) in enumerate(centres):
+        d2 = ((neighbours - [x0, y0]) ** 2).sum(axis=1)
+        others = neighbours[np.argsort(d2, kind="stable")[1:7]]  # the 6 nearest but the bead itself
+        others = others[((others - [x0, y0]) ** 2).sum(axis=1) <= reach**2]
+        for a, y in enumerate(py[i]):
+            for b, x in enumerate(px[i]):
+                own = (x - x0) ** 2 + (y - y0) ** 2
+                nearer = ((others - [x, y]) ** 2).sum(axis=1) < own - 1e-9
+                tie = np.abs(((others - [x, y]) ** 2).sum(axis=1) - own) <= 1e-9
+                if not tie.any():  # on a bisector either side may be given the pixel
+                    assert mine[i, a, b] == (not nearer.any())
+
+
+def test_windows_of_a_uint8_frame_are_its_grey_levels_scaled():
+    frame = np.random.default_rng(0).integers(0, 256, (30, 40), dtype=np.uint8)
+    windows = _Windows(frame, 5)
+    cx, cy = np.array([0, 20, 39]), np.array([0, 15, 29])
+    want = _Windows(frame.astype(np.uint16), 5).at(cx, cy, 3) * 65535.0 / 255.0
+    np.testing.assert_allclose(windows.at(cx, cy, 3), want, rtol=1e-15)
+    np.testing.assert_array_equal(windows.at(cx, cy, 3)[1], frame[12:19, 17:24] / 255.0)

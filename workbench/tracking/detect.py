@@ -197,6 +197,8 @@ def radius_mismatch(spec: DetectorSpec, bead_diameter_px: tuple[float, float] | 
 
 _CLOSE_KERNEL = np.ones((3, 3), np.uint8)
 _EPS32 = float(np.finfo(np.float32).eps)
+#: ``_scaled`` of every uint8 grey level: k / 255 in float64.
+_UINT8_SCALED = np.arange(256, dtype=np.float64) / 255.0
 
 
 def _frame(image: ArrayLike) -> np.ndarray:
@@ -330,6 +332,7 @@ def _refine(
     # neighbour further than 2 reach away cannot be nearer than the centre to any of them.
     reach = float(np.max(np.maximum(r + 2.5, 1.3 * r + 3.0)))
     windows = _Windows(frame, half)
+    split = _VoronoiSplit(neighbours, 2.0 * reach + 2.0)
     rr = r[:, None, None]
     out = pts.copy()
     bg = has_ring = None
@@ -347,16 +350,13 @@ def _refine(
         ddx, ddy = (px - out[:, 0, None]) ** 2, (py - out[:, 1, None]) ** 2
         rho2 = ddy[:, :, None] + ddx[:, None, :]
         rho = np.sqrt(rho2)
-        mine = _voronoi_mine(neighbours, out, 2.0 * reach + 2.0, px, py, rho2.shape)
-        if it == 0:  # background of the annulus, once (median by sorting: non-ring pixels sort last)
+        mine = split.mine(out, px, py)
+        if it == 0:  # background of the annulus, once
             ring = (rho > 1.3 * rr) & (rho < 1.3 * rr + 3.0)
             for mask in (inside, mine):
                 if mask is not None:
                     ring &= mask
-            vals = np.sort(np.where(ring, patch, np.inf).reshape(n, -1), axis=1)
-            count = ring.reshape(n, -1).sum(axis=1)
-            has_ring = count > 0
-            bg = np.where(has_ring, vals[np.arange(n), np.maximum(count - 1, 0) // 2], 0.0)
+            bg, has_ring = _ring_median(patch, ring)
         disk = rr + 2.0 - rho  # a soft disk: clip(r + 2 - rho + 0.5, 0, 1), in place
         disk += 0.5
         np.clip(disk, 0.0, 1.0, out=disk)
@@ -399,54 +399,79 @@ class _Windows:
             d = self.half - h
             inner = self.padded[d : self.padded.shape[0] - d, d : self.padded.shape[1] - d]
             self._views[h] = np.lib.stride_tricks.sliding_window_view(inner, (2 * h + 1, 2 * h + 1))
-        return _scaled(self._views[h][cy, cx])
+        values = self._views[h][cy, cx]
+        if values.dtype == np.uint8:  # one table look-up: the values _scaled gives, without two passes
+            return _UINT8_SCALED.take(values)
+        return _scaled(values)
 
 
-def _voronoi_mine(
-    neighbours: np.ndarray,
-    centres: np.ndarray,
-    reach_px: float,
-    px: np.ndarray,
-    py: np.ndarray,
-    shape: tuple[int, ...],
-) -> np.ndarray | None:
-    """Pixels of each (n, P, P) patch no nearer to one of the 6 nearest other centres; None if all.
+def _ring_median(patch: np.ndarray, ring: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Median of each (n, P, P) patch over its ``ring`` pixels, and whether it has any (else 0).
 
-    The first of the 7 centres nearest to a patch's centre is the bead itself (or
-    its twin) and is skipped; the others split pixels with it when they lie within
-    ``reach_px`` (further ones split no pixel that carries weight).
+    The lower median (the value at ``(count - 1) // 2`` of the sorted ring values), sorted on
+    the ring pixels alone, packed into rows of the longest ring (padded with inf, which sorts
+    last): the value of sorting the whole patch with inf off the ring, on a few hundred pixels
+    a bead instead of P^2.
     """
-    k = min(7, neighbours.shape[0])
-    if k < 2:
-        return None
-    d2 = (centres[:, None, 0] - neighbours[None, :, 0]) ** 2 + (
-        centres[:, None, 1] - neighbours[None, :, 1]
-    ) ** 2
-    nb = (
-        np.argpartition(d2, k - 1, axis=1)[:, :k]
-        if k < neighbours.shape[0]
-        else np.tile(np.arange(k), (len(d2), 1))
-    )
-    nb = np.take_along_axis(nb, np.argsort(np.take_along_axis(d2, nb, axis=1), axis=1, kind="stable"), axis=1)
-    near = np.take_along_axis(d2, nb, axis=1)[:, 1:] <= reach_px**2
-    nb = nb[:, 1:]
-    # p is nearer to c than to q (or as near) iff a px <= t - b py with (a, b) = q - c and
-    # t = (|q|^2 - |c|^2) / 2: on each patch row an interval of columns, intersected over the
-    # neighbours on (n, 6, P) arrays; one (n, P, P) comparison at the end.
-    q = neighbours[nb]  # (n, 6, 2)
-    a = q[:, :, 0] - centres[:, None, 0]
-    b = q[:, :, 1] - centres[:, None, 1]
-    t = 0.5 * ((q * q).sum(axis=2) - (centres * centres).sum(axis=1)[:, None])
-    a = np.where(near, a, 0.0)[:, :, None]  # far ones: 0 <= s, no bound
-    s_row = np.where(near, t, 0.0)[:, :, None] - np.where(near, b, 0.0)[:, :, None] * py[:, None, :]
-    with np.errstate(divide="ignore", invalid="ignore"):
-        bound = s_row / a  # (n, 6, P)
-    lo = np.max(np.where(a < 0, bound, -np.inf), axis=1)  # (n, P) per patch row
-    hi = np.min(np.where(a > 0, bound, np.inf), axis=1)
-    blocked = np.any((a == 0) & (s_row < 0), axis=1)  # a bisector along the row, on the wrong side
-    lo = np.where(blocked, np.inf, lo)
-    cols = px[:, None, :]
-    return (cols >= lo[:, :, None]) & (cols <= hi[:, :, None])
+    n = patch.shape[0]
+    count = ring.reshape(n, -1).sum(axis=1)
+    has_ring = count > 0
+    width = int(count.max()) if n else 0
+    if width == 0:
+        return np.zeros(n), has_ring
+    vals = patch.reshape(-1).take(np.flatnonzero(ring))  # bead by bead, row-major within a bead
+    packed = np.full((n, width), np.inf)
+    packed[
+        np.repeat(np.arange(n), count), np.arange(vals.size) - np.repeat(np.cumsum(count) - count, count)
+    ] = vals
+    packed.sort(axis=1)
+    return np.where(has_ring, packed[np.arange(n), np.maximum(count - 1, 0) // 2], 0.0), has_ring
+
+
+class _VoronoiSplit:
+    """Which pixels of a bead's patch are no nearer to another bead's centre (touching beads).
+
+    The centres to split with are fixed for a refinement (the first guesses and the
+    ``others``); their k-d tree is built once and queried at every iteration for the 7
+    centres nearest to each moving centre.
+    """
+
+    def __init__(self, neighbours: np.ndarray, reach_px: float) -> None:
+        self.neighbours = neighbours
+        self.k = min(7, neighbours.shape[0])
+        self.reach2 = reach_px**2
+        self.tree = cKDTree(neighbours) if self.k >= 2 else None
+
+    def mine(self, centres: np.ndarray, px: np.ndarray, py: np.ndarray) -> np.ndarray | None:
+        """Pixels of each (n, P, P) patch (columns ``px``, rows ``py``) no nearer to another centre.
+
+        The first of the 7 centres nearest to a patch's centre is the bead itself (or
+        its twin) and is skipped; the others split pixels with it when they lie within
+        ``reach_px`` (further ones split no pixel that carries weight). None when there is
+        no other centre.
+        """
+        if self.tree is None:
+            return None
+        _, nb = self.tree.query(centres, k=self.k)  # by distance, nearest first
+        nb = nb[:, 1:]
+        q = self.neighbours[nb]  # (n, 6, 2)
+        a = q[:, :, 0] - centres[:, None, 0]
+        b = q[:, :, 1] - centres[:, None, 1]
+        near = a * a + b * b <= self.reach2
+        # p is nearer to c than to q (or as near) iff a px <= t - b py with (a, b) = q - c and
+        # t = (|q|^2 - |c|^2) / 2: on each patch row an interval of columns, intersected over the
+        # neighbours on (n, 6, P) arrays; one (n, P, P) comparison at the end.
+        t = 0.5 * ((q * q).sum(axis=2) - (centres * centres).sum(axis=1)[:, None])
+        a = np.where(near, a, 0.0)[:, :, None]  # far ones: 0 <= s, no bound
+        s_row = np.where(near, t, 0.0)[:, :, None] - np.where(near, b, 0.0)[:, :, None] * py[:, None, :]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            bound = s_row / a  # (n, 6, P)
+        lo = np.max(np.where(a < 0, bound, -np.inf), axis=1)  # (n, P) per patch row
+        hi = np.min(np.where(a > 0, bound, np.inf), axis=1)
+        blocked = np.any((a == 0) & (s_row < 0), axis=1)  # a bisector along the row, on the wrong side
+        lo = np.where(blocked, np.inf, lo)
+        cols = px[:, None, :]
+        return (cols >= lo[:, :, None]) & (cols <= hi[:, :, None])
 
 
 def _hough(g8: np.ndarray, spec: DetectorSpec) -> np.ndarray:
@@ -650,7 +675,7 @@ def _edge_beads(g8: np.ndarray, spec: DetectorSpec) -> tuple[np.ndarray, np.ndar
     # Elongated (two touching beads, debris): an ellipse fitted to the contour, axis ratio above 1.5.
     fit = np.flatnonzero(keep & (lengths >= 5))
     if fit.size:
-        sel = np.repeat(np.isin(np.arange(lengths.size), fit), lengths)
+        sel = np.repeat(keep & (lengths >= 5), lengths)  # the points of the contours in `fit`
         small, large = _fit_ellipse_axes(pts[sel], np.concatenate([[0], np.cumsum(lengths[fit])[:-1]]))
         keep[fit] = (small > 0) & (large <= 1.5 * np.where(small > 0, small, 1.0))
     safe = np.where(keep, m00, 1.0)
