@@ -19,6 +19,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 import pandas as pd
 from matplotlib import cycler
+from matplotlib.ticker import MaxNLocator
 
 from workbench.collect import collect_table, joined_name, sweep_commands, swept_parameters
 from workbench.errors import WorkbenchError
@@ -140,6 +141,8 @@ def success_against_figure(table: pd.DataFrame, x: str, *, title: str) -> plt.Fi
 def _finish(ax, fig, x: str, ylabel: str, title: str, labels: list[str] | None, *, legend: bool) -> None:
     if labels is not None:
         ax.set_xticks(np.arange(len(labels)), labels, rotation=30 if len(labels) > 4 else 0)
+    elif np.all(np.mod(ax.get_lines()[0].get_xdata(), 1) == 0):  # seeds, counts: whole-number ticks
+        ax.xaxis.set_major_locator(MaxNLocator(integer=True))
     ax.set_xlabel(x)
     ax.set_ylabel(ylabel)
     ax.set_title(title)
