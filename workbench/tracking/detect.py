@@ -531,7 +531,7 @@ def detect_hough(image: ArrayLike, spec: DetectorSpec | None = None) -> pd.DataF
 
 def _table(xy: np.ndarray, r: np.ndarray) -> pd.DataFrame:
     order = np.lexsort((xy[:, 0], xy[:, 1]))  # by y, then x; stable, as sort_values(kind="stable")
-    return pd.DataFrame({"x": xy[order, 0], "y": xy[order, 1], "r": r[order]})
+    return pd.DataFrame(np.column_stack([xy[order], r[order]]), columns=COLUMNS)  # one float64 block
 
 
 def _polygon_moments(pts: np.ndarray, starts: np.ndarray) -> tuple[np.ndarray, ...]:
