@@ -12,10 +12,11 @@ noise, 26 dB; drift 0.6 mm/s; seeds fixed):
 * ``reference_median_s``: the same for trackpy on the same frames, ``trackpy.batch``
   (locate) then ``trackpy.link`` with its drift predictor (:data:`TRACKPY`; the settings
   with the best alpha found on these frames, see ``note``); ``ratio`` = trackpy / ours;
-* ``extra``: ``fps`` (ours), ``alpha_ours`` and ``alpha_reference`` (Chenouard alpha
-  against the sequence's truth, :func:`workbench.tracking.scores.score_tracks`), the
-  frames, the measured SNR; ``met`` is ``fps >= 100`` and faster than trackpy at an
-  alpha at least trackpy's.
+* ``extra``: ``fps`` (ours), ``detect_ms`` and ``link_ms`` (the two stages timed on their
+  own, ms per frame: detection of every frame, then linking those detections),
+  ``alpha_ours`` and ``alpha_reference`` (Chenouard alpha against the sequence's truth,
+  :func:`workbench.tracking.scores.score_tracks`), the frames, the measured SNR; ``met``
+  is ``fps >= 100`` and faster than trackpy at an alpha at least trackpy's.
 
 ``tracking dense, 600 dark 1 um spots on 640 x 424 (per frame)`` (:func:`dense_entry`): the
 dense small-particle case of trackpy's walkthrough, synthetic (:data:`DENSE_SPEC`: 600 dark
@@ -331,9 +332,15 @@ def _entry(seq, n_beads: int, repeats: int, ref_repeats: int, warmup: int) -> En
     frames, n = seq.frames, seq.n_frames
     ours, tracks = _time_kept(lambda: pipeline(frames), n, repeats, 1)
     fps = 1.0 / ours.median_s
+    # The two stages of the pipeline on their own (ms per frame): detection of every frame, then
+    # the linking of those detections.
+    detect_t, det = _time_kept(lambda: detect_all(frames), n, repeats, 1)
+    link_t, _ = _time_kept(lambda: link(det, PIPELINE_TRACKER, frames=frames), n, repeats, 1)
     true_len = seq.truth.groupby("particle").size()
     extra: dict[str, Any] = {
         "fps": round(fps, 1),
+        "detect_ms": round(1e3 * detect_t.median_s, 2),
+        "link_ms": round(1e3 * link_t.median_s, 2),
         **_counts(seq.truth, tracks, "ours"),
         "tracks_true": len(true_len),
         "per_frame_true": round(len(seq.truth) / n, 1),
