@@ -588,6 +588,36 @@ def _cached_compose(compose: Callable[..., DictConfig]) -> Callable[..., DictCon
     return _compose_config_from_defaults_list
 
 
+_FILES = _Cache(4 * COMPOSE_CACHE_SIZE)
+
+
+def _cached_file(load: Callable[..., Any]) -> Callable[..., Any]:
+    """Hydra's read of a config file (YAML parsed, defaults list taken out), once per file version.
+
+    Each composition then gets a copy. (Hydra's file source itself is a plugin module, which
+    Hydra executes again whenever it re-discovers plugins, so the repository is wrapped.)
+    """
+    from hydra.core.object_type import ObjectType
+
+    def load_config(self: Any, config_path: str) -> Any:
+        source = self._find_object_source(config_path=config_path, object_type=ObjectType.CONFIG)
+        if source is None or source.scheme() != "file":
+            return load(self, config_path)
+        path = os.path.realpath(os.path.join(source.path, source._normalize_file_name(config_path)))
+        try:
+            st = os.stat(path)
+        except OSError:
+            return load(self, config_path)  # Hydra's own error
+        key = (source.provider, source.path, config_path, path, st.st_mtime_ns, st.st_size)
+        found = _FILES.get(key)
+        if found is None:
+            found = load(self, config_path)
+            _FILES.put(key, found, None)
+        return copy.deepcopy(found)
+
+    return load_config
+
+
 def _sharing_store(init: Callable[..., None]) -> Callable[..., None]:
     """Hydra's per-composition copy of the config repository, sharing its ConfigStore.
 
@@ -618,7 +648,7 @@ class _DeepcopyWith:
 
 def clear_compose_cache() -> None:
     """Forget every cached defaults list and composed config of this process."""
-    for cache in (_DEFAULTS_LISTS, _COMPOSED):
+    for cache in (_DEFAULTS_LISTS, _COMPOSED, _FILES):
         cache.entries.clear()
     _STORE_DIGESTS.clear()
 
@@ -647,6 +677,9 @@ def install_compose_cache() -> None:
     loader._compose_config_from_defaults_list = _cached_compose(loader._compose_config_from_defaults_list)
     repository = config_repository.CachingConfigRepository
     repository.__init__ = _sharing_store(repository.__init__)
+    config_repository.ConfigRepository.load_config = _cached_file(
+        config_repository.ConfigRepository.load_config
+    )
     loader._workbench_cached = True
 
 
