@@ -148,10 +148,34 @@ def documented_commands(root: Path = ROOT) -> list[Documented]:
         commands += page_commands(
             page.read_text(encoding="utf-8"), page.relative_to(root / "docs").as_posix()
         )
-    commands += [
-        Documented("experiments", 0, f"workbench experiment={name}", True) for name in experiment_names()
-    ]
+    commands += [Documented("experiments", 0, default_command(name), True) for name in experiment_names()]
     return commands
+
+
+def default_command(experiment: str) -> str:
+    """``workbench experiment=NAME``, with the recording stand-in when its dataset needs a file of one's own.
+
+    ``experiment=track`` reads a recording (``dataset=tiff_sequence``, whose ``path`` has
+    no default): its default size is that of the recording, here the bright-field one.
+    """
+    command = f"workbench experiment={experiment}"
+    return command + " dataset.path=run.tif" if _needs_a_file(experiment) else command
+
+
+def _needs_a_file(experiment: str) -> bool:
+    """Whether the experiment's own dataset option (``override /dataset: X``) has no default ``path``."""
+    from omegaconf import OmegaConf
+
+    from workbench.config import SCHEMAS
+
+    config = OmegaConf.load(ROOT / "configs" / "experiment" / f"{experiment}.yaml")
+    defaults = OmegaConf.to_container(config).get("defaults", [])
+    options = [d["override /dataset"] for d in defaults if isinstance(d, dict) and "override /dataset" in d]
+    schema = SCHEMAS.get(f"dataset/{options[0]}") if options else None
+    if schema is None:
+        return False
+    node = OmegaConf.structured(schema)
+    return "path" in node.keys() and OmegaConf.is_missing(node, "path")
 
 
 # --------------------------------------------------------------------------- running them
@@ -277,7 +301,7 @@ class Stored:
 
     def default_of(self, experiment: str) -> Cost | None:
         """The cost of ``workbench experiment=NAME`` (its default size)."""
-        return self.of("experiments", f"workbench experiment={experiment}")
+        return self.of("experiments", default_command(experiment))
 
     @property
     def where(self) -> str:

@@ -59,7 +59,12 @@ def test_the_readme_cheat_sheet_and_every_experiment_default_are_documented_comm
     assert not [c for c in readme if c.startswith("workbench/")]  # the layout block is not a command
     every = documented_commands()
     defaults = [d.command for d in every if d.source == "experiments"]
-    assert defaults == [f"workbench experiment={n}" for n in experiment_names()]
+    # an experiment whose dataset is a recording of one's own runs on the stand-in recording
+    expected = [
+        f"workbench experiment={n}" + (" dataset.path=run.tif" if n == "track" else "")
+        for n in experiment_names()
+    ]
+    assert defaults == expected
     assert {"focus_compare", "track", "grasp_trials", "paper"} <= set(experiment_names())
     assert {d.source for d in every} >= {"README.md", "tutorials/sweeps.md", "tutorials/parallel.md"}
 
