@@ -6,7 +6,7 @@ Each module ``bench_<name>.py`` here exposes ``run(quick) -> list[Entry]``
 ``DIR/bench.json`` (default ``results/bench``, where the report reads them) and are
 copied to ``reports/out/bench.json``; with ``--only``, the other groups' entries
 already in ``DIR/bench.json`` are kept, so one group can be re-measured alone; the
-machine they were measured on goes to ``DIR/bench_machine.json``. ``--quick``
+machine they were measured on, the commit and the command go to ``DIR/bench_machine.json``. ``--quick``
 shortens every benchmark (fewer repeats, smaller sweeps) to check that they run;
 its figures are not the ones to quote. On a terminal a bar (stderr) shows the groups done
 and the one running; it draws only between groups, so nothing runs beside a measurement;
@@ -18,8 +18,6 @@ from __future__ import annotations
 import argparse
 import importlib
 import json
-import os
-import platform
 import shutil
 import sys
 import time
@@ -32,30 +30,23 @@ ROOT = HERE.parent
 MODULES = ("focus", "tracking", "rig", "sweep")
 
 
-def machine() -> dict[str, object]:
-    """What the figures were measured on: CPU model, cores, memory, Python and library versions."""
+def machine(argv: list[str]) -> dict[str, object]:
+    """The machine (CPU, cores, memory, library versions), commit and command of the figures."""
     import cv2
     import numpy as np
     import pywt
 
-    cpu = platform.processor() or platform.machine()
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                cpu = line.split(":", 1)[1].strip()
-                break
-    except OSError:
-        pass
-    mem_gb = os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES") / 2**30
+    from workbench.runinfo import git_commit
+    from workbench.runinfo import machine as host
+
     return {
-        "cpu": cpu,
-        "cores": os.cpu_count(),
-        "memory_gb": round(mem_gb, 1),
-        "python": platform.python_version(),
+        **host(),
         "numpy": np.__version__,
         "opencv": cv2.__version__,
         "pywavelets": pywt.__version__,
         "date": time.strftime("%Y-%m-%d"),
+        "commit": git_commit(),
+        "command": " ".join(["python benchmarks/run.py", *argv]),
     }
 
 
@@ -131,7 +122,8 @@ def main(argv: list[str] | None = None) -> int:
     tmp = target.with_suffix(".json.tmp")
     tmp.write_text(json.dumps(rows, indent=1) + "\n")
     tmp.replace(target)
-    (args.out / "bench_machine.json").write_text(json.dumps(machine(), indent=1) + "\n")
+    given = sys.argv[1:] if argv is None else argv
+    (args.out / "bench_machine.json").write_text(json.dumps(machine(given), indent=1) + "\n")
     if args.report_copy:
         copy = Path(args.report_copy)
         copy.parent.mkdir(parents=True, exist_ok=True)

@@ -200,7 +200,7 @@ def run(cfg: DictConfig, out: Any) -> dict[str, Any]:
             grasp=grasp,
             backend=backend,
             stop=stop,
-            progress=bool(e.progress),
+            progress=bool(e.progress) and bool(cfg.get("progress", True)),
             rig_info=getattr(make_rig, "rig_info", None),
         )
         run_id = log.trials().query("id == @results[0].trial_id")["run_id"].iloc[0] if results else ""

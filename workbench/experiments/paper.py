@@ -32,7 +32,10 @@ def run(cfg: Any, out: RunOutput) -> dict[str, Any]:
     rows = []
     for k, (name, overrides) in enumerate(steps.items(), start=1):
         step_dir = out.run_dir / name
-        args = [*map(str, overrides), f"seed={cfg.seed}", f"hydra.run.dir={step_dir}"]
+        args = [*map(str, overrides), f"seed={cfg.seed}"]
+        if not cfg.get("progress", True):  # a step's bars follow the paper run's switch
+            args.append("progress=false")
+        args.append(f"hydra.run.dir={step_dir}")
         print(f"[{k}/{len(steps)}] workbench {' '.join(args[:-1])}", flush=True)
         start = time.perf_counter()
         result = subprocess.run([sys.executable, "-m", "workbench", *args], check=False)
