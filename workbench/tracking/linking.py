@@ -46,6 +46,7 @@ A peer (trackpy, laptrack) that fails on the data raises
 
 from __future__ import annotations
 
+import itertools
 import math
 import warnings
 from dataclasses import dataclass, field
@@ -545,8 +546,9 @@ class _Engine:
         if m:
             tree_q = cKDTree(q)
             cand = tree_q.query_ball_point(centres, spec.search_radius_px)
-            pi = np.repeat(np.arange(n), [len(c) for c in cand])
-            pj = np.concatenate([np.asarray(c, dtype=np.int64) for c in cand]) if pi.size else pi
+            counts = np.fromiter(map(len, cand), dtype=np.int64, count=n)
+            pi = np.repeat(np.arange(n), counts)  # the candidates of each track, in the tree's order
+            pj = np.fromiter(itertools.chain.from_iterable(cand), dtype=np.int64, count=pi.size)
         else:
             pi = pj = np.zeros(0, np.int64)
 
