@@ -1,32 +1,55 @@
-"""Benchmark a Hydra sweep: a focus noise sweep of 200 jobs, one after another against joblib on 2 workers.
+"""Benchmark a Hydra sweep: composing its jobs, and running 200 of them serially and with joblib on 2 workers.
 
-``run(quick)`` runs the same multirun twice through the ``workbench`` command, with
-Hydra's basic launcher (serial) and with ``hydra/launcher=joblib
-hydra.launcher.n_jobs=2``, each into its own temporary sweep directory, and times
-the whole command (start-up, every job, the launcher's overhead). It then joins both
-sweeps with :func:`workbench.collect.collect_table` and checks that they computed
-the same values (every column but the timings), so the speed-up is at equal results.
-The entry's ``ratio`` is serial wall time over parallel; target 1.7 on 2 cores.
+Two entries of ``bench.json``:
+
+* ``compose one job of the 200-job focus sweep``: the per-job cost of composing the
+  sweep's configs the way Hydra's sweeper and launchers do (``ConfigLoaderImpl.
+  load_sweep_config`` for each job's overrides, after the sweep's own composition), in
+  a fresh process; the reference is Hydra's own composition, without the workbench's
+  cache (``WORKBENCH_COMPOSE_CACHE=0``). Target: under 30 ms a job. Hydra composes every
+  job twice (the sweeper checks each before the launcher composes it again), so a job
+  of a serial sweep costs twice this figure. ``extra`` also holds the launching process's
+  pickling of one joblib task (the context, the sweep's config and Hydra's singletons,
+  sent with every job: ``task_kb``, ``task_pickle_ms``) and what a joblib worker spends
+  on a job besides running it (``worker_task_ms``: a task's round trip from the
+  launching process, unpickling, Hydra's ``Singleton.set_state`` and the job's
+  composition), against its first task (``worker_first_task_s``: starting the worker
+  and importing the workbench, which ``worker_imports`` counts: 1 means once).
+* ``focus noise sweep 200 jobs, joblib 2 workers``: ``run(quick)`` runs the same
+  multirun twice through the ``workbench`` command, with Hydra's basic launcher
+  (serial) and with ``hydra/launcher=joblib hydra.launcher.n_jobs=2``, each into its own
+  temporary sweep directory, and times the whole command (start-up, every job, the
+  launcher's overhead). It then joins both sweeps with
+  :func:`workbench.collect.collect_table` and checks that they computed the same values
+  (every column but the timings), so the speed-up is at equal results. The entry's
+  ``ratio`` is serial wall time over parallel; target 1.8 on 2 cores.
+
+Each entry's ``load_avg`` is the machine's one-minute load average when it ended: other
+work on the machine slows both runs, the parallel one most.
 
 The sweep: ``experiment=focus_noise_sweep`` with its own measure set (all 41) on the
 "both" scene cropped to 120 x 160 px, ``noise=snr`` at 10, 15, 20, 26 and 30 dB, seeds
 0-39 (5 x 40 = 200 jobs, about 1.5 s each; ``--quick``: 2 x 5 = 10).
 
-What bounds the ratio: Hydra's sweeper composes every job's config in the launching
-process before the launcher starts any job (about 0.11 s a job, serial in both runs),
-and the two joblib workers import the workbench before their first job (about 4 s).
-With jobs of the paper's eleven measures only (about 0.6 s each) the measured ratio
-was 1.59 on 2 cores; the more work per job, the closer it comes to 2.
+What bounds the ratio: the launching process composes every job once more before the
+launcher starts it and pickles a task per job, serially, while the two workers run
+jobs; each worker imports the workbench before its first job, and Hydra re-discovers
+its plugins in a worker for every job (``Singleton.set_state``). The compose entry's
+figures say how much of each job these take.
 """
 
 from __future__ import annotations
 
+import json
+import os
 import resource
+import statistics
 import subprocess
 import sys
 import tempfile
 import time
 from pathlib import Path
+from typing import Any
 
 import pandas as pd
 
@@ -34,6 +57,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from harness import Entry, Timing, entry
 
 ROOT = Path(__file__).resolve().parents[1]
+#: Composition of one job of the sweep, at most (s).
+COMPOSE_TARGET_S = 0.030
 SWEEP = [
     "experiment=focus_noise_sweep",
     "experiment.crop_px=[120,160]",
@@ -68,8 +93,128 @@ def _values(sweep_dir: Path) -> pd.DataFrame:
     )
 
 
+def _compose_costs(args: list[str]) -> dict[str, Any]:
+    """Per-job composition, task pickling and worker overhead of the sweep ``args``, in this process.
+
+    Run by :func:`_measure_compose` in a fresh interpreter (``python bench_sweep.py --compose``).
+    """
+    from hydra import initialize_config_dir
+    from hydra._internal.core_plugins.basic_sweeper import BasicSweeper
+    from hydra.core.global_hydra import GlobalHydra
+    from hydra.core.override_parser.overrides_parser import OverridesParser
+    from hydra.core.singleton import Singleton
+    from hydra.types import HydraContext, RunMode
+    from joblib.externals import cloudpickle
+
+    from workbench.app import CONFIG_DIR, _hydra_main
+
+    with initialize_config_dir(config_dir=CONFIG_DIR, version_base="1.3"):
+        loader = GlobalHydra.instance().config_loader()
+        start = time.perf_counter()
+        master = loader.load_configuration("config", overrides=args, run_mode=RunMode.MULTIRUN)
+        master_s = time.perf_counter() - start
+        parsed = OverridesParser.create(config_loader=loader).parse_overrides(args)
+        (jobs,) = BasicSweeper.split_arguments(parsed, None)
+        samples = []
+        for job in jobs:
+            start = time.perf_counter()
+            loader.load_sweep_config(master, list(job))
+            samples.append(time.perf_counter() - start)
+        context = HydraContext(config_loader=loader, callbacks=None)
+        task = (context, master, _hydra_main, Singleton.get_state())
+        start = time.perf_counter()
+        payload = cloudpickle.dumps(task)
+        pickle_s = time.perf_counter() - start
+        worker = _worker_costs(task, jobs[: min(len(jobs), 12)])
+    return {
+        "jobs": len(jobs),
+        "master_s": master_s,
+        "first_job_s": samples[0],
+        "per_job_s": sum(samples) / len(samples),
+        "median_job_s": statistics.median(samples),
+        "task_kb": len(payload) / 1e3,
+        "task_pickle_ms": pickle_s * 1e3,
+        **worker,
+    }
+
+
+def _worker_job(overrides: list[str], context: Any, master: Any, task_function: Any, state: Any) -> tuple:
+    """What Hydra's joblib launcher does in a worker before it runs a job; the worker's workbench.
+
+    Returns the process id and the identity of its ``workbench.app`` module (imported while
+    the task was unpickled, with ``task_function``): one identity per process means one import.
+    """
+    from hydra.core.singleton import Singleton
+    from hydra.core.utils import setup_globals
+
+    setup_globals()
+    Singleton.set_state(state)
+    context.config_loader.load_sweep_config(master, list(overrides))
+    return os.getpid(), id(sys.modules["workbench.app"])
+
+
+def _worker_costs(task: tuple, jobs: list) -> dict[str, Any]:
+    """Round trips of tasks to one loky worker, as the joblib launcher sends them (the first starts it)."""
+    from joblib.externals.loky import get_reusable_executor
+
+    context, master, task_function, state = task
+    executor = get_reusable_executor(max_workers=1, reuse=False)
+    trips, imports = [], set()
+    for job in jobs:
+        start = time.perf_counter()
+        imports.add(executor.submit(_worker_job, job, context, master, task_function, state).result())
+        trips.append(time.perf_counter() - start)
+    executor.shutdown()
+    return {
+        "worker_first_task_s": trips[0],
+        "worker_task_ms": statistics.median(trips[1:]) * 1e3,
+        "worker_processes": len({pid for pid, _ in imports}),
+        "worker_imports": len(imports),
+    }
+
+
+def _measure_compose(args: list[str], cache: bool) -> dict[str, Any]:
+    """:func:`_compose_costs` in a fresh interpreter, with or without the workbench's composition cache."""
+    env = {**os.environ, "WORKBENCH_COMPOSE_CACHE": "1" if cache else "0"}
+    cmd = [sys.executable, str(Path(__file__).resolve()), "--compose", json.dumps(args)]
+    result = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, check=False, env=env)
+    if result.returncode != 0:
+        raise RuntimeError(f"composition benchmark failed: {result.stderr[-1500:]}")
+    return json.loads(result.stdout.splitlines()[-1])
+
+
+def compose_entry(quick: bool = False) -> Entry:
+    """The per-job composition entry of ``bench.json`` (see the module docstring)."""
+    args = _sweep_args(quick)
+    ours, hydra = _measure_compose(args, cache=True), _measure_compose(args, cache=False)
+    peak_mb = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024.0
+    result = entry(
+        f"compose one job of the {ours['jobs']}-job focus sweep",
+        Timing(ours["per_job_s"], peak_mb),
+        "Hydra's own composition (WORKBENCH_COMPOSE_CACHE=0)",
+        Timing(hydra["per_job_s"], peak_mb),
+        target=f"median_ms < {COMPOSE_TARGET_S * 1e3:g}",
+        note="load_sweep_config per job after the sweep's own composition (mean over the jobs)",
+        jobs=ours["jobs"],
+        first_job_ms=round(ours["first_job_s"] * 1e3, 1),
+        median_job_ms=round(ours["median_job_s"] * 1e3, 1),
+        reference_first_job_ms=round(hydra["first_job_s"] * 1e3, 1),
+        task_kb=round(ours["task_kb"], 1),
+        task_pickle_ms=round(ours["task_pickle_ms"], 1),
+        worker_task_ms=round(ours["worker_task_ms"], 1),
+        worker_first_task_s=round(ours["worker_first_task_s"], 2),
+        worker_processes=ours["worker_processes"],
+        worker_imports=ours["worker_imports"],
+        reference_worker_task_ms=round(hydra["worker_task_ms"], 1),
+        load_avg=round(os.getloadavg()[0], 2),
+    )
+    result.met = result.median_s < COMPOSE_TARGET_S
+    return result
+
+
 def run(quick: bool = False) -> list[Entry]:
-    """The serial-against-joblib entry of ``bench.json`` (see the module docstring)."""
+    """The composition entry and the serial-against-joblib entry of ``bench.json`` (module docstring)."""
+    composing = compose_entry(quick)
     args = _sweep_args(quick)
     with tempfile.TemporaryDirectory(prefix="bench-sweep-") as tmp:
         serial_dir, parallel_dir = Path(tmp) / "serial", Path(tmp) / "joblib"
@@ -81,19 +226,26 @@ def run(quick: bool = False) -> list[Entry]:
     # the largest resident set of any process these commands started (the launcher or a worker)
     peak_mb = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024.0
     return [
+        composing,
         entry(
             f"focus noise sweep {n_jobs} jobs, joblib 2 workers",
             Timing(parallel_s, peak_mb),
             "same sweep, serial (basic launcher)",
             Timing(serial_s, peak_mb),
-            target_ratio=1.7,
+            target_ratio=1.8,
             note="wall time of the whole workbench -m command; peak_rss_mb: largest single process",
             jobs=n_jobs,
             s_per_job_serial=round(serial_s / n_jobs, 3),
-        )
+            load_avg=round(os.getloadavg()[0], 2),
+        ),
     ]
 
 
 if __name__ == "__main__":
-    for e in run(quick="--quick" in sys.argv):
-        print(e.as_dict())
+    if "--compose" in sys.argv:  # the child of _measure_compose: one JSON line
+        print(json.dumps(_compose_costs(json.loads(sys.argv[sys.argv.index("--compose") + 1]))))
+    elif "--compose-only" in sys.argv:
+        print(compose_entry(quick="--quick" in sys.argv).as_dict())
+    else:
+        for e in run(quick="--quick" in sys.argv):
+            print(e.as_dict())
