@@ -98,13 +98,13 @@ def _compose_costs(args: list[str]) -> dict[str, Any]:
 
     Run by :func:`_measure_compose` in a fresh interpreter (``python bench_sweep.py --compose``).
     """
+    import cloudpickle  # what loky pickles a joblib task with
     from hydra import initialize_config_dir
     from hydra._internal.core_plugins.basic_sweeper import BasicSweeper
     from hydra.core.global_hydra import GlobalHydra
     from hydra.core.override_parser.overrides_parser import OverridesParser
     from hydra.core.singleton import Singleton
     from hydra.types import HydraContext, RunMode
-    from joblib.externals import cloudpickle
 
     from workbench.app import CONFIG_DIR, _hydra_main
 
