@@ -262,7 +262,7 @@ def test_benchmark_groups_on_the_bar_and_no_progress(terminal, tmp_path, monkeyp
     monkeypatch.setattr(
         bench.importlib, "import_module", lambda n: fake if n.startswith("bench_") else real_import(n)
     )
-    monkeypatch.setattr(bench, "machine", dict)
+    monkeypatch.setattr(bench, "machine", lambda argv: {"command": " ".join(argv)})
     args = ["--only", "focus", "rig", "--out", str(tmp_path), "--report-copy", ""]
     assert bench.main(args) == 0
     text = terminal.file.getvalue()
