@@ -340,13 +340,23 @@ def duration(seconds: float) -> str:
     return f"{seconds / 3600:.1f} h"
 
 
+#: Overrides that leave a job of the default size: the experiment, the seed, the noise, the launcher.
+_SIZE_KEEPING = re.compile(r"^(experiment|seed|noise|noise\..+|hydra/launcher|hydra\..+)$")
+
+
 def sweep_jobs(command: str) -> tuple[str, int] | None:
-    """The experiment and the number of jobs of a ``workbench -m`` command (None for another command).
+    """The experiment and the number of jobs of a sweep of default-size jobs (None for any other command).
+
+    A ``workbench -m`` command whose overrides only pick the experiment and sweep the
+    seed, the noise or the launcher runs jobs of the experiment's default size; one
+    that sets anything else (``experiment.crop_px=...``) is of another size, and None.
 
     Examples
     --------
     >>> sweep_jobs("workbench -m experiment=focus_noise_sweep noise.snr_db=10,20 'seed=range(40)'")
     ('focus_noise_sweep', 80)
+    >>> sweep_jobs("workbench -m experiment=focus_compare 'experiment.crop_px=[120,160]' seed=0,1") is None
+    True
     >>> sweep_jobs("workbench experiment=track") is None
     True
     """
@@ -358,6 +368,8 @@ def sweep_jobs(command: str) -> tuple[str, int] | None:
         return None
     overrides = [w for w in words[2:] if "=" in w and not w.startswith("hydra.")]
     parsed = OverridesParser.create().parse_overrides(overrides)
+    if not all(_SIZE_KEEPING.match(o.key_or_group.lstrip("+~")) for o in parsed):
+        return None
     experiment = next((o.value() for o in parsed if o.key_or_group == "experiment"), "focus_compare")
     batches = BasicSweeper.split_arguments(parsed, None)
     return str(experiment), sum(len(b) for b in batches)
@@ -380,7 +392,10 @@ def cost_line(stored: Stored | None, doc: Documented) -> str:
             f"{duration(default.wall_s)} (the measured default of experiment={jobs[0]}), "
             "divided by the workers running at once"
         )
-    return "not run by `make costs` (it needs a cluster, hardware or a file of your own)"
+    return (
+        "not run by `make costs` (it needs a cluster, hardware or a file of your own, or it is long: "
+        "the benchmarks time the sweeps)"
+    )
 
 
 def _block_note(stored: Stored | None, docs: list[Documented]) -> str:
