@@ -262,6 +262,10 @@ def measure(commands: list[Documented], *, make: bool = False) -> list[Cost]:
             project = _scratch_project(Path(tmp))
             _write_stand_ins(project)
             for c in page:
+                done = [k for k in costs if c.command.startswith("make ") and k.command == c.command]
+                if done:  # a make target the README gives too: it runs in the project, once
+                    costs.append(Cost(source, c.command, c.command, done[0].wall_s, done[0].exit_status))
+                    continue
                 ran = c.command if c.command.startswith("make ") else with_stand_ins(c.command, project)
                 wall_s, status = _run_one(ran, ROOT if c.command.startswith("make ") else project)
                 costs.append(Cost(source, c.command, ran, wall_s, status))
