@@ -428,7 +428,7 @@ def annotate_page(markdown: str, rel: str, stored: Stored | None) -> str:
 
 def _cell(command: str) -> str:
     """A command as code in a Markdown table cell (on one line, its pipes escaped)."""
-    return "`" + " ".join(command.split()).replace("|", "\\|") + "`"
+    return "`" + " ".join(command.replace("\\\n", " ").split()).replace("|", "\\|") + "`"
 
 
 def costs_page(stored: Stored | None, commands: list[Documented]) -> str:
@@ -438,13 +438,19 @@ def costs_page(stored: Stored | None, commands: list[Documented]) -> str:
         return head + "No costs are stored yet: `make costs` runs every documented command and times it.\n"
     lines = [
         head + f"Every command the README and these pages give, run by `make costs` on {stored.where}. "
-        "A command on a file of your own ran on a stand-in (the column *ran as*).\n",
+        "A command on a file of your own ran on a stand-in: `my_stack.tif` is the default synthetic "
+        "focus stack (29 frames of 640 x 480 px), `run.tif` the bright-field recording of "
+        "`../shared/data/real/brightfield` as one TIFF, `SWEEP_DIR` the sweep made before it "
+        "(the column *ran as*).\n",
         "| where | command | cost | ran as |",
         "|---|---|---|---|",
     ]
     for d in commands:
         cost = stored.of(d.source, d.command)
-        ran = "" if cost is None or cost.ran == d.command else _cell(cost.ran)
+        same = cost is None or _cell(cost.ran.replace(".venv/bin/", "")) == _cell(
+            d.command.replace(".venv/bin/", "")
+        )
+        ran = "" if same else _cell(cost.ran)
         lines.append(f"| {d.source} | {_cell(d.command)} | {cost_line(stored, d)} | {ran} |")
     return "\n".join(lines) + "\n"
 
