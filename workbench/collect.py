@@ -228,7 +228,12 @@ def collect_table(root: Path, table: str, *, experiment: str | None = None) -> p
         ``root`` missing, or no run under it with that table.
     """
     root = _existing_dir(root)
-    runs = [(d, info, read_run_table(d, table)) for d, info in run_dirs(root, experiment=experiment)]
+    return _join(root, run_dirs(root, experiment=experiment), table)
+
+
+def _join(root: Path, finished: list[tuple[Path, dict]], table: str) -> pd.DataFrame:
+    """:func:`collect_table` over the runs ``finished`` (from :func:`run_dirs`)."""
+    runs = [(d, info, read_run_table(d, table)) for d, info in finished]
     runs = [(d, info, t) for d, info, t in runs if t is not None]
     if not runs:
         raise DataReadError(f"no run under {root} has run.json and {table}")
@@ -249,9 +254,19 @@ def runs_table(root: Path) -> pd.DataFrame:
         ``root`` missing, or no finished run under it.
     """
     root = _existing_dir(root)
+    return _runs_frame(root, _finished(root))
+
+
+def _finished(root: Path) -> list[tuple[Path, dict]]:
+    """:func:`run_dirs` of ``root``; DataReadError when there is none."""
     runs = run_dirs(root)
     if not runs:
         raise DataReadError(f"no finished run (a directory with run.json) under {root}")
+    return runs
+
+
+def _runs_frame(root: Path, runs: list[tuple[Path, dict]]) -> pd.DataFrame:
+    """:func:`runs_table` of the runs ``runs`` (from :func:`run_dirs`)."""
     swept = swept_parameters([info for _, info in runs])
     rows = [
         {
@@ -268,10 +283,10 @@ def runs_table(root: Path) -> pd.DataFrame:
     return table[first + [c for c in table.columns if c not in first]]
 
 
-def run_tables(root: Path) -> list[str]:
-    """Names of the tables the finished runs under ``root`` write (CSVs, and JSONs other than run.json)."""
+def run_tables(runs: list[tuple[Path, dict]]) -> list[str]:
+    """Names of the tables the runs (from :func:`run_dirs`) write: CSVs, and JSONs other than run.json."""
     names: set[str] = set()
-    for d, _ in run_dirs(root):
+    for d, _ in runs:
         names |= {p.name for p in d.glob("*.csv")}
         names |= {p.name for p in d.glob("*.json") if p.name != "run.json"}
     return sorted(names)
@@ -314,19 +329,19 @@ def collect_all(root: Path, out_dir: Path | None = None) -> Collected:
     DataReadError
         As :func:`runs_table` (nothing is written then).
     """
-    root = Path(root)
-    runs = runs_table(root)
-    swept = [c for c in runs.columns if c not in ("run", "experiment", "seed", "commit", "wall_s")]
-    if len(set(runs["seed"].astype(str))) > 1:
-        swept.append("seed")
+    root = _existing_dir(root)
+    finished = _finished(root)  # read once, for every table
+    runs = _runs_frame(root, finished)
+    given = swept_parameters([info for _, info in finished])
+    swept = [k for k in given if k != "seed"] + ["seed"] * ("seed" in given)  # the replicate last
     unfinished = [(str(d.relative_to(root)), why) for d, why in unfinished_runs(root)]
     out_dir = Path(out_dir) if out_dir is not None else root / "collected"
     out = RunOutput(out_dir)
     written = ["runs.csv"]
     try:
         out.write_csv("runs.csv", runs)
-        for name in run_tables(root):
-            out.write_csv(joined_name(name), collect_table(root, name))
+        for name in run_tables(finished):
+            out.write_csv(joined_name(name), _join(root, finished, name))
             written.append(joined_name(name))
         out.write_json(
             "sweep.json",
