@@ -364,8 +364,9 @@ def sweep_jobs(command: str) -> tuple[str, int] | None:
     >>> sweep_jobs("workbench experiment=track") is None
     True
     """
-    from hydra._internal.core_plugins.basic_sweeper import BasicSweeper
     from hydra.core.override_parser.overrides_parser import OverridesParser
+
+    from workbench.progress import expanded_jobs
 
     words = shlex.split(command.replace("\\\n", " "))
     if words[:2] != ["workbench", "-m"]:
@@ -375,8 +376,7 @@ def sweep_jobs(command: str) -> tuple[str, int] | None:
     if not all(_SIZE_KEEPING.match(o.key_or_group.lstrip("+~")) for o in parsed):
         return None
     experiment = next((o.value() for o in parsed if o.key_or_group == "experiment"), "focus_compare")
-    batches = BasicSweeper.split_arguments(parsed, None)
-    return str(experiment), sum(len(b) for b in batches)
+    return str(experiment), expanded_jobs(overrides)
 
 
 def cost_line(stored: Stored | None, doc: Documented) -> str:

@@ -388,9 +388,9 @@ def group_builder(experiment: str) -> Callable[[GroupBuilder], GroupBuilder]:
 @group_builder("focus_noise_sweep")
 def noise_sweep_section(runs: list[Run], folder: Path, rel: str) -> Section:
     """Accuracy and width against SNR per measure, and the ranking at 26 dB, over a sweep's runs."""
-    from workbench.collect import by_snr, ranking, sweep_commands
+    from workbench.collect import by_snr, ranking
     from workbench.focus.figures import criterion_vs_snr_figure
-    from workbench.reports.sweeps import sweep_run
+    from workbench.reports.sweeps import sweep_command, sweep_run
 
     tables = []
     for run in runs:
@@ -403,8 +403,7 @@ def noise_sweep_section(runs: list[Run], folder: Path, rel: str) -> Section:
     section = Section(
         rel, f"Focus measures against noise ({len(runs)} runs) — {runs[0].path.parent.name}", sweep_run(runs)
     )
-    commands = sweep_commands(runs[0].path.parent)
-    section.command = commands[0] if len(commands) == 1 else None
+    section.command = sweep_command(runs[0].path.parent)
     for column, label, name in (
         ("error_steps", "mean |peak - true| (steps)", "accuracy_vs_snr.png"),
         ("width50_steps", "mean width at 50% (steps)", "width_vs_snr.png"),

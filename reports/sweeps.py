@@ -165,6 +165,12 @@ def sweep_run(runs: list[Run]) -> Run:
     return Run(runs[0].path.parent, info)
 
 
+def sweep_command(root: Path) -> str | None:
+    """The sweep's command line as typed (None when ``root`` holds no sweep, or several)."""
+    commands = sweep_commands(root)
+    return commands[0] if len(commands) == 1 else None
+
+
 def sweep_section(runs: list[Run], folder: Path, rel: str) -> Section:
     """The section of one sweep: the joined headline table and a figure per swept parameter and metric."""
     root = runs[0].path.parent
@@ -184,8 +190,7 @@ def sweep_section(runs: list[Run], folder: Path, rel: str) -> Section:
     section = Section(
         rel, f"Sweep of {experiment} over {what} ({len(runs)} jobs) — {root.name}", sweep_run(runs)
     )
-    commands = sweep_commands(root)
-    section.command = commands[0] if len(commands) == 1 else None
+    section.command = sweep_command(root)
     _add_figures(section, joined, swept, headline, folder, rel)
     _add_joined_table(section, joined, swept, headline, folder, rel)
     section.claims.append(Claim("sweep_jobs", "jobs of the sweep (finished)", "", f"{len(runs)}"))

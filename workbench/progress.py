@@ -349,19 +349,29 @@ def sweep_size(config: DictConfig) -> int | None:
     >>> sweep_size(cfg)
     6
     """
-    from hydra._internal.core_plugins.basic_sweeper import BasicSweeper
-    from hydra.core.override_parser.overrides_parser import OverridesParser
-
     sweeper = config.hydra.get("sweeper") or {}
     if not str(sweeper.get("_target_", "")).endswith("BasicSweeper"):
         return None
     params = [f"{k}={v}" for k, v in (sweeper.get("params") or {}).items()]
     try:
-        overrides = OverridesParser.create().parse_overrides([*params, *config.hydra.overrides.task])
-        batches = BasicSweeper.split_arguments(overrides, None)
+        return expanded_jobs([*params, *config.hydra.overrides.task])
     except Exception:  # a sweep the parser cannot expand alone (glob over a group): size unknown
         return None
-    return sum(len(batch) for batch in batches)
+
+
+def expanded_jobs(overrides: list[str]) -> int:
+    """The number of jobs the command-line overrides of a multirun expand to (Hydra's basic sweeper).
+
+    Examples
+    --------
+    >>> expanded_jobs(["seed=range(3)", "noise.snr_db=10,20", "experiment=track"])
+    6
+    """
+    from hydra._internal.core_plugins.basic_sweeper import BasicSweeper
+    from hydra.core.override_parser.overrides_parser import OverridesParser
+
+    parsed = OverridesParser.create().parse_overrides(list(overrides))
+    return sum(len(batch) for batch in BasicSweeper.split_arguments(parsed, None))
 
 
 def _run_json_times(sweep_dir: Path) -> dict[Path, int]:
