@@ -1,7 +1,8 @@
 """Command line: ``workbench experiment=NAME [overrides]`` (Hydra), also ``python -m workbench``.
 
-``workbench --help`` and ``workbench list [WHAT]`` answer at once, from the config
-files and the library's registries: this module imports the Hydra application
+``workbench --help``, ``workbench --version [-v]`` and ``workbench list [WHAT]`` answer at
+once, from the config files, the installed packages' metadata and the library's
+registries: this module imports the Hydra application
 (:mod:`workbench.app`, which registers every config schema and so imports the
 whole library) only to run an experiment. ``workbench --hydra-help`` gives Hydra's
 own flags; ``workbench --cfg job [overrides]`` prints the composed config.
@@ -23,6 +24,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
+from workbench import __version__
 from workbench.listing import CONFIGS, option_descriptions
 
 EXIT_BAD_INPUT = 2
@@ -34,6 +36,7 @@ _HELP = """\
 usage: workbench [-m] [experiment=NAME] [group=option ...] [key=value ...]
        workbench list [measures|detectors|trackers|experiments|rigs|datasets]
        workbench --cfg job [overrides]     print the composed config and stop
+       workbench --version [-v]            the workbench's version (-v: Python's and the packages')
        workbench --hydra-help              Hydra's own flags
 
 Runs one experiment from the Hydra configs in configs/ (default: focus_compare on a
@@ -89,8 +92,36 @@ def _wants_help(args: list[str]) -> bool:
     return "--hydra-help" not in args and any(a in ("--help", "-h") for a in args)
 
 
+def version_text(verbose: bool = False) -> str:
+    """The text of ``workbench --version``: ``workbench X.Y.Z``, with ``verbose`` one line per package.
+
+    Parameters
+    ----------
+    verbose : bool
+        Also Python's version and those of the packages a result depends on, then of the
+        optional ones that are installed (:func:`workbench.runinfo.versions`, the list
+        ``run.json`` records, with the launchers' packages).
+
+    Returns
+    -------
+    str
+        Lines ``name version``, ending with a newline.
+
+    Examples
+    --------
+    >>> version_text().startswith("workbench ")
+    True
+    """
+    lines = [f"workbench {__version__}"]
+    if verbose:
+        from workbench.runinfo import versions
+
+        lines += [f"{name} {version}" for name, version in versions(launchers=True).items()]
+    return "\n".join(lines) + "\n"
+
+
 def main(argv: list[str] | None = None) -> None:
-    """Console entry point: ``--help`` and ``list`` at once, else the Hydra application."""
+    """Console entry point: ``--help``, ``--version`` and ``list`` at once, else the Hydra application."""
     args = sys.argv[1:] if argv is None else list(argv)
     if args and args[0] == "list":
         from workbench.listing import main as list_main
@@ -98,6 +129,9 @@ def main(argv: list[str] | None = None) -> None:
         sys.exit(list_main(args[1:]))
     if _wants_help(args):
         print(help_text(), end="")
+        return
+    if "--version" in args:  # the workbench's version, not Hydra's (-v lists hydra-core's)
+        print(version_text(verbose=bool({"-v", "--verbose"} & set(args))), end="")
         return
     from workbench.app import main as app_main
 

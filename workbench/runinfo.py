@@ -10,6 +10,7 @@ from pathlib import Path
 
 PROJECT_ROOT = Path(__file__).resolve().parents[1]
 
+#: The packages a result depends on: always listed in ``run.json`` ("not installed" when missing).
 _PACKAGES = (
     "numpy",
     "scipy",
@@ -21,7 +22,16 @@ _PACKAGES = (
     "hydra-core",
     "omegaconf",
     "tifffile",
+    "trackpy",
 )
+
+#: Optional packages some experiments use (peer trackers, the Micro-Manager rig, compiled
+#: kernels): listed only when installed.
+_OPTIONAL = ("laptrack", "pymmcore-plus", "numba")
+
+#: The packages behind Hydra's parallel launchers: listed, when installed, by ``workbench --version -v``
+#: (a result does not depend on how its jobs were launched).
+_LAUNCHERS = ("joblib", "submitit", "ray")
 
 
 def git_commit(root: Path = PROJECT_ROOT) -> str:
@@ -46,14 +56,41 @@ def git_commit(root: Path = PROJECT_ROOT) -> str:
     return head + ("-dirty" if dirty else "")
 
 
-def versions() -> dict[str, str]:
-    """Versions of Python and the scientific packages a result depends on."""
+def _installed(name: str) -> str | None:
+    try:
+        return metadata.version(name)
+    except metadata.PackageNotFoundError:
+        return None
+
+
+def versions(launchers: bool = False) -> dict[str, str]:
+    """Versions of Python and the packages a result depends on.
+
+    Parameters
+    ----------
+    launchers : bool
+        Also list the packages of Hydra's parallel launchers (joblib, submitit, ray) that
+        are installed, as ``workbench --version -v`` does.
+
+    Returns
+    -------
+    dict of str to str
+        ``python`` first, then each scientific package by its distribution name, with
+        ``"not installed"`` for a missing one; then the optional packages that are installed.
+
+    Examples
+    --------
+    >>> v = versions()
+    >>> list(v)[:2], "trackpy" in v
+    (['python', 'numpy'], True)
+    """
     out = {"python": platform.python_version()}
     for name in _PACKAGES:
-        try:
-            out[name] = metadata.version(name)
-        except metadata.PackageNotFoundError:
-            out[name] = "not installed"
+        out[name] = _installed(name) or "not installed"
+    for name in _OPTIONAL + (_LAUNCHERS if launchers else ()):
+        version = _installed(name)
+        if version is not None:
+            out[name] = version
     return out
 
 
