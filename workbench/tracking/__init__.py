@@ -5,10 +5,14 @@ px with x = column and y = row, ``frame`` from 1, ``particle``):
 
 * :func:`locate`: the beads of one frame (circular Hough transform refined to
   sub-pixel, Canny edges, ZNCC of a bead template, small bright or dark spots by
-  :func:`locate_spots`, or ``kind="auto"``: :func:`choose_detector`);
+  :func:`locate_spots`, or ``kind="auto"``: :func:`choose_detector`); :func:`batch`:
+  those of every frame of a sequence;
 * :func:`link`: features of many frames into tracks (nearest neighbour, PCSS,
   the paper's enhanced PCSS, or trackpy itself);
-* :func:`track`: both, for a sequence of frames;
+* :func:`track`: both, for a sequence of frames: an ImageSequence of
+  :mod:`workbench.io` (read whole or opened to stream), its frames, an (n, H, W)
+  array or a list of 2-D frames. Integer types wider than 16 bits need the camera's
+  ``bit_depth`` (their range is no camera's full scale);
 * :func:`measure_displacements`, :func:`choose_linker`, :func:`motion_summary`: a
   recording's own motion, the linker it needs, its drift and ensemble MSD.
 
@@ -28,12 +32,12 @@ Examples
 --------
 >>> import workbench as wb
 >>> seq = wb.synth.sequence(seed=0, n_frames=4, noise=wb.synth.NoiseSpec())
->>> tracks = wb.tracking.track(seq.frames)
+>>> tracks = wb.tracking.track(seq)
 >>> bool(wb.tracking.score_tracks(seq.truth, tracks).alpha > 0.9)
 True
 """
 
-from workbench.tracking.api import link, locate, track
+from workbench.tracking.api import batch, link, locate, track
 from workbench.tracking.detect import DetectorSpec, bead_template
 from workbench.tracking.linking import MissingPeerError, TrackerFailedError, TrackerSpec
 from workbench.tracking.motion import TrackSpec, choose_linker, measure_displacements, motion_summary
@@ -59,6 +63,7 @@ __all__ = [
     "TrackSpec",
     "TrackerFailedError",
     "TrackerSpec",
+    "batch",
     "bead_template",
     "chenouard_scores",
     "choose_detector",
