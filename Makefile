@@ -26,8 +26,10 @@ test-slow: setup
 
 # The documentation site into reports/out/docs/: first the stored runs its science notes draw
 # on (results/docs/, only those missing), then MkDocs with --strict. The results and benchmark
-# pages come from results/reproduce/ (make reproduce, make bench) when it exists.
+# pages come from results/reproduce/ (make reproduce, make bench) when it exists. MkDocs empties
+# the site folder first, so check-site refuses one holding files the docs build did not write.
 docs: setup
+	$(BIN)/python -m workbench.reports.docs check-site
 	$(BIN)/python -m workbench.reports.docs run
 	NO_MKDOCS_2_WARNING=1 $(BIN)/mkdocs build --strict
 

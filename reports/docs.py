@@ -8,6 +8,12 @@ shows. ``python -m workbench.reports.docs run`` makes the studies' runs that are
 missing (``make docs`` does it first); the MkDocs hook ``reports/docs_hooks.py``
 puts the pages into the site.
 
+The site folder (``site_dir``, ``reports/out/docs``) is the docs build's own: MkDocs
+empties it before each build, so the build refuses (``check_site``) a site folder
+holding files it did not write, and after each build it lists its files in the
+folder's workbench manifest (``record_site``), which also tells ``workbench-report``
+that the folder is not a user's.
+
 Examples
 --------
 >>> pages = results_pages(Path("no/such/results"))
@@ -31,12 +37,31 @@ from pathlib import Path
 
 import pandas as pd
 
-from workbench.reports.build import benchmark_section, build_sections
+from workbench.errors import WorkbenchError
+from workbench.reports.build import (
+    MANIFEST,
+    benchmark_section,
+    build_sections,
+    file_sha256,
+    manifest_files,
+    read_manifest,
+    write_manifest,
+)
 from workbench.reports.runs import ReportInputError, discover
 from workbench.reports.sections import Section
 from workbench.reports.tables import to_markdown
 
-__all__ = ["STUDIES", "Pages", "Study", "results_pages", "run_studies", "study_pages"]
+__all__ = [
+    "STUDIES",
+    "Pages",
+    "SiteFolderError",
+    "Study",
+    "check_site",
+    "record_site",
+    "results_pages",
+    "run_studies",
+    "study_pages",
+]
 
 #: Environment variables that point the site at other stored results (tests use them).
 RESULTS_ENV, STUDIES_ENV = "WORKBENCH_DOCS_RESULTS", "WORKBENCH_DOCS_STUDIES"
@@ -150,29 +175,130 @@ def run_studies(root: Path, names: list[str] | None = None) -> list[Path]:
     return made
 
 
+# ------------------------------------------------------------------------------ the site folder
+
+#: The ``owner`` of the site folder's manifest, and of the API reference's folder of links.
+SITE_OWNER, API_OWNER = "workbench-docs", "workbench-docs-api"
+
+
+class SiteFolderError(WorkbenchError):
+    """The docs site folder holds files the docs build did not write, which MkDocs would remove."""
+
+
 def api_search_path(root: Path | None = None) -> Path:
     """A folder in which ``workbench/`` holds ``rig`` and ``reports`` too, for the API reference.
 
     The folders ``rig/`` and ``reports/`` install as ``workbench.rig`` and
     ``workbench.reports``; the API reference's loader (griffe) finds modules by their
     files, so it is given this folder of links (``reports/out/docs_api``) to search.
+    Only links are made or removed there (a removed link is one the folder's manifest
+    lists from before); the manifest names the folder the docs build's.
+
+    Raises
+    ------
+    SiteFolderError
+        Something other than a link stands where a link goes.
     """
     project = Path(__file__).resolve().parents[1]
-    shim = (root or project / "reports" / "out" / "docs_api") / "workbench"
+    folder = root or project / "reports" / "out" / "docs_api"
+    shim = folder / "workbench"
     shim.mkdir(parents=True, exist_ok=True)
     targets = {p.name: p for p in (project / "workbench").iterdir() if p.name != "__pycache__"}
     targets.update(rig=project / "rig", reports=project / "reports")
     for name, target in targets.items():
         link = shim / name
-        if link.is_symlink() and link.resolve() == target.resolve():
-            continue
-        if link.is_symlink() or link.exists():
+        if link.is_symlink():
+            if link.resolve() == target.resolve():
+                continue
             link.unlink()
+        elif link.exists():
+            raise SiteFolderError(f"{link} stands where the API reference's link to {target} goes: move it")
         link.symlink_to(target)
-    for link in shim.iterdir():
-        if link.name not in targets:
-            link.unlink()
-    return shim.parent
+    before = (read_manifest(folder) or {}).get("links", {})
+    for name in before if isinstance(before, dict) else ():
+        link = folder / name
+        if name.removeprefix("workbench/") not in targets and link.is_symlink():
+            link.unlink()  # the link of a module since removed
+    links = {f"workbench/{name}": str(target) for name, target in sorted(targets.items())}
+    write_manifest(folder, {"owner": API_OWNER, "links": links})
+    return folder
+
+
+def _site_files(site: Path) -> dict[str, str]:
+    """What MkDocs removes from ``site`` before a build: every file under its entries not named ``.*``.
+
+    Relative POSIX path -> SHA-256 (``link:TARGET`` for a link).
+    """
+    files = {}
+    for entry in sorted(site.iterdir()):
+        if entry.name.startswith("."):  # MkDocs leaves these (and the manifest) alone
+            continue
+        paths = [entry]
+        if entry.is_dir() and not entry.is_symlink():
+            paths = []
+            for root, dirs, names in os.walk(entry):
+                paths += [Path(root) / name for name in names]
+                paths += [Path(root) / name for name in dirs if (Path(root) / name).is_symlink()]
+        for path in paths:
+            rel = path.relative_to(site).as_posix()
+            files[rel] = f"link:{os.readlink(path)}" if path.is_symlink() else file_sha256(path)
+    return dict(sorted(files.items()))
+
+
+def check_site(site: Path) -> None:
+    """Refuse a site folder holding anything the docs build did not write (MkDocs empties it first).
+
+    Parameters
+    ----------
+    site : Path
+        The site folder (MkDocs' ``site_dir``).
+
+    Raises
+    ------
+    SiteFolderError
+        ``site`` is a file, or holds files (other than ``.*`` entries at its top,
+        which MkDocs keeps) that its manifest does not list as written by the docs
+        build, or that changed since.
+    """
+    if not site.exists():
+        return
+    if not site.is_dir():
+        raise SiteFolderError(f"the docs site folder {site} is a file")
+    files = _site_files(site)
+    if not files:
+        return
+    manifest = read_manifest(site)
+    if manifest is None or manifest["owner"] != SITE_OWNER:
+        raise SiteFolderError(
+            f"the docs site folder {site} is not empty and not the docs build's (no {MANIFEST} of "
+            f"{SITE_OWNER}), and MkDocs empties it before a build: move its files away "
+            f"({_more(list(files))}); an earlier docs build's folder can be deleted"
+        )
+    listed = manifest_files(manifest)
+    strange = [rel for rel, sha in files.items() if listed.get(rel) != sha]
+    if strange:
+        raise SiteFolderError(
+            f"the docs site folder {site} holds files the docs build did not write or that changed "
+            f"since ({_more(strange)}), and MkDocs empties it before a build: move them away"
+        )
+
+
+def record_site(site: Path) -> None:
+    """List the site's files in its manifest (after a build that :func:`check_site` let through)."""
+    if site.is_dir():
+        write_manifest(site, {"owner": SITE_OWNER, "files": _site_files(site)})
+
+
+def _more(items: list[str]) -> str:
+    return f"{items[0]} and {len(items) - 1} more" if len(items) > 1 else items[0]
+
+
+def configured_site(config: Path) -> Path:
+    """The ``site_dir`` of an MkDocs config file, as MkDocs resolves it (beside the file)."""
+    import yaml
+
+    data = yaml.safe_load(config.read_text(encoding="utf-8")) or {}
+    return config.parent / str(data.get("site_dir", "site"))
 
 
 # ------------------------------------------------------------------------------ the science notes
@@ -433,12 +559,27 @@ def results_pages(results: Path) -> Pages:
 
 
 def main(argv: list[str] | None = None) -> int:
-    """``python -m workbench.reports.docs run [--root DIR] [STUDY ...]``: make the missing studies."""
+    """``python -m workbench.reports.docs run [--root DIR] [STUDY ...]``: make the missing studies.
+
+    ``check-site [--config mkdocs.yml]`` checks the site folder first (``make docs``):
+    one line ``make docs: error: ...`` and exit 2 when it holds files the docs build
+    did not write.
+    """
     parser = argparse.ArgumentParser(prog="python -m workbench.reports.docs", description=main.__doc__)
-    parser.add_argument("action", choices=["run"])
+    parser.add_argument("action", choices=["run", "check-site"])
     parser.add_argument("studies", nargs="*", default=[], help=f"of {', '.join(STUDIES)} (default all)")
     parser.add_argument("--root", type=Path, default=None, help="the studies' folder (default results/docs)")
+    parser.add_argument(
+        "--config", type=Path, default=Path("mkdocs.yml"), help="check-site: the MkDocs config (mkdocs.yml)"
+    )
     args = parser.parse_args(argv)
+    if args.action == "check-site":
+        try:
+            check_site(configured_site(args.config))
+        except (SiteFolderError, OSError) as exc:
+            print(f"make docs: error: {exc}", file=sys.stderr)
+            return 2
+        return 0
     unknown = [name for name in args.studies if name not in STUDIES]
     if unknown:
         parser.error(f"unknown studies {unknown}; choose from {', '.join(STUDIES)}")

@@ -5,16 +5,28 @@ figure as files of the build; ``on_page_markdown`` replaces each ``<!-- study: N
 line of a page with the table and figure drawn from its stored runs, and puts under each
 block of commands what they cost (:mod:`workbench.reports.costs`, from ``make costs``). No page can reach
 the site with an unfilled docstring section: ``on_post_page`` refuses a ``{{``.
+
+MkDocs empties the site folder before a build: ``on_pre_build`` (before every other plugin)
+refuses one holding files the docs build did not write (:func:`~workbench.reports.docs.check_site`),
+and ``on_post_build`` (after every other plugin, the search index included) lists the site's
+files in its manifest (:func:`~workbench.reports.docs.record_site`); so does a build that fails
+after the check, since all that is in the folder then is the build's.
 """
 
 from __future__ import annotations
 
+from pathlib import Path
+
 from mkdocs.exceptions import PluginError
+from mkdocs.plugins import event_priority
 from mkdocs.structure.files import File
 
 from workbench.reports.costs import annotate_page, costs_page, costs_root, documented_commands, read_costs
 from workbench.reports.docs import (
+    SiteFolderError,
     api_search_path,
+    check_site,
+    record_site,
     replace_markers,
     results_pages,
     results_root,
@@ -23,8 +35,32 @@ from workbench.reports.docs import (
 )
 
 _TEXTS: dict[str, str] = {}
+_CHECKED: list[Path] = []  # the site folder, once this build's check let it through
 
 api_search_path()  # before mkdocstrings looks for workbench.rig (mkdocs.yml: paths)
+
+
+@event_priority(100)
+def on_pre_build(config):
+    _CHECKED.clear()
+    site = Path(config.site_dir)
+    try:
+        check_site(site)
+    except SiteFolderError as exc:
+        raise PluginError(str(exc)) from None
+    _CHECKED.append(site)
+
+
+@event_priority(-100)
+def on_post_build(config):
+    record_site(Path(config.site_dir))
+    _CHECKED.clear()
+
+
+def on_build_error(error):
+    for site in _CHECKED:
+        record_site(site)
+    _CHECKED.clear()
 
 
 def on_files(files, config):

@@ -8,6 +8,10 @@ and prints the total time. Before the report it writes the times of the first tw
 stages to ``results/reproduce/make_reproduce.json``, which the report shows. The last
 ``make bench``'s ``results/bench/bench.json``, if there is one, is copied beside the
 focus benchmark so the page shows it too (and ``reports/out/bench.json`` stays).
+The report replaces and removes only its own files in ``reports/out`` (those its
+manifest lists): the documentation site of ``make docs`` in ``reports/out/docs`` and
+any file of a user's there stay; a ``reports/out`` holding files of a user's and no
+report yet is refused (``workbench-report --force`` writes there).
 """
 
 from __future__ import annotations

@@ -17,7 +17,7 @@ from hydra import compose, initialize_config_dir
 
 from workbench.cli import CONFIG_DIR, run_experiment
 from workbench.focus import SUMMARY_COLUMNS, get_measure
-from workbench.reports.build import build_report, main
+from workbench.reports.build import build_report, file_sha256, main, read_manifest, write_manifest
 
 SMALL = [
     "dataset.camera.width_px=160",
@@ -270,11 +270,20 @@ def test_rebuilding_with_no_new_results_changes_no_bytes(results, tmp_path):
 
 
 def test_stale_files_are_removed_on_rebuild(results, tmp_path):
+    """The report's own file of a section it no longer makes goes; a file it did not write stays."""
     out = tmp_path / "out"
-    (out / "old-section").mkdir(parents=True)
+    build_report(results, out)
+    (out / "old-section").mkdir()
     (out / "old-section" / "fig.png").write_bytes(b"stale")
+    (out / "notes.txt").write_bytes(b"mine")
+    manifest = read_manifest(out)  # as a report with an old-section once wrote it
+    manifest["files"]["old-section/fig.png"] = file_sha256(out / "old-section" / "fig.png")
+    manifest["folders"].append("old-section")
+    write_manifest(out, manifest)
     build_report(results, out)
     assert not (out / "old-section").exists()
+    assert (out / "notes.txt").read_bytes() == b"mine"
+    assert "old-section/fig.png" not in read_manifest(out)["files"]
 
 
 def test_cli_refuses_a_missing_results_folder(tmp_path, capsys):
