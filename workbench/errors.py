@@ -23,6 +23,16 @@ class InvalidStackError(WorkbenchError, ValueError):
     """A stack or sequence is empty, too short, or its frames disagree in shape."""
 
 
+class FlatStackError(InvalidStackError):
+    """Every frame of a focus stack is uniform (one value per frame): no measure can find a focus.
+
+    Raised by :class:`workbench.focus.StackScorer` (and so :func:`workbench.focus.curve`
+    and :func:`workbench.focus.score_stack`) once all frames are scored; a stack where
+    only some measures give a flat curve is not an error (see
+    :func:`workbench.focus.summarise_curve`).
+    """
+
+
 class UnknownMeasureError(WorkbenchError, KeyError):
     """A focus measure name is not in the registry.
 
@@ -35,8 +45,8 @@ class UnknownMeasureError(WorkbenchError, KeyError):
     >>> try:
     ...     wb.focus.score("e_phf3", [[0.5]])
     ... except wb.focus.UnknownMeasureError as exc:
-    ...     print(str(exc)[:40])
-    unknown focus measure 'e_phf3'; known me
+    ...     print(str(exc)[:53])
+    unknown focus measure 'e_phf3' (did you mean e_phf2?)
     """
 
     def __str__(self) -> str:  # KeyError quotes its message; keep it one plain line

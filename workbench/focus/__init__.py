@@ -32,12 +32,13 @@ Examples
 True
 """
 
-from workbench.errors import UnknownMeasureError
+from workbench.errors import FlatStackError, UnknownMeasureError
 from workbench.focus import dct, entropy, gradient, histogram, laplacian, misc, statistics, wavelet
 from workbench.focus.criteria import (
     EXTRA_COLUMNS,
     SUMMARY_COLUMNS,
     combined_score,
+    is_flat_curve,
     subpeak_gaussian,
     summarise_curve,
     summarise_curves,
@@ -58,7 +59,15 @@ from workbench.focus.registry import (
     paper_measures,
     score,
 )
-from workbench.focus.stack import CURVE_COLUMNS, StackScorer, StackScores, curve, normalise_curve, score_stack
+from workbench.focus.stack import (
+    CURVE_COLUMNS,
+    FlatStackCheck,
+    StackScorer,
+    StackScores,
+    curve,
+    normalise_curve,
+    score_stack,
+)
 from workbench.focus.statistics import gllv, glva, glvn, normalized_variance
 from workbench.focus.wavelet import (
     e_phf2,
@@ -78,6 +87,8 @@ __all__ = [
     "CURVE_COLUMNS",
     "EXTRA_COLUMNS",
     "SUMMARY_COLUMNS",
+    "FlatStackCheck",
+    "FlatStackError",
     "FocusMeasure",
     "StackScorer",
     "StackScores",
@@ -114,6 +125,7 @@ __all__ = [
     "hisr",
     "histogram",
     "histogram_entropy",
+    "is_flat_curve",
     "lapd",
     "lape",
     "laplacian",

@@ -49,6 +49,25 @@ def _curve(values: ArrayLike) -> np.ndarray:
     return v
 
 
+#: A curve whose values spread by no more than this fraction of its largest magnitude is
+#: flat: that little is the rounding of sums over a frame (float64 keeps ~16 digits), not
+#: focus. Real focus curves vary by 1e-3 of their value or more over a stack.
+FLAT_RTOL = 1e-9
+
+
+def is_flat_curve(values: ArrayLike) -> bool:
+    """True when a focus curve takes one value on every frame (to :data:`FLAT_RTOL`).
+
+    Examples
+    --------
+    >>> [is_flat_curve(c) for c in ([2.0, 2.0, 2.0], [0.0, 0.0], [1.0, 1.0 + 1e-13], [1.0, 1.001])]
+    [True, True, True, False]
+    """
+    v = _curve(values)
+    spread = float(v.max() - v.min())
+    return spread <= FLAT_RTOL * float(np.max(np.abs(v)))
+
+
 def peak_index(values: ArrayLike) -> int:
     """0-based index of the global maximum (the first one on ties)."""
     return int(np.argmax(_curve(values)))
@@ -164,6 +183,18 @@ def summarise_curve(values: ArrayLike, *, true_frame: float | None = None) -> di
         ``spearman``, ``peak_to_floor``; distances in steps (frames), NaN where the
         truth is needed and not given.
 
+    Notes
+    -----
+    A flat curve (:func:`is_flat_curve`: the measure gives every frame the same value) has no
+    peak. It is a result about that measure on that stack, not an error: ``peak_frame``,
+    ``error_steps``, ``subpeak_frame``, ``width50_steps``, ``range_steps``,
+    ``noise_level`` and ``spearman`` are NaN, ``false_maxima`` is 0 and ``peak_to_floor``
+    is 1 (NaN for a curve of zeros). In a table (:func:`summarise_curves`) such a row
+    makes the ``peak_frame`` column float, NaN on that row, and the combined score
+    (:func:`combined_score`) counts its NaN criteria as the worst. A stack whose every
+    frame is uniform is refused before any curve
+    (:class:`~workbench.errors.FlatStackError`, by :class:`workbench.focus.StackScorer`).
+
     References
     ----------
     {{ref_sun_1}}
@@ -174,9 +205,26 @@ def summarise_curve(values: ArrayLike, *, true_frame: float | None = None) -> di
     >>> row = summarise_curve([1.0, 2.0, 5.0, 2.0, 1.0], true_frame=3)
     >>> row["peak_frame"], row["error_steps"], row["false_maxima"]
     (3, 0.0, 0)
+    >>> flat = summarise_curve([4.0, 4.0, 4.0, 4.0, 4.0], true_frame=3)
+    >>> flat["peak_frame"], flat["error_steps"], flat["false_maxima"], flat["peak_to_floor"]
+    (nan, nan, 0, 1.0)
     """
     v = _curve(values)
     truth = math.nan if true_frame is None else float(true_frame)
+    if is_flat_curve(v):
+        lo = float(v.min())
+        return {
+            "peak_frame": math.nan,
+            "true_frame": truth,
+            "error_steps": math.nan,
+            "subpeak_frame": math.nan,
+            "width50_steps": math.nan,
+            "range_steps": math.nan,
+            "false_maxima": 0,
+            "noise_level": math.nan,
+            "spearman": math.nan,
+            "peak_to_floor": float(v.max()) / lo if lo > 0.0 else math.nan,
+        }
     peak = peak_index(v) + 1
     return {
         "peak_frame": peak,
@@ -214,7 +262,9 @@ def summarise_curves(
     Returns
     -------
     pandas.DataFrame
-        Columns :data:`SUMMARY_COLUMNS`, one row per stack and measure.
+        Columns :data:`SUMMARY_COLUMNS`, one row per stack and measure. A measure whose
+        curve is flat gets its row with ``peak_frame`` and the other peak criteria NaN
+        (:func:`summarise_curve`), so ``peak_frame`` is then a float column.
 
     References
     ----------
@@ -338,12 +388,12 @@ def summarise_curve_extended(
     """:func:`summarise_curve` plus accuracy in um and both sub-step peaks with their errors.
 
     ``error_um`` is ``error_steps * step_um`` (NaN without a step); sub-peak errors are
-    ``|subpeak - true_frame|`` in steps.
+    ``|subpeak - true_frame|`` in steps. A flat curve has NaN for all of them (no peak).
     """
     row = summarise_curve(values, true_frame=true_frame)
     truth = row["true_frame"]
     step = math.nan if step_um is None else float(step_um)
-    gauss = subpeak_gaussian(values)
+    gauss = math.nan if is_flat_curve(values) else subpeak_gaussian(values)
     known = math.isfinite(truth)
     row["error_um"] = row["error_steps"] * step if known else math.nan
     row["subpeak_error_steps"] = abs(row["subpeak_frame"] - truth) if known else math.nan

@@ -37,6 +37,7 @@ from scipy.signal import find_peaks
 
 from workbench import constants as K
 from workbench.errors import ConfigError, FocusPeakError, InvalidStackError, TemplateError
+from workbench.focus.criteria import is_flat_curve
 from workbench.focus.stack import normalise_curve
 
 #: Focus travel per motor revolution, um (Section 3.3.2: motor gain x gear ratio x focus).
@@ -63,11 +64,15 @@ def curve_maxima(values: ArrayLike, *, n: int = 2, min_prominence: float = 0.05)
     Raises
     ------
     FocusPeakError
-        No interior maximum, or fewer than ``n``.
+        A flat curve (the same value on every frame), no interior maximum, or fewer than ``n``.
     """
     v = np.asarray(values, dtype=np.float64)
     if v.ndim != 1 or v.size < 3 or not np.all(np.isfinite(v)):
         raise InvalidStackError(f"a focus curve needs at least 3 finite values; got shape {v.shape}")
+    if is_flat_curve(v):
+        raise FocusPeakError(
+            f"the focus curve is flat (every frame scores {v[0]:.6g}): the measure sees no focus in the stack"
+        )
     vn = normalise_curve(v)
     peaks, _ = find_peaks(vn, prominence=min_prominence)
     if peaks.size == 0:

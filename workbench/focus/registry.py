@@ -12,6 +12,7 @@ every measure asked for has an 8-bit path.
 from __future__ import annotations
 
 import dataclasses
+import difflib
 import functools
 import inspect
 from collections.abc import Callable
@@ -237,7 +238,8 @@ def get_measure(name: str) -> FocusMeasure:
     Raises
     ------
     UnknownMeasureError
-        If no measure of that name is registered; the message lists the known names.
+        If no measure of that name is registered; the message gives the nearest names
+        ("did you mean") and lists the known ones.
 
     Examples
     --------
@@ -253,7 +255,9 @@ def get_measure(name: str) -> FocusMeasure:
         return _REGISTRY[name]
     except KeyError:
         known = ", ".join(sorted(_REGISTRY))
-        raise UnknownMeasureError(f"unknown focus measure {name!r}; known measures: {known}") from None
+        close = difflib.get_close_matches(str(name).lower(), sorted(_REGISTRY), n=3, cutoff=0.7)
+        hint = f" (did you mean {' or '.join(close)}?)" if close else ""
+        raise UnknownMeasureError(f"unknown focus measure {name!r}{hint}; known measures: {known}") from None
 
 
 def available_measures(*, family: str | None = None) -> list[str]:

@@ -18,7 +18,7 @@ from numpy.typing import ArrayLike
 
 from workbench.datatypes import FocusStack
 from workbench.docstrings import fill
-from workbench.errors import ConfigError, InvalidStackError
+from workbench.errors import ConfigError, FlatStackError, InvalidStackError
 from workbench.focus.registry import get_measure, paper_measures
 from workbench.imaging import (
     ImageLike,
@@ -108,6 +108,90 @@ def normalise_curve(values: ArrayLike) -> np.ndarray:
     return (v - lo) / (hi - lo)
 
 
+def _levels(lo: float, hi: float, dtype: np.dtype) -> str:
+    """Pixel values as the frame holds them: ``level 128 of 255``, ``values 0.1 to 0.7``."""
+    if np.issubdtype(dtype, np.integer):
+        top = np.iinfo(dtype).max
+        return f"level {int(lo)} of {top}" if lo == hi else f"levels {int(lo)} to {int(hi)} of {top}"
+    return f"value {lo:.6g}" if lo == hi else f"values {lo:.6g} to {hi:.6g}"
+
+
+class FlatStackCheck:
+    """Watches the frames of a stack for detail; :meth:`check` raises when every frame is uniform.
+
+    A frame is uniform when all its pixels hold one value (peak-to-peak 0). A stack of
+    uniform frames, one value or a different value per frame, has no focus for any
+    measure: a measure's "peak" on it is the first frame, or rounding noise. Frames are
+    looked at (one minimum and one maximum each) only until the first one with detail,
+    so on a real stack the check costs one pass over frame 1.
+
+    Parameters
+    ----------
+    name : str
+        The stack's name or path, for the message.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> check = FlatStackCheck("my_stack.tif")
+    >>> for _ in range(3):
+    ...     check.add(np.full((4, 4), 0.5))
+    >>> check.flat
+    True
+    >>> try:
+    ...     check.check()
+    ... except FlatStackError as exc:
+    ...     print(exc)
+    stack my_stack.tif: every frame is constant (value 0.5); a flat stack has no focus
+    """
+
+    def __init__(self, name: str = "stack") -> None:
+        self.name = name
+        self.n_frames = 0
+        self._detail = False
+        self._range: tuple[float, float] | None = None  # lowest and highest value of the uniform frames
+        self._dtype = np.dtype(np.float64)
+
+    def add(self, frame: ImageLike) -> None:
+        """Look at one frame (any dtype); nothing once a frame with detail has been seen."""
+        self.n_frames += 1
+        if self._detail:
+            return
+        a = np.asarray(frame)
+        lo, hi = a.min(), a.max()
+        if hi != lo:  # NaN compares unequal: not called flat here (the readers refuse NaN)
+            self._detail = True
+            return
+        v = float(lo)
+        self._dtype = a.dtype
+        self._range = (v, v) if self._range is None else (min(self._range[0], v), max(self._range[1], v))
+
+    @property
+    def flat(self) -> bool:
+        """True when at least one frame was added and none had detail."""
+        return self.n_frames > 0 and not self._detail
+
+    def check(self) -> None:
+        """Raise :class:`~workbench.errors.FlatStackError` when :attr:`flat`.
+
+        Raises
+        ------
+        FlatStackError
+            Every frame is uniform; the message names the stack and the value(s).
+        """
+        if not self.flat or self._range is None:
+            return
+        lo, hi = self._range
+        label = "stack" if self.name == "stack" else f"stack {self.name}"
+        what = _levels(lo, hi, self._dtype)
+        if lo == hi:
+            raise FlatStackError(f"{label}: every frame is constant ({what}); a flat stack has no focus")
+        raise FlatStackError(
+            f"{label}: every frame is uniform, one value per frame ({what}); "
+            "a stack without detail has no focus"
+        )
+
+
 class StackScorer:
     """Scores frames one at a time, so a stack of any length is scored in constant memory.
 
@@ -151,6 +235,7 @@ class StackScorer:
         self._values: dict[str, list[float]] = {e.name: [] for e in self.entries}
         self._seconds = dict.fromkeys(self._values, 0.0)
         self._shape: tuple[int, ...] | None = None
+        self._flat = FlatStackCheck(name)
 
     @property
     def n_frames(self) -> int:
@@ -185,6 +270,7 @@ class StackScorer:
         A uint8 frame goes to each measure's 8-bit path where it has one; it is converted
         to float (once, untimed) only if some measure needs that.
         """
+        self._flat.add(frame)
         is_uint8 = frame.dtype == np.uint8
         g = None if is_uint8 else frame
         for entry in self.entries:
@@ -224,12 +310,17 @@ class StackScorer:
         ------
         InvalidStackError
             Fewer than ``min_frames`` frames, or ``z_um`` of another length.
+        FlatStackError
+            Every frame is uniform (see :class:`FlatStackCheck`): no measure has a focus.
+            One measure's flat curve on a stack with detail is not an error; its
+            summary row says so (:func:`workbench.focus.summarise_curve`).
         """
         n = self.n_frames
         if n == 0:
             raise InvalidStackError(f"{self.name} is empty; expected at least {min_frames} frames")
         if n < min_frames:
             raise InvalidStackError(f"{self.name} has {n} frame(s); expected at least {min_frames}")
+        self._flat.check()
         if z_um is None:
             z = np.full(n, np.nan)
         else:
@@ -290,6 +381,8 @@ def score_stack(
     ------
     InvalidStackError, InvalidImageError
         Bad stack; UnknownMeasureError for an unknown name (checked before any work).
+    FlatStackError
+        Every frame is uniform: a stack without detail has no focus.
 
     See Also
     --------
@@ -368,6 +461,8 @@ def curve(
         An unknown measure name (checked before any frame is scored).
     InvalidStackError, InvalidImageError
         Fewer than 2 frames, frames of different sizes, NaN pixels, floats outside [0, 1].
+    FlatStackError
+        Every frame is uniform (each one value, the same or not): no measure has a focus.
 
     References
     ----------
