@@ -33,6 +33,7 @@ from workbench.synth.camera import Camera
 from workbench.synth.motion import MotionSpec
 from workbench.synth.noise import (
     NoiseSpec,
+    NoiseTally,
     add_gaussian_noise,
     apply_noise,
     snr_db,
@@ -56,6 +57,7 @@ __all__ = [
     "FocusStack",
     "MotionSpec",
     "NoiseSpec",
+    "NoiseTally",
     "Optics",
     "Scene",
     "SequenceSpec",

@@ -10,7 +10,7 @@ clean image over the mean squared noise, not the image variance.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -23,6 +23,14 @@ NOISE_KINDS = ("none", "variance", "snr")
 
 #: The paper's noise variance on [0, 1] images (Section 3.2).
 PAPER_VARIANCE = K.NOISE_VARIANCE
+
+#: Largest difference (dB) between the SNR asked (``kind="snr"``) and the SNR reached
+#: (Eq. 8, mean over the frames) that passes without a warning. The paper's own spread
+#: is +/- 0.2 dB (26 dB, Section 3.2); on the default stack the reached mean stays within
+#: 0.05 dB of the asked from 12 to 35 dB, where neither clipping nor rounding matters.
+#: 0.5 dB is well above that chance and below what either does beyond that band (more
+#: than 1 dB at 5 dB asked or at 50 dB on 8-bit frames).
+SNR_TOLERANCE_DB = 0.5
 
 
 @dataclass(frozen=True)
@@ -196,7 +204,113 @@ def add_gaussian_noise(
     return np.clip(noisy, 0.0, 1.0) if clip else noisy
 
 
-def apply_noise(stack: ArrayLike, spec: NoiseSpec, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
+@dataclass
+class NoiseTally:
+    """What the noise of :func:`apply_noise` came to over the frames it noised: asked against reached.
+
+    Give one to ``apply_noise(..., tally=t)`` for every stack or frame of a run. It keeps
+    the SNR (Eq. 8) reached on each frame and the noise power summed over the frames at
+    three stages: as drawn, after clipping to [0, 1] (``imnoise``; always for an integer
+    stack) and after rounding to the stack's integer levels. Between the stages lies the
+    cause of an SNR reached other than the one asked: clipping takes noise away at the
+    ends of the range (most at low SNR), rounding adds noise of up to half a level, or
+    takes away noise smaller than a level (at high SNR on 8-bit frames).
+
+    Parameters
+    ----------
+    spec : NoiseSpec
+        The noise asked for.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from workbench.synth import NoiseSpec, NoiseTally, apply_noise
+    >>> clean = np.full((3, 64, 64), 144, dtype=np.uint8)
+    >>> tally = NoiseTally(NoiseSpec(kind="snr", snr_db=-5.0))
+    >>> _ = apply_noise(clean, tally.spec, np.random.default_rng(0), tally=tally)
+    >>> round(tally.reached_db, 1), tally.warning()
+    (2.3, 'noise.snr_db=-5 asked, 2.31 dB reached (Eq. 8): clipping to [0, 1] limits the noise')
+    """
+
+    spec: NoiseSpec
+    frames_db: list[float] = field(default_factory=list)
+    signal_power: float = 0.0
+    drawn_power: float = 0.0
+    clipped_power: float = 0.0
+    reached_power: float = 0.0
+    pixels: int = 0
+    bits: int | None = None
+
+    @property
+    def asked_db(self) -> float | None:
+        """The SNR asked (dB), or None when the noise is set by its variance or absent."""
+        return float(self.spec.snr_db) if self.spec.kind == "snr" else None
+
+    @property
+    def reached_db(self) -> float:
+        """Eq. 8 reached, mean over the frames (dB): ``inf`` when no noise is left, NaN before any frame."""
+        if not self.frames_db:
+            return math.nan
+        finite = [v for v in self.frames_db if math.isfinite(v)]
+        return float(np.mean(finite)) if finite else math.inf
+
+    def _effect_db(self, before: float, after: float) -> float:
+        """SNR change (dB) from noise power ``before`` to ``after`` (inf when no noise is left)."""
+        if after == 0.0:
+            return math.inf if before > 0.0 else 0.0
+        return 10.0 * math.log10(before / after) if before > 0.0 else -math.inf
+
+    def causes(self, *, tol_db: float = SNR_TOLERANCE_DB) -> list[str]:
+        """The stages that moved the SNR ``tol_db / 2`` or more from the one asked, largest first."""
+        clip = self._effect_db(self.drawn_power, self.clipped_power)
+        rounding = self._effect_db(self.clipped_power, self.reached_power)
+        found = []
+        if abs(clip) >= tol_db / 2:
+            found.append((abs(clip), "clipping to [0, 1] limits the noise"))
+        if abs(rounding) >= tol_db / 2:
+            levels = f"rounding to the stack's {self.bits}-bit levels"
+            what = "removes noise smaller than a level" if rounding > 0 else "adds noise"
+            found.append((abs(rounding), f"{levels} {what}"))
+        if not found and self.pixels:
+            found.append((0.0, f"the noise drawn varies by chance on frames of {self.pixels} px"))
+        return [text for _, text in sorted(found, key=lambda item: -item[0])]
+
+    def warning(self, key: str = "noise.snr_db", *, tol_db: float = SNR_TOLERANCE_DB) -> str | None:
+        """One line when the SNR reached differs from the one asked by more than ``tol_db``, else None.
+
+        Parameters
+        ----------
+        key : str
+            How the user asked for the SNR (``noise.snr_db``, ``experiment.snr_db``), for the line.
+        tol_db : float
+            Difference accepted (dB), :data:`SNR_TOLERANCE_DB` by default.
+
+        Returns
+        -------
+        str or None
+            ``"noise.snr_db=-5 asked, 2.29 dB reached (Eq. 8): clipping to [0, 1] limits the
+            noise"``; None also when no SNR was asked or no frame was noised.
+        """
+        asked, reached = self.asked_db, self.reached_db
+        if asked is None or math.isnan(reached) or abs(reached - asked) <= tol_db:
+            return None
+        got = f"{reached:.2f} dB reached (Eq. 8)"
+        if not math.isfinite(reached):
+            got = "no noise left (Eq. 8 infinite)"
+        return f"{key}={asked:g} asked, {got}: {' and '.join(self.causes(tol_db=tol_db))}"
+
+    def _add(self, clean: np.ndarray, drawn: np.ndarray, clipped: np.ndarray, reached: np.ndarray) -> None:
+        """Add one frame's stages (all float on [0, 1], ``reached`` as stored, rescaled)."""
+        self.signal_power += float(np.mean(np.square(clean)))
+        self.drawn_power += float(np.mean(np.square(drawn - clean)))
+        self.clipped_power += float(np.mean(np.square(clipped - clean)))
+        self.reached_power += float(np.mean(np.square(reached - clean)))
+        self.pixels = int(clean.size)
+
+
+def apply_noise(
+    stack: ArrayLike, spec: NoiseSpec, rng: np.random.Generator, *, tally: NoiseTally | None = None
+) -> tuple[np.ndarray, np.ndarray]:
     """Add noise to every frame of a stack, keeping the stack's dtype (``imnoise`` semantics).
 
     Parameters
@@ -208,6 +322,8 @@ def apply_noise(stack: ArrayLike, spec: NoiseSpec, rng: np.random.Generator) -> 
         What noise to add.
     rng : numpy.random.Generator
         Draws the noise, frame by frame.
+    tally : NoiseTally, optional
+        Adds each frame's SNR reached and noise at each stage to it (the same noise either way).
 
     Returns
     -------
@@ -233,14 +349,22 @@ def apply_noise(stack: ArrayLike, spec: NoiseSpec, rng: np.random.Generator) -> 
     g = as_float_stack(clean, min_frames=1)
     if spec.kind == "none":
         return clean.copy(), np.full(g.shape[0], math.inf)
-    noisy = np.empty_like(g)
+    integer = np.issubdtype(clean.dtype, np.integer)
+    top = np.iinfo(clean.dtype).max if integer else 1
+    out = np.empty(clean.shape, dtype=clean.dtype)
     for k in range(g.shape[0]):
         var = spec.variance if spec.kind == "variance" else variance_for_snr(g[k], spec.snr_db)
-        noisy[k] = add_gaussian_noise(g[k], variance=var, rng=rng, clip=spec.clip)
-    if np.issubdtype(clean.dtype, np.integer):
-        top = np.iinfo(clean.dtype).max
-        out = np.rint(np.clip(noisy, 0.0, 1.0) * top).astype(clean.dtype)
-    else:
-        out = noisy.astype(clean.dtype)
+        raw = add_gaussian_noise(g[k], variance=var, rng=rng, clip=False)
+        noisy = np.clip(raw, 0.0, 1.0) if spec.clip else raw
+        if integer:  # imnoise: back to the integer type, clipped and rounded
+            noisy = np.clip(noisy, 0.0, 1.0)
+            out[k] = np.rint(noisy * top).astype(clean.dtype)
+        else:
+            out[k] = noisy.astype(clean.dtype)
+        if tally is not None:
+            tally._add(g[k], raw, noisy, as_float_image(out[k], check_range=False))
     snrs = np.array([snr_db(clean[k], out[k]) for k in range(g.shape[0])])
+    if tally is not None:
+        tally.bits = np.iinfo(clean.dtype).bits if integer else None
+        tally.frames_db.extend(float(v) for v in snrs)
     return out, snrs
