@@ -10,6 +10,13 @@ template, then Eq. 9. Writes:
 * ``depth.json``: gripper_frame, particle_frame, depth_um, the sub-step frames and
   depth, and the true values and errors when known;
 * ``fig7_focus_curve.png`` and ``fig8_template_scores.png``; ``template.tif``.
+
+An unknown measure (``experiment.measure``, and any name of ``focus.measures``) and a
+stack whose every frame is uniform (:class:`~workbench.errors.FlatStackError`) end
+the run before any output; so does a flat curve of the measure (no peaks to tell the
+planes by). One ``warning:`` line each, kept in run.json's ``warnings``: colour
+frames converted to grey on reading, and an SNR reached (Eq. 8) more than 0.5 dB
+from the ``noise.snr_db`` asked (run.json keeps ``snr_db_asked`` and ``snr_db_reached``).
 """
 
 from __future__ import annotations
@@ -24,14 +31,21 @@ import pandas as pd
 from workbench.datatypes import FocusStack
 from workbench.errors import ConfigError, DataReadError
 from workbench.experiments.datasets import load_focus_stack, recorded_noise, rng_for
-from workbench.focus import get_measure, score_stack
+from workbench.experiments.focus_compare import (
+    check_measures,
+    colour_warning,
+    read_stack_quietly,
+    stack_label,
+    warn,
+)
+from workbench.focus import FlatStackCheck, get_measure, score_stack
 from workbench.focus.criteria import step_from_z
 from workbench.focus.depth import M_OBJECT_LEN_UM, check_template, estimate_depth, template_scores
 from workbench.focus.figures import depth_curve_figure, template_scores_figure
 from workbench.io import read_stack, write_stack
 from workbench.io.results import RunOutput
 from workbench.params import build, call
-from workbench.synth import Camera, NoiseSpec, Optics, apply_noise
+from workbench.synth import Camera, NoiseSpec, NoiseTally, Optics, apply_noise
 from workbench.synth.two_plane import TwoPlaneStack, synth_two_plane_stack
 
 
@@ -97,6 +111,8 @@ def run(cfg: Any, out: RunOutput) -> dict[str, Any]:
     exp = cfg.experiment
     measure = str(exp.measure)
     kwargs = measure_kwargs(measure, cfg.focus)
+    check_measures(cfg.focus)  # the group's names too: a mistyped one is refused wherever it is given
+    noise = build(NoiseSpec, cfg.noise)
     two_plane: TwoPlaneStack | None = None
     if cfg.dataset.kind != "synth_two_plane" and exp.template is None and exp.template_frame is None:
         raise ConfigError(  # before any frame is read
@@ -108,12 +124,19 @@ def run(cfg: Any, out: RunOutput) -> dict[str, Any]:
         two_plane = load_two_plane(cfg.dataset, cfg.seed)
         stack = two_plane.stack
     else:
-        stack = load_focus_stack(cfg.dataset, cfg.seed)
-    noise = build(NoiseSpec, cfg.noise)
+        stack = read_stack_quietly(load_focus_stack, cfg.dataset, cfg.seed)
+    flat = FlatStackCheck(stack_label(stack))
+    for frame in stack.frames:  # before the noise: noise on a flat stack gives chance peaks
+        flat.add(frame)
+    flat.check()
+    warned: list[str] = []
+    warn(colour_warning(stack), warned)
     added = recorded_noise(cfg.dataset, noise)  # noise on the user's own stack, by choice
     if added is not None:
         print(f"stack: {added['note']}")
-    noisy, snr = apply_noise(stack.frames, noise, rng_for(cfg.seed, 1))
+    tally = NoiseTally(noise)
+    noisy, snr = apply_noise(stack.frames, noise, rng_for(cfg.seed, 1), tally=tally)
+    warn(tally.warning("noise.snr_db"), warned)
     template, template_source = _template(cfg, noisy, two_plane)
     check_template(template, noisy[0])
 
@@ -181,9 +204,13 @@ def run(cfg: Any, out: RunOutput) -> dict[str, Any]:
         f"depth {est.depth_um:.1f} um (sub-step {est.depth_subpeak_um:.1f} um)"
         + (f"; true {two_plane.true_depth_um:.1f} um" if two_plane is not None else "")
     )
+    snr_mean = float(finite.mean()) if finite.size else math.inf
     return {
-        "snr_db_mean": float(finite.mean()) if finite.size else math.inf,
+        "snr_db_mean": snr_mean,
+        "snr_db_asked": tally.asked_db,
+        "snr_db_reached": snr_mean if noise.kind != "none" else None,
         "snr_db_frames": [float(s) for s in snr],
         "depth": result,
         "recorded_noise": added,
+        "warnings": warned,
     }

@@ -19,13 +19,23 @@ Frames stream: a recorded stack is read, noised, scored (and written) one frame 
 a time, so memory does not grow with the number of frames (``make bench`` measures
 it for two stack lengths). The noise is drawn frame after frame from one generator,
 the same numbers as noising the whole stack at once.
+
+Bad input ends the run with one line before anything is kept: an unknown measure
+(with the nearest names), and a stack whose every frame is uniform (no focus for any
+measure; :class:`~workbench.errors.FlatStackError`, checked on the frames as read,
+before noise). A run that can go on says what limits it in one ``warning:`` line
+each, also kept in run.json's ``warnings``: colour frames converted to grey on
+reading, an SNR reached (Eq. 8) more than 0.5 dB from the ``noise.snr_db`` asked
+(run.json keeps ``snr_db_asked`` and ``snr_db_reached``), and a measure whose curve
+is flat on this stack (its summary row has no peak).
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Iterator
-from typing import Any
+import warnings
+from collections.abc import Callable, Iterator
+from typing import Any, TypeVar
 
 import numpy as np
 
@@ -33,13 +43,15 @@ from workbench.datatypes import FocusStack
 from workbench.errors import ConfigError
 from workbench.experiments.datasets import open_focus_stack, recorded_noise, rng_for
 from workbench.figures import focus_curves_figure
-from workbench.focus import StackScorer, get_measure, summarise_curves
+from workbench.focus import FlatStackCheck, StackScorer, get_measure, summarise_curves
 from workbench.focus.crops import crop_notes
 from workbench.focus.wavelet import boundary_notes
-from workbench.io import StackReader, stack_metadata, write_stack_frames
+from workbench.io import ColourConversionWarning, StackReader, stack_metadata, write_stack_frames
 from workbench.io.results import RunOutput
 from workbench.params import build
-from workbench.synth import NoiseSpec, apply_noise
+from workbench.synth import NoiseSpec, NoiseTally, apply_noise
+
+T = TypeVar("T")
 
 WAVELET_OPTIONS = ("wavelet", "method")
 
@@ -56,6 +68,54 @@ def measure_options(focus: Any) -> dict[str, dict[str, object]]:
     return options
 
 
+def check_measures(focus: Any) -> None:
+    """Check every name of ``focus.measures`` before any work (UnknownMeasureError with the nearest names)."""
+    for name in focus.measures:
+        get_measure(name)
+
+
+def stack_label(stack: FocusStack | StackReader) -> str:
+    """The stack as a user knows it in a message: its path when read, else its name."""
+    return stack.name if stack.source.startswith("synth:") else stack.source
+
+
+def read_stack_quietly(read: Callable[..., T], *args: Any) -> T:
+    """``read(*args)`` with the readers' :class:`ColourConversionWarning` held back.
+
+    The conversion is in the stack's ``notes``; :func:`colour_warning` turns it into the
+    experiment's one ``warning:`` line instead of Python's two-line warning report.
+    """
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", ColourConversionWarning)
+        return read(*args)
+
+
+def colour_warning(stack: FocusStack | StackReader) -> str | None:
+    """The warning for a stack whose colour frames were converted to grey on reading, else None."""
+    if not any(note.startswith("RGB converted to grey") for note in stack.notes):
+        return None
+    return (
+        f"stack {stack_label(stack)}: RGB frames converted to grey on reading (Rec. 709 luma, "
+        "skimage.color.rgb2gray); the focus is measured on that grey image, not on each colour"
+    )
+
+
+def flat_curves_warning(summary: Any) -> str | None:
+    """The warning naming the measures whose curve is flat (no peak) in a summary table, else None."""
+    flat = summary.loc[summary["peak_frame"].isna(), "measure"].drop_duplicates()
+    if flat.empty:
+        return None
+    names = ", ".join(get_measure(m).label for m in flat)
+    return f"flat focus curve (one value on every frame), no peak: {names}"
+
+
+def warn(line: str | None, into: list[str]) -> None:
+    """Print ``warning: line`` and keep it for run.json (nothing for None)."""
+    if line:
+        print(f"warning: {line}")
+        into.append(line)
+
+
 def _snr_stats(snr: np.ndarray) -> tuple[float, float]:
     finite = snr[np.isfinite(snr)]
     if finite.size == 0:
@@ -67,14 +127,16 @@ def run(cfg: Any, out: RunOutput) -> dict[str, Any]:
     """Run the comparison; see the module docstring for what is written."""
     measures = list(cfg.focus.measures)
     options = measure_options(cfg.focus)  # checks every name before any work
-    stack = open_focus_stack(cfg.dataset, cfg.seed)
+    noise = build(NoiseSpec, cfg.noise)
+    stack = read_stack_quietly(open_focus_stack, cfg.dataset, cfg.seed)
     roi = region(cfg.experiment.roi_px, stack.frame_shape)
     shape = stack.frame_shape if roi is None else (roi[3], roi[2])
     scorer = StackScorer(measures, options=options, name=stack.name)
     snr: list[float] = []
-    noise = build(NoiseSpec, cfg.noise)
+    tally = NoiseTally(noise)
+    flat = FlatStackCheck(stack_label(stack))
     added = recorded_noise(cfg.dataset, noise)  # noise on the user's own stack: recorded as a choice
-    frames = _noised_and_scored(stack, noise, rng_for(cfg.seed, 1), scorer, snr, roi)
+    frames = _noised_and_scored(stack, noise, rng_for(cfg.seed, 1), scorer, snr, roi, tally, flat)
     if cfg.experiment.save_stack:
         write_stack_frames(
             out.path("stack.tif"),
@@ -87,8 +149,13 @@ def run(cfg: Any, out: RunOutput) -> dict[str, Any]:
     else:
         for _ in frames:
             pass
+    flat.check()  # on the frames as read: noise on a flat stack would only give chance peaks
     scores = scorer.result(stack.z_um)
     summary = summarise_curves(scores.curves, true_frame=stack.true_frame, ms_per_frame=scores.ms_per_frame)
+    warned: list[str] = []
+    warn(colour_warning(stack), warned)
+    warn(tally.warning("noise.snr_db"), warned)
+    warn(flat_curves_warning(summary), warned)
 
     out.write_csv("focus_curves.csv", scores.curves)
     out.write_csv("focus_summary.csv", summary)
@@ -97,18 +164,21 @@ def run(cfg: Any, out: RunOutput) -> dict[str, Any]:
     roi_note = [] if roi is None else [f"scored the region x={roi[0]}, y={roi[1]}, {roi[2]} x {roi[3]} px"]
     noise_note = [] if added is None else [added["note"]]
     notes = (
-        *stack.notes,
+        *stack.notes,  # the colour conversion among them (its warning line is printed above)
         *roi_note,
         *noise_note,
         *crop_notes(shape, options),
         *boundary_notes(shape, options),
     )
     if cfg.experiment.print_table:
-        _print_table(summary, snr_mean, snr_sd, notes)
+        _print_table(summary, snr_mean, snr_sd, notes, noise)
     return {
         "snr_db_mean": snr_mean,
         "snr_db_sd": snr_sd,
+        "snr_db_asked": tally.asked_db,
+        "snr_db_reached": snr_mean if noise.kind != "none" else None,
         "snr_db_frames": [float(s) for s in snr],
+        "warnings": warned,
         "stack": {
             "name": stack.name,
             "source": stack.source,
@@ -150,13 +220,20 @@ def _noised_and_scored(
     scorer: StackScorer,
     snr: list[float],
     roi: tuple[int, int, int, int] | None = None,
+    tally: NoiseTally | None = None,
+    flat: FlatStackCheck | None = None,
 ) -> Iterator[np.ndarray]:
-    """Yield each noisy frame (its ``roi`` when given) once scored, adding its Eq. 8 SNR to ``snr``."""
+    """Yield each noisy frame (its ``roi`` when given) once scored, adding its Eq. 8 SNR to ``snr``.
+
+    ``tally`` gathers what the noise came to; ``flat`` looks at the frames before the noise.
+    """
     for frame in stack.iter_frames():
         if roi is not None:
             x, y, w, h = roi
             frame = frame[y : y + h, x : x + w]
-        noisy, frame_snr = apply_noise(frame[None], spec, rng)
+        if flat is not None:
+            flat.add(frame)
+        noisy, frame_snr = apply_noise(frame[None], spec, rng, tally=tally)
         scorer.add(noisy[0])
         snr.append(float(frame_snr[0]))
         yield noisy[0]
@@ -179,14 +256,26 @@ def _figures(out: RunOutput, curves: Any, measures: list[str], stack: FocusStack
             out.save_figure(filename, fig)
 
 
-def _print_table(summary: Any, snr_mean: float, snr_sd: float, notes: tuple[str, ...] = ()) -> None:
+def _print_table(
+    summary: Any,
+    snr_mean: float,
+    snr_sd: float,
+    notes: tuple[str, ...] = (),
+    noise: NoiseSpec | None = None,
+) -> None:
     for note in notes:  # how the stack was read (axes, calibration, scaling), before the figures
-        print(f"stack: {note}")
+        if not note.startswith("RGB converted to grey"):  # said by its warning line
+            print(f"stack: {note}")
     cols = ["measure", "peak_frame", "true_frame", "width50_steps", "ms_per_frame"]
     table = summary[cols].copy()
     table["measure"] = [get_measure(m).label for m in table["measure"]]
+    if table["peak_frame"].isna().any():  # a flat curve has no peak: say so, keep the others whole
+        table["peak_frame"] = ["none" if math.isnan(v) else str(int(v)) for v in table["peak_frame"]]
+    asked = f" (noise.snr_db={noise.snr_db:g} asked)" if noise is not None and noise.kind == "snr" else ""
     if math.isfinite(snr_mean):
-        print(f"SNR (Eq. 8) over the frames: {snr_mean:.2f} +/- {snr_sd:.2f} dB")
-    else:  # noise=none: the frames are the clean ones, Eq. 8 is infinite
+        print(f"SNR (Eq. 8) over the frames: {snr_mean:.2f} +/- {snr_sd:.2f} dB{asked}")
+    elif noise is None or noise.kind == "none":  # the frames are the clean ones, Eq. 8 is infinite
         print("SNR (Eq. 8): no noise added")
+    else:  # every draw rounded away on integer frames
+        print(f"SNR (Eq. 8): infinite, no noise left in the frames{asked}")
     print(table.to_string(index=False, float_format=lambda v: f"{v:.2f}"))

@@ -13,6 +13,13 @@ the combined score and rank (per stack = scene and level), then ``scene``, ``see
 ``focus_curves.csv`` (with the same three extra columns) when ``write_curves``; and, with
 ``figures``, ``curves_<scene>.png`` at the first level. The sweep's joined table,
 figures and ranking come from ``python -m workbench.collect DIR``.
+
+An SNR level whose SNR reached (Eq. 8, mean over its frames and scenes) lies more than
+0.5 dB from the one asked gets one ``warning:`` line naming the cause (clipping to
+[0, 1] below about 8 dB, rounding to 8-bit levels above about 45 dB), as does a
+measure whose curve is flat (no peak; its rows have NaN criteria); run.json keeps
+the lines in ``warnings``. A scene rendered without any detail is refused
+(:class:`~workbench.errors.FlatStackError`).
 """
 
 from __future__ import annotations
@@ -26,11 +33,11 @@ import pandas as pd
 from workbench.datatypes import FocusStack
 from workbench.errors import ConfigError
 from workbench.experiments.datasets import rng_for, scene_from_config, stack_from_config
-from workbench.experiments.focus_compare import measure_options
+from workbench.experiments.focus_compare import flat_curves_warning, measure_options, warn
 from workbench.figures import focus_curves_figure
-from workbench.focus import score_stack, summarise_focus
+from workbench.focus import FlatStackCheck, score_stack, summarise_focus
 from workbench.io.results import RunOutput
-from workbench.synth import Camera, NoiseSpec, apply_noise
+from workbench.synth import Camera, NoiseSpec, NoiseTally, apply_noise
 
 SCENES = ("beads", "tips", "both", "sparse", "dense")
 
@@ -102,12 +109,19 @@ def run(cfg: Any, out: RunOutput) -> dict[str, Any]:
     if not exp.scenes:
         raise ConfigError(f"experiment.scenes is empty; give at least one of {SCENES}")
     stacks = [scene_stack(cfg, s) for s in exp.scenes]
+    for stack in stacks:  # a scene without detail (no beads, tips, texture) has no focus
+        flat = FlatStackCheck(stack.name)
+        for frame in stack.frames:
+            flat.add(frame)
+        flat.check()
     summaries, curves = [], []
     snr_by_level: dict[str, float] = {}
+    warned: list[str] = []
     for i_level, spec in enumerate(levels):
         rng = rng_for(cfg.seed, 100 + i_level)
+        tally = NoiseTally(spec)
         for stack in stacks:
-            noisy, snr = apply_noise(stack.frames, spec, rng)
+            noisy, snr = apply_noise(stack.frames, spec, rng, tally=tally)
             scores = score_stack(noisy, measures, z_um=stack.z_um, options=options, stack_name=stack.name)
             table = summarise_focus(
                 scores.curves, true_frame=stack.true_frame, ms_per_frame=scores.ms_per_frame
@@ -132,7 +146,10 @@ def run(cfg: Any, out: RunOutput) -> dict[str, Any]:
                     true_frame=stack.true_frame,
                 )
                 out.save_figure(f"curves_{stack.name}.png", fig)
+        key = "noise.snr_db" if exp.snr_levels is None else f"experiment.snr_levels[{i_level}]"
+        warn(tally.warning(key), warned)
     summary = pd.concat(summaries, ignore_index=True)
+    warn(flat_curves_warning(summary), warned)
     out.write_csv("focus_summary.csv", summary)
     if exp.write_curves:
         out.write_csv("focus_curves.csv", pd.concat(curves, ignore_index=True))
@@ -143,4 +160,5 @@ def run(cfg: Any, out: RunOutput) -> dict[str, Any]:
         "levels": [_target(s) for s in levels],
         "scenes": list(exp.scenes),
         "n_measures": len(measures),
+        "warnings": warned,
     }

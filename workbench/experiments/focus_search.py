@@ -15,6 +15,11 @@ final position and error in um, frames captured, simulated time, moves),
 median and max error, mean frames and time, fraction that survived, and on the
 two-peak scene the fraction that ended on the particles' / the tips' plane) and
 ``search_error.png``.
+
+An unknown name in ``experiment.measures`` (or ``focus.measures``) is refused before
+any frame is rendered, with the nearest names. An SNR of ``experiment.snr_db`` whose
+SNR reached (Eq. 8, mean over its captures) lies more than 0.5 dB from the one asked
+gets one ``warning:`` line naming the cause, kept in run.json's ``warnings``.
 """
 
 from __future__ import annotations
@@ -29,12 +34,13 @@ import pandas as pd
 from workbench.errors import ConfigError
 from workbench.experiments.datasets import scene_from_config
 from workbench.experiments.depth_estimation import measure_kwargs
+from workbench.experiments.focus_compare import check_measures, warn
 from workbench.focus import get_measure
 from workbench.focus.figures import search_error_figure
 from workbench.focus.search import DriveSpec, FocusDrive, run_search
 from workbench.io.results import RunOutput
 from workbench.params import build
-from workbench.synth import Camera, NoiseSpec, Optics, Scene, apply_noise
+from workbench.synth import Camera, NoiseSpec, NoiseTally, Optics, Scene, apply_noise
 from workbench.synth.render import render
 
 
@@ -54,12 +60,18 @@ class RenderCache:
         return self.frames[key]
 
 
-def _noisy_camera(cache: RenderCache, spec: NoiseSpec, rng: np.random.Generator, snrs: list[float]) -> Any:
+def _noisy_camera(
+    cache: RenderCache,
+    spec: NoiseSpec,
+    rng: np.random.Generator,
+    snrs: list[float],
+    tally: NoiseTally | None = None,
+) -> Any:
     def capture(z_um: float) -> np.ndarray:
         clean = cache.clean(z_um)
         if spec.kind == "none":
             return clean
-        noisy, snr = apply_noise(clean[None], spec, rng)
+        noisy, snr = apply_noise(clean[None], spec, rng, tally=tally)
         snrs.append(float(snr[0]))
         return noisy[0]
 
@@ -87,6 +99,8 @@ def run(cfg: Any, out: RunOutput) -> dict[str, Any]:
             f"focus_search renders its own frames: dataset must be synth_stack, not {cfg.dataset.kind!r}"
         )
     exp = cfg.experiment
+    measures = [get_measure(m) for m in exp.measures]  # before any work, with the nearest names
+    check_measures(cfg.focus)
     for name in ("strategies", "measures", "snr_db", "refine"):
         if len(exp[name]) == 0:
             raise ConfigError(f"experiment.{name} is empty; give at least one")
@@ -96,7 +110,6 @@ def run(cfg: Any, out: RunOutput) -> dict[str, Any]:
     spec = build(DriveSpec, d)
     # refuse a bad range before any rendering (and before any move)
     FocusDrive(spec, lambda z: None, start_um=d.start_um).check_range(exp.range_min_um, exp.range_max_um)
-    measures = [get_measure(m) for m in exp.measures]
     kwargs = {m.name: m.check_options(measure_kwargs(m.name, cfg.focus)) for m in measures}
     optics, camera = build(Optics, cfg.dataset.optics), build(Camera, cfg.dataset.camera)
     options = {
@@ -108,6 +121,11 @@ def run(cfg: Any, out: RunOutput) -> dict[str, Any]:
     }
     rows: list[dict[str, Any]] = []
     snr_measured: list[float] = []
+    noises = [
+        NoiseSpec(kind="snr", snr_db=float(v)) if v is not None else NoiseSpec(kind="none")
+        for v in exp.snr_db
+    ]
+    tallies = [NoiseTally(noise) for noise in noises]
     for i_scene, (scene_name, scene, planes) in enumerate(_scenes(cfg)):
         cache = RenderCache(scene, optics, camera, spec.um_per_step)
         for i_m, m in enumerate(measures):
@@ -116,12 +134,14 @@ def run(cfg: Any, out: RunOutput) -> dict[str, Any]:
                 return float(m.evaluate(frame, kwargs[m.name]))
 
             for i_snr, snr in enumerate(exp.snr_db):
-                noise = NoiseSpec(kind="none") if snr is None else NoiseSpec(kind="snr", snr_db=float(snr))
+                noise = noises[i_snr]
                 for i_s, strategy in enumerate(exp.strategies):
                     for i_r, refine in enumerate(exp.refine):
                         rng = np.random.default_rng([int(cfg.seed), 7, i_scene, i_m, i_snr, i_s, i_r])
                         drive = FocusDrive(
-                            spec, _noisy_camera(cache, noise, rng, snr_measured), start_um=d.start_um
+                            spec,
+                            _noisy_camera(cache, noise, rng, snr_measured, tallies[i_snr]),
+                            start_um=d.start_um,
                         )
                         res = run_search(
                             strategy,
@@ -175,10 +195,16 @@ def run(cfg: Any, out: RunOutput) -> dict[str, Any]:
             title="Focus search on the single-peak scene: accuracy against cost (all measures, SNRs)",
         ),
     )
+    warned: list[str] = []
+    for i_snr, tally in enumerate(tallies):
+        warn(tally.warning(f"experiment.snr_db[{i_snr}]"), warned)
     print(summary.to_string(index=False, float_format=lambda v: f"{v:.2f}"))
     finite = [s for s in snr_measured if math.isfinite(s)]
     return {
         "snr_db_mean": float(np.mean(finite)) if finite else math.inf,
+        "snr_db_asked": [t.asked_db for t in tallies],
+        "snr_db_reached": [None if t.asked_db is None else t.reached_db for t in tallies],
         "n_searches": len(table),
         "um_per_step": spec.um_per_step,
+        "warnings": warned,
     }
