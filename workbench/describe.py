@@ -10,20 +10,24 @@ OpenCV's frame count and size. Every line says which ``dataset.*`` option would 
 
     python -m workbench.describe /data/positions.ome.tif
 
-Nothing is written; an unreadable path is a one-line error and exit status 2.
+Nothing is written; an unreadable path is a one-line error and exit status 2. So is
+a folder whose image files differ in size: the readers cannot make one stack or
+sequence of it, and the line says which files are of which size (how many of each,
+the odd ones by name), so the stragglers can be moved out before a run.
 """
 
 from __future__ import annotations
 
 import argparse
 import sys
+from collections import Counter
 from pathlib import Path
 
 import cv2
 import numpy as np
 import tifffile
 
-from workbench.errors import DataReadError, WorkbenchError
+from workbench.errors import DataReadError, InvalidStackError, WorkbenchError
 from workbench.io.sequences import VIDEO_SUFFIXES
 from workbench.io.stacks import _image_files, _read_image_file, _workbench_metadata
 from workbench.io.tiff_axes import iter_planes, tiff_layout
@@ -36,6 +40,8 @@ def describe(path: str | Path) -> list[str]:
     ------
     DataReadError
         A missing path, or a file that is neither a TIFF nor a video.
+    InvalidStackError
+        A folder of image files of more than one size (the message names them).
     """
     p = Path(path)
     if not p.exists():
@@ -126,8 +132,44 @@ def _levels(frame: np.ndarray) -> str:
     return f"values {float(lo):.6g}..{float(hi):.6g}"
 
 
+#: Files of a size named one by one in the mixed-sizes message; more are given as a count.
+NAMED_FILES = 5
+
+
+def _file_shape(path: Path) -> tuple[int, ...]:
+    """The array shape the readers get from an image file (a TIFF's from its header alone)."""
+    if path.suffix.lower() in (".tif", ".tiff"):
+        try:
+            with tifffile.TiffFile(path) as tif:
+                return tuple(int(n) for n in tif.series[0].shape)
+        except Exception as exc:  # tifffile raises several types for corrupt files
+            raise DataReadError(f"cannot read image {path}: {exc}") from exc
+    return tuple(_read_image_file(path).shape)
+
+
+def _mixed_sizes(p: Path, files: tuple[Path, ...], shapes: list[tuple[int, ...]]) -> str:
+    """The one line for a folder of files of several sizes: the commonest first, the others by name."""
+    counts = Counter(shapes)
+    order = sorted(counts, key=lambda s: (-counts[s], shapes.index(s)))
+    parts = []
+    for rank, shape in enumerate(order):
+        names = [f.name for f, s in zip(files, shapes, strict=True) if s == shape]
+        part = f"{len(names)} of shape {' x '.join(map(str, shape))}"
+        if rank > 0 or len(names) <= NAMED_FILES:  # the commonest size is "the rest" in a big folder
+            shown = ", ".join(names[:NAMED_FILES]) + (", ..." if len(names) > NAMED_FILES else "")
+            part += f" ({shown})"
+        parts.append(part)
+    return (
+        f"{p}: its {len(files)} image files differ in size: {'; '.join(parts)}; "
+        "a stack or sequence needs one size"
+    )
+
+
 def _folder(p: Path) -> list[str]:
     files = _image_files(p)
+    shapes = [_file_shape(f) for f in files]
+    if len(set(shapes)) > 1:
+        raise InvalidStackError(_mixed_sizes(p, files, shapes))
     first = _read_image_file(files[0])
     return [
         f"{p}: folder of {len(files)} image files, read in natural order {files[0].name} .. {files[-1].name}",

@@ -3,9 +3,11 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 import tifffile
 
 from workbench.describe import describe, main
+from workbench.errors import InvalidStackError
 
 
 def test_a_multi_position_ome_tiff_lists_its_series_with_their_bits_and_steps(tmp_path):
@@ -59,3 +61,43 @@ def test_a_time_series_shows_its_calibration_and_frame_interval(tmp_path):
     plain = describe(tmp_path / "plain.tif")
     assert "    calibration: not recorded (tracking takes 2.494 x 2.491 um/px; dataset.pixel_um_x/y)" in plain
     assert not any("frame interval" in line for line in plain)
+
+
+def test_a_folder_of_mixed_sizes_names_the_odd_files_and_exits_2(tmp_path, capsys):
+    import cv2
+
+    from workbench.io import read_stack
+
+    folder = tmp_path / "scan"
+    folder.mkdir()
+    for k in range(1, 9):
+        tifffile.imwrite(folder / f"z{k}.tif", np.full((6, 6), k, np.uint8))
+    tifffile.imwrite(folder / "z9.tif", np.zeros((8, 10), np.uint8))
+    cv2.imwrite(str(folder / "z10.png"), np.zeros((8, 10), np.uint8))
+    cv2.imwrite(str(folder / "z11.png"), np.zeros((6, 6, 3), np.uint8))  # colour: another shape
+    good = tmp_path / "good.tif"
+    tifffile.imwrite(good, np.zeros((3, 8, 8), np.uint8), photometric="minisblack")
+    assert main([str(folder), str(good)]) == 2  # the other path is still described
+    captured = capsys.readouterr()
+    assert captured.out.startswith(f"{good}: plain TIFF, 1 image series")
+    assert captured.err.splitlines() == [
+        f"workbench.describe: error: {folder}: its 11 image files differ in size: 8 of shape 6 x 6; "
+        "2 of shape 8 x 10 (z9.tif, z10.png); 1 of shape 6 x 6 x 3 (z11.png); "
+        "a stack or sequence needs one size"
+    ]
+    with pytest.raises(InvalidStackError):  # the readers refuse it too: describe says so first
+        read_stack(folder)
+    for odd in ("z9.tif", "z10.png", "z11.png"):
+        (folder / odd).unlink()
+    assert main([str(folder)]) == 0
+    assert capsys.readouterr().out.startswith(f"{folder}: folder of 8 image files")
+
+
+def test_a_big_folder_of_mixed_sizes_counts_the_commonest_and_names_the_others(tmp_path):
+    for k in range(1, 8):
+        tifffile.imwrite(tmp_path / f"f{k}.tif", np.zeros((4, 4), np.uint8))
+    tifffile.imwrite(tmp_path / "f8.tif", np.zeros((5, 4), np.uint8))
+    with pytest.raises(InvalidStackError) as caught:
+        describe(tmp_path)
+    message = str(caught.value)
+    assert "its 8 image files differ in size: 7 of shape 4 x 4; 1 of shape 5 x 4 (f8.tif);" in message
