@@ -22,6 +22,12 @@ hydra:
     name: workbench
     chdir: false
   callbacks:
+    # a sweep whose launcher cannot run here (plugin not installed, Slurm off a cluster): one line, exit 2
+    launcher_check:
+      _target_: workbench.app.LauncherCheck
+    # the folders a run or sweep creates, removed again when it fails
+    new_folders:
+      _target_: workbench.app.NewFolders
     # a sweep's jobs done / total in the launching process; the run's progress=false for every bar
     progress:
       _target_: workbench.progress.SweepProgress

@@ -5,30 +5,43 @@ which imports the whole library; :mod:`workbench.cli` imports it only to run an 
 A run writes into its Hydra run directory: ``config.yaml`` as resolved, the
 experiment's tables and figures, and ``run.json`` (commit, versions, seed, wall
 time, measured SNR). On bad input it prints one line ``workbench: error: ...``
-to stderr, exits with status 2 and leaves no output of the failed run. That
-holds for Hydra's and OmegaConf's own errors too (an unknown config option, a
-mistyped key, a value of the wrong type, a missing mandatory value, an override
-that does not parse): their several-line reports are folded into one line, and a
-misspelled key, group or option gets the nearest real names ("did you mean").
-With ``HYDRA_FULL_ERROR=1`` set, Hydra's full report and traceback are kept.
-In a multirun a failed job leaves no directory and the sweep's other jobs run
-to their end; the sweep then exits 2 after Hydra's line naming the failed job
-(and when every job failed, no sweep directory is left either).
+to stderr, exits with status 2 and leaves no output of the failed run: neither
+its directory nor the parent folders Hydra created for it (:class:`NewFolders`
+notes which did not exist). That holds for Hydra's and OmegaConf's own errors
+too (an unknown config option, a mistyped key, a value of the wrong type, a
+missing mandatory value, an override that does not parse): their several-line
+reports are folded into one line, a misspelled key, group or option gets the
+nearest real names ("did you mean"), and a value that parses only quoted gets
+its quoted form. With ``HYDRA_FULL_ERROR=1`` set, Hydra's full report and
+traceback are kept. In a multirun a failed job leaves no directory and the
+sweep's other jobs run to their end; the sweep then exits 2 after Hydra's line
+naming the failed job (and when every job failed, no sweep directory is left
+either). A sweep whose launcher cannot run here (its plugin or package missing,
+Slurm off a cluster) is refused before anything is written
+(:class:`LauncherCheck`), and what submitit raises (``sbatch`` refusing the
+jobs) is folded into one line too.
 """
 
 from __future__ import annotations
 
 import difflib
+import importlib.util
 import os
+import re
+import shlex
 import shutil
 import sys
 import time
+import traceback
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, NoReturn
 
 import hydra
 from hydra.core.hydra_config import HydraConfig
+from hydra.core.override_parser.overrides_parser import OverridesParser
 from hydra.errors import ConfigCompositionException, HydraException, OverrideParseException
+from hydra.experimental.callback import Callback
 from hydra.types import RunMode
 from omegaconf import DictConfig, OmegaConf
 from omegaconf.errors import ConfigAttributeError, ConfigKeyError, OmegaConfBaseException
@@ -50,10 +63,112 @@ RESULTS_SCHEMA = 1
 register_configs()
 
 
+@dataclass(frozen=True)
+class _NewFolders:
+    """The directory a run (or a sweep) writes into, as it was before Hydra created it."""
+
+    #: The run's (or the sweep's) directory, absolute.
+    path: Path
+    #: The names in it before the run; None when it did not exist.
+    before: frozenset[str] | None
+    #: Its parent folders that did not exist before the run, the deepest first.
+    parents: tuple[Path, ...]
+
+
+#: What the run or sweep of this process creates, noted by :class:`NewFolders` before it starts.
+_new_folders: _NewFolders | None = None
+
+
+def _note_new_folders(directory: str) -> None:
+    global _new_folders
+    path = Path(os.path.abspath(directory))
+    before = frozenset(p.name for p in path.iterdir()) if path.is_dir() else None
+    parents = []
+    for parent in path.parents:
+        if parent.exists():
+            break
+        parents.append(parent)
+    _new_folders = _NewFolders(path, before, tuple(parents))
+
+
+class NewFolders(Callback):
+    """Hydra callback: note the folders a run or a sweep will create, before Hydra creates them.
+
+    Registered in ``configs/config.yaml`` under ``hydra.callbacks``. Hydra resolves
+    ``hydra.run.dir`` (``hydra.sweep.dir``) only once, so the directory named here is
+    the one the run writes into. After a failure, :func:`_discard_new_folders` removes
+    that directory and the parent folders this run created (``results/``,
+    ``results/focus_compare/``, ...), and only those: a folder that existed before the
+    run stays, even empty.
+    """
+
+    def on_run_start(self, config: DictConfig, **kwargs: Any) -> None:
+        _note_new_folders(str(config.hydra.run.dir))
+
+    def on_multirun_start(self, config: DictConfig, **kwargs: Any) -> None:
+        _note_new_folders(str(config.hydra.sweep.dir))
+
+
+def _holds_no_result(path: Path) -> bool:
+    """Whether ``path``, in a run's or a sweep's directory, is only what Hydra or a launcher wrote there.
+
+    A run's ``.hydra/`` and log, the staging folder, a sweep's ``multirun.yaml``, and
+    submitit's ``.submitit/`` folder while it holds no job's folder (a submission that
+    failed: no job ran, so no job's output or log is there).
+    """
+    if path.name in (".hydra", STAGING, "multirun.yaml") or path.name.endswith(".log"):
+        return True
+    return path.name == ".submitit" and path.is_dir() and not any(p.is_dir() for p in path.iterdir())
+
+
+def _discard_new_folders() -> None:
+    """After a failed run or sweep: remove what it created, when that holds no result.
+
+    The run's (sweep's) directory goes when it holds only what :func:`_holds_no_result`
+    names and did not exist before the run (one that did keeps everything else it held
+    and loses only those new entries); then each parent folder the run created, the
+    deepest first, while it is empty. Folders are removed with :meth:`Path.rmdir`, which
+    refuses a folder that is not empty, so nothing another process wrote meanwhile goes.
+    """
+    noted = _new_folders
+    if noted is None:
+        return
+    if noted.path.is_dir():
+        new = [p for p in noted.path.iterdir() if noted.before is None or p.name not in noted.before]
+        if not all(_holds_no_result(p) for p in new):
+            return
+        for entry in new:
+            if entry.is_dir() and not entry.is_symlink():
+                shutil.rmtree(entry, ignore_errors=True)
+            else:
+                entry.unlink(missing_ok=True)
+        if noted.before is not None:
+            return
+        try:
+            noted.path.rmdir()
+        except OSError:
+            return
+    elif noted.before is not None:
+        return
+    for parent in noted.parents:
+        try:
+            parent.rmdir()
+        except OSError:
+            return
+
+
 def _remove_failed_run(run_dir: Path, out: RunOutput | None) -> None:
-    """Discard a failed run's staging folder, and the run directory if it holds nothing else of value."""
+    """Discard a failed run's staging folder, and the run directory if it holds nothing else of value.
+
+    For the run Hydra started in this process, also the parent folders it created
+    (:func:`_discard_new_folders`); a job of a sweep, or a run outside Hydra, removes
+    its own directory only.
+    """
     if out is not None:
         out.abort()
+    if _new_folders is not None and Path(os.path.abspath(run_dir)) == _new_folders.path:
+        _discard_new_folders()
+        return
     if not run_dir.exists():
         return
     leftovers = {p.name for p in run_dir.iterdir()} - {".hydra", STAGING}
@@ -112,6 +227,118 @@ def _remove_empty_sweep(sweep_dir: str) -> None:
         sweep.rmdir()
 
 
+#: Hydra's launcher plugins the workbench documents (configs/hydra/launcher/README.md): the
+#: plugin's distribution, the packages it runs the jobs with, and the workbench's extra that
+#: installs them.
+_LAUNCHER_PLUGINS = {
+    "hydra_plugins.hydra_joblib_launcher": ("hydra-joblib-launcher", ("joblib",), "parallel"),
+    "hydra_plugins.hydra_submitit_launcher": ("hydra-submitit-launcher", ("submitit",), "cluster"),
+    "hydra_plugins.hydra_ray_launcher": ("hydra-ray-launcher", ("ray", "cloudpickle"), "ray"),
+}
+
+#: The launcher options of Hydra's ConfigStore that only their plugin provides.
+_LAUNCHER_OPTIONS = {
+    "joblib": "hydra_plugins.hydra_joblib_launcher",
+    "submitit_slurm": "hydra_plugins.hydra_submitit_launcher",
+    "submitit_local": "hydra_plugins.hydra_submitit_launcher",
+    "ray": "hydra_plugins.hydra_ray_launcher",
+    "ray_aws": "hydra_plugins.hydra_ray_launcher",
+}
+
+#: The sweep's ``hydra/launcher=OPTION`` in this process, noted by :class:`LauncherCheck`.
+_launcher: str | None = None
+
+#: The Slurm commands submitit runs in the launching process (``srun`` it checks for first).
+_SLURM_COMMANDS = ("sbatch", "srun")
+
+
+def _installed(module: str) -> bool:
+    try:
+        return importlib.util.find_spec(module) is not None
+    except ImportError:  # a parent package is missing
+        return False
+
+
+def launcher_problem(target: str, choice: str) -> str | None:
+    """Why the launcher ``target`` (its ``_target_``) cannot run a sweep on this machine (None: it can).
+
+    Its plugin or the package it runs jobs with is not installed, or (Slurm through
+    submitit) ``sbatch`` or ``srun`` is not on ``PATH``: submitit would fail only after
+    the sweep's folder was made, with a traceback.
+
+    Parameters
+    ----------
+    target : str
+        ``hydra.launcher._target_``, the launcher's class
+        (``hydra_plugins.hydra_submitit_launcher.submitit_launcher.SlurmLauncher``).
+    choice : str
+        The ``hydra/launcher`` option chosen (``slurm``), to name it in the message.
+
+    Returns
+    -------
+    str or None
+        The message, one line.
+
+    Examples
+    --------
+    >>> launcher_problem("hydra._internal.core_plugins.basic_launcher.BasicLauncher", "basic") is None
+    True
+    """
+    package = next((p for p in _LAUNCHER_PLUGINS if target.startswith(p + ".")), None)
+    if package is None:
+        return None
+    plugin, needs, extra = _LAUNCHER_PLUGINS[package]
+    missing = [plugin] if not _installed(package) else [m for m in needs if not _installed(m)]
+    if missing:
+        names = " and ".join(missing)
+        return f"hydra/launcher={choice} needs {names}, not installed here (pip install -e '.[{extra}]')"
+    if package == "hydra_plugins.hydra_submitit_launcher" and target.endswith(".SlurmLauncher"):
+        for command in _SLURM_COMMANDS:
+            if shutil.which(command) is None:
+                return (
+                    f"hydra/launcher={choice} submits to a Slurm cluster, and no {command!r} was found "
+                    "on this machine (run it on a cluster's login node, or use hydra/launcher=joblib)"
+                )
+    return None
+
+
+class LauncherCheck(Callback):
+    """Hydra callback: refuse a sweep whose launcher cannot run here, before anything is written.
+
+    Registered in ``configs/config.yaml`` under ``hydra.callbacks``, first. Hydra calls
+    ``on_multirun_start`` before it sets up the sweeper and the launcher, so a launcher
+    whose plugin is missing, or Slurm off a cluster, ends with one line and exit 2
+    (:func:`launcher_problem`) and no sweep folder. It exits rather than raises: Hydra
+    turns an exception raised in a callback into a warning and goes on.
+    """
+
+    def on_multirun_start(self, config: DictConfig, **kwargs: Any) -> None:
+        global _launcher
+        target = str(OmegaConf.select(config, "hydra.launcher._target_", default=""))
+        chosen = OmegaConf.select(config, "hydra.runtime.choices", default={}).get("hydra/launcher")
+        choice = str(chosen or target.rsplit(".", 1)[-1])
+        _launcher = f"hydra/launcher={choice}"
+        problem = launcher_problem(target, choice)
+        if problem is not None:
+            _exit_bad_input(problem)
+
+
+def _submitit_error_line(exc: BaseException) -> str | None:
+    """One line for an error submitit raised in this process (None for any other).
+
+    submitit runs ``sbatch`` to submit a sweep's jobs and raises its own
+    ``FailedJobError`` with ``sbatch``'s error (an unknown partition or account, a
+    time limit over the partition's), or a ``RuntimeError`` off a cluster.
+    """
+    modules = {frame.f_globals.get("__name__", "") for frame, _ in traceback.walk_tb(exc.__traceback__)}
+    if not any(m == "submitit" or m.startswith("submitit.") for m in modules):
+        return None
+    frames = {frame.f_code.co_name for frame, _ in traceback.walk_tb(exc.__traceback__)}
+    action = "could not submit the sweep's jobs" if "_submit_command" in frames else "failed"
+    message = "; ".join(line.strip() for line in str(exc).splitlines() if line.strip())
+    return f"{_launcher or 'the launcher'} {action}: {message or type(exc).__name__}"
+
+
 def _fail(message: str) -> None:
     """End the run on bad input: one line and exit 2; in a multirun, raise :class:`JobFailedError`.
 
@@ -150,7 +377,10 @@ def config_error_line(exc: BaseException) -> str:
     that caused it (in parentheses), each folded by :func:`_fold_report`; an override
     that does not parse is named. A key the config does not have, or an option a
     group does not have, gets the nearest real names (``did you mean``) and the names
-    there are, instead of Hydra's advice to append the key with ``+``.
+    there are, instead of Hydra's advice to append the key with ``+``. An override
+    whose value would parse once quoted (a path with a space, a non-ASCII letter,
+    ``=``, brackets or parentheses) gets the quoted form (:func:`quoting_hint`), and a
+    launcher whose plugin is not installed the command that installs it.
 
     Examples
     --------
@@ -164,13 +394,102 @@ def config_error_line(exc: BaseException) -> str:
     unknown = _unknown_key_line(exc)
     if unknown is not None:
         return unknown
-    pieces = [_suggest_option(_fold_report(str(exc)))]
+    pieces = [_missing_launcher_plugin(_suggest_option(_fold_report(str(exc))))]
     cause = exc.__cause__
     if isinstance(cause, OmegaConfBaseException) and str(cause) not in str(exc):
         pieces.append(_fold_report(str(cause)))
-    if isinstance(exc, OverrideParseException) and exc.override not in pieces[0]:
-        pieces[0] = f"override {exc.override!r} does not parse: {pieces[0]}"
+    if isinstance(exc, OverrideParseException):
+        pieces[0] = _override_parse_line(exc, pieces[0])
     return " (".join(pieces) + ")" * (len(pieces) - 1)
+
+
+_LEXER_ERROR = "LexerNoViableAltException: "
+
+
+def _override_parse_line(exc: OverrideParseException, folded: str) -> str:
+    """The folded report on an override that does not parse, naming it, with :func:`quoting_hint`.
+
+    Hydra's lexer reports a character its grammar does not know (``é``, ``#``, ``~``)
+    by repeating the override with a caret under that character; the line names the
+    character instead.
+    """
+    override = exc.override
+    lines = str(exc).splitlines()
+    if lines and lines[0] == _LEXER_ERROR + override:
+        at = lines[1].find("^") - len(_LEXER_ERROR) if len(lines) > 1 else -1
+        where = "in a key" if 0 <= at < override.find("=") else "unquoted"
+        char = f"{override[at]!r}" if 0 <= at < len(override) else "a character"
+        folded = f"{char} cannot appear {where}"
+    if override not in folded:
+        shown = (
+            f"'{override}'"
+            if "'" not in override
+            else f'"{override}"'
+            if '"' not in override
+            else repr(override)
+        )
+        folded = f"override {shown} does not parse: {folded}"
+    return folded + quoting_hint(override)
+
+
+def quoting_hint(override: str) -> str:
+    """``"; quote the value: key='value' (in a shell: ...)"`` when quoting would make ``override`` parse.
+
+    Hydra's grammar takes an unquoted value of ASCII letters, digits, spaces and
+    ``/-\\+.$%*@?|:_``; any other character (a non-ASCII letter, ``=``, ``#``, ``~``,
+    ``!``, ``&``, a quote, a bracket or a parenthesis inside the value) needs the value
+    quoted. No hint when the value is already quoted, opens a list or a dict (``[``,
+    ``{``: the list itself is wrong), or parses quoted to another string.
+
+    Parameters
+    ----------
+    override : str
+        The override as given, ``key=value``.
+
+    Returns
+    -------
+    str
+        The hint, to append to the error line, or "".
+
+    Examples
+    --------
+    >>> print(quoting_hint("dataset.path=/data/run 1=a.tif"))
+    ; quote the value: dataset.path='/data/run 1=a.tif' (in a shell: "dataset.path='/data/run 1=a.tif'")
+    >>> quoting_hint("seed=[1")
+    ''
+    """
+    key, sep, value = override.partition("=")
+    value = value.strip()  # as Hydra reads an unquoted value
+    if not sep or not value or value[0] in "[{'\"":
+        return ""
+    quote = "'" if "'" not in value else '"'
+    # Inside quotes a backslash escapes only a quote: double the backslashes before one
+    # (and before the closing quote), and escape a quote of the value.
+    body = re.sub(f"(\\\\*)({quote}|$)", lambda m: m[1] * 2 + ("\\" + m[2] if m[2] else ""), value)
+    quoted = f"{key}={quote}{body}{quote}"
+    try:
+        parsed = OverridesParser.create().parse_overrides([quoted])
+    except HydraException:
+        return ""
+    if len(parsed) != 1 or parsed[0].value() != value:
+        return ""
+    shell = f'"{quoted}"' if not set(quoted) & set('"$`\\!') else shlex.quote(quoted)
+    return f"; quote the value: {quoted} (in a shell: {shell})"
+
+
+def _missing_launcher_plugin(folded: str) -> str:
+    """Hydra's folded "Could not find 'hydra/launcher/ray'" with the plugin to install, when it is one."""
+    marker = "Could not find 'hydra/launcher/"
+    if marker not in folded:
+        return folded
+    option = folded.split(marker, 1)[1].split("'", 1)[0]
+    package = _LAUNCHER_OPTIONS.get(option)
+    if package is None or _installed(package):
+        return folded
+    plugin, _, extra = _LAUNCHER_PLUGINS[package]
+    return (
+        f"{folded}; hydra/launcher={option} needs {plugin}, not installed here (pip install -e '.[{extra}]')"
+    )
 
 
 #: The config groups a top-level key may be mistyped for, beside the config's own keys.
@@ -266,21 +585,49 @@ def _fold_report(text: str) -> str:
 
 
 def main() -> None:
-    """Run Hydra's command line: its own errors, like the workbench's, as one line and exit 2."""
-    if os.environ.get("HYDRA_FULL_ERROR"):
-        _hydra_main()  # the user asked for Hydra's full report
-        return
-    # With HYDRA_FULL_ERROR set, Hydra re-raises instead of printing its report and exiting 1.
-    os.environ["HYDRA_FULL_ERROR"] = "1"
+    """Run Hydra's command line: its own errors, like the workbench's, as one line and exit 2.
+
+    Whatever ends the run or the sweep early (bad input, an error, an interrupt), the
+    folders it created go when they hold no result (:func:`_discard_new_folders`).
+    """
+    global _new_folders, _launcher
+    _new_folders, _launcher = None, None
+    done = False
+    user_full_error = bool(os.environ.get("HYDRA_FULL_ERROR"))
+    if not user_full_error:
+        # With HYDRA_FULL_ERROR set, Hydra re-raises instead of printing its report and exiting 1.
+        os.environ["HYDRA_FULL_ERROR"] = "1"
+    try:
+        if user_full_error:  # the user asked for Hydra's full report
+            _hydra_main()
+        else:
+            _run_folding_errors()
+        done = True
+    except SystemExit as exc:
+        done = exc.code in (None, 0)
+        raise
+    finally:
+        if not user_full_error:
+            del os.environ["HYDRA_FULL_ERROR"]
+        if not done:
+            _discard_new_folders()
+
+
+def _run_folding_errors() -> None:
+    """The Hydra application, with its errors and the launchers' as one line and exit 2."""
     try:
         _hydra_main()
     except JobFailedError as exc:  # a job of a sweep; Hydra has printed which, the others have run
-        _remove_empty_sweep(exc.sweep_dir)
+        if _new_folders is None:  # the callbacks were left out of hydra.callbacks
+            _remove_empty_sweep(exc.sweep_dir)
         _exit_bad_input(str(exc))
     except (HydraException, OmegaConfBaseException) as exc:
         _exit_bad_input(config_error_line(exc))
-    finally:
-        del os.environ["HYDRA_FULL_ERROR"]
+    except Exception as exc:
+        line = _submitit_error_line(exc)
+        if line is None:
+            raise
+        _exit_bad_input(line)
 
 
 if __name__ == "__main__":
