@@ -248,3 +248,26 @@ def test_the_docs_build_refuses_a_site_folder_holding_a_users_files(tmp_path, ca
     (site / "index.html").write_bytes(b"<html>edited</html>\n")  # changed since the build wrote it
     with pytest.raises(SiteFolderError, match=r"index\.html"):
         check_site(site)
+
+
+def test_a_file_holding_the_bytes_the_report_writes_is_no_obstacle_and_not_claimed(results, tmp_path, capsys):
+    """``make bench`` copies its bench.json into reports/out; the report writes the same bytes there."""
+    entries = [{"name": "focus_smd", "median_s": 0.012, "reference": "", "met": True}]
+    (results / "bench").mkdir()
+    (results / "bench" / "bench.json").write_text(json.dumps(entries), encoding="utf-8")
+    out = tmp_path / "out"
+    out.mkdir()
+    shutil.copyfile(results / "bench" / "bench.json", out / "bench.json")
+    assert _report(results, out) == 0
+    assert (out / "bench.json").read_bytes() == (results / "bench" / "bench.json").read_bytes()
+    assert "bench.json" not in _manifest(out)["files"]  # the report did not write it
+    assert "bench/bench.csv" in _manifest(out)["files"]
+    (out / "bench.json").write_text("[]\n", encoding="utf-8")  # now other bytes than the report's
+    capsys.readouterr()
+    assert _report(results, out) == 2
+    err = capsys.readouterr().err.strip()
+    assert err == (
+        f"workbench-report: error: {out / 'bench.json'} is not the report's (it did not write it, "
+        "or it changed since); --force replaces it"
+    )
+    assert (out / "bench.json").read_text(encoding="utf-8") == "[]\n"
