@@ -165,7 +165,9 @@ def autofocus(
     >>> result = autofocus(core, measure="e_phf2", range_um=(-40.0, 100.0), step_um=5.0)
     >>> result.z_um == core.getPosition(), len(result.values)
     (True, 29)
-    >>> core.unloadAllDevices()
+    >>> from workbench.rig.mmcore import close_core
+    >>> close_core(core)
+    []
     """
     label = stage or str(core.getFocusDevice())
     if not label:

@@ -64,7 +64,8 @@ def rig_factory(
 
     ``conditions`` are checked against the backend's own limits first (the simulated
     world's 3 mm/s), and ``grasp``'s pixel positions against its camera's frame, so a
-    bad one fails before any trial is logged.
+    bad one fails before any trial is logged. A Micro-Manager backend's ``make_rig``
+    has ``close()``, which ends its core (:func:`workbench.rig.mmcore.close_core`).
     """
     kind = str(rig_cfg.kind)
     if kind == "sim":
@@ -77,14 +78,18 @@ def rig_factory(
 
         return make_sim, "sim"
     if kind == "mmcore":
-        from workbench.rig.mmcore import core_record, load_core, make_mmcore_rig, resolve_roles
+        from workbench.rig.mmcore import close_core, core_record, load_core, make_mmcore_rig, resolve_roles
 
         c = plain(rig_cfg)
         spec = mmcore_spec(rig_cfg)
         core = load_core(spec)
-        roles = resolve_roles(core, spec.devices)
-        if grasp is not None:
-            grasp.check_frame((int(core.getImageHeight()), int(core.getImageWidth())))
+        try:
+            roles = resolve_roles(core, spec.devices)
+            if grasp is not None:
+                grasp.check_frame((int(core.getImageHeight()), int(core.getImageWidth())))
+        except BaseException:
+            close_core(core)
+            raise
         start_z, start_focus = c["start_z_um"], c["start_focus_um"]
 
         def make_mm(cond: Condition, ss: np.random.SeedSequence) -> tuple[Any, Any]:
@@ -93,9 +98,10 @@ def rig_factory(
             return _started(rig, start_z, start_focus), truth
 
         make_mm.rig_info = core_record(core, spec, roles)  # type: ignore[attr-defined]
+        make_mm.close = lambda: close_core(core)  # type: ignore[attr-defined]
         return make_mm, "mmcore"
     if kind == "mmcore_sim":
-        from workbench.rig.mmcore import core_record, make_mmcore_rig, resolve_roles
+        from workbench.rig.mmcore import close_core, core_record, make_mmcore_rig, resolve_roles
         from workbench.rig.mmcore_sim import WorldClock, make_world_core
         from workbench.rig.sim import make_sim_rig
 
@@ -117,6 +123,7 @@ def rig_factory(
             return _started(rig, None, None), world
 
         make_mm_sim.rig_info = core_record(core, spec, roles)  # type: ignore[attr-defined]
+        make_mm_sim.close = lambda: close_core(core)  # type: ignore[attr-defined]
         return make_mm_sim, "mmcore_sim"
     raise ConfigError(f"unknown rig kind {kind!r}; expected 'sim', 'mmcore' or 'mmcore_sim'")
 
@@ -187,6 +194,19 @@ def run(cfg: DictConfig, out: Any) -> dict[str, Any]:
         raise ConfigError(f"experiment.{empty[0]} is empty: no trial condition to run")
     grasp = grasp_spec(e)  # checked before the rig is built and before the log is opened
     make_rig, backend = rig_factory(rig_cfg, conds, grasp)
+    try:
+        return _run_trials(cfg, out, make_rig, backend, conds, grasp)
+    finally:
+        close = getattr(make_rig, "close", None)  # a Micro-Manager core: unloaded, its thread joined
+        if close is not None:
+            close()
+
+
+def _run_trials(
+    cfg: DictConfig, out: Any, make_rig: Any, backend: str, conds: Sequence[Condition], grasp: GraspSpec
+) -> dict[str, Any]:
+    """The trials of :func:`run` on the rig ``make_rig`` makes, their tables, figure and summary lines."""
+    e = cfg.experiment
     stop = OperatorStop(e.stop_file)
     if stop.stop_file is not None and stop.stop_file.exists():
         raise ConfigError(f"the stop file {stop.stop_file} exists; remove it to run trials")

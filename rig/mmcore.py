@@ -21,6 +21,10 @@ Micro-Manager's ``MMConfig_demo.cfg``): the rig then runs, and every trial ends
 ``failed`` (``device_error``) at its first step, saying which role is missing.
 The configuration file's path and SHA-256, the role map and the adapters of the
 mapped devices (:func:`core_record`) go into the trial log with every trial.
+A file that is not a Micro-Manager configuration at all (empty, binary, without
+a ``Device`` line) is refused before it reaches MMCore, which would load it as
+a system without devices. :func:`close_core` ends a core cleanly; the cores
+:func:`load_core` loads are closed at interpreter exit if they were not before.
 
 Without a configuration file the backend loads the demo devices of the
 ``mm-test-adapters`` package (offline): ``DCam`` as the camera, ``DStage`` as
@@ -50,12 +54,14 @@ real. What the demo devices cannot show, and how the backend stands in:
 
 from __future__ import annotations
 
+import atexit
 import contextlib
 import hashlib
 import importlib.util
 import logging
 import math
 import time
+import weakref
 from collections.abc import Callable
 from dataclasses import dataclass, field, fields
 from pathlib import Path
@@ -84,6 +90,8 @@ __all__ = [
     "MMCoreSpec",
     "MMDevices",
     "RoleMap",
+    "check_mm_config_text",
+    "close_core",
     "core_record",
     "load_core",
     "make_mmcore_rig",
@@ -572,7 +580,8 @@ def resolve_roles(core: Any, devices: MMDevices | None = None) -> RoleMap:
     >>> roles = resolve_roles(core)
     >>> roles.camera, roles.focus, roles.platform_xy, roles.stage_xy, roles.amplifier
     ('Camera', 'Z', 'XY', None, None)
-    >>> core.unloadAllDevices()
+    >>> close_core(core)
+    []
     """
     d = devices or MMDevices()
     current = {
@@ -636,13 +645,108 @@ def _import_pymmcore_plus() -> Any:
     return pymmcore_plus
 
 
-def config_path(spec: MMCoreSpec) -> Path | None:
-    """The configuration file ``spec`` names, checked to exist (``None``: the demo devices).
+#: The commands of Micro-Manager's configuration files (``MMConfig.cfg``, pymmcore-plus's
+#: ``CFGCommand``): the first field of each line; ``#`` starts a comment.
+MM_CONFIG_COMMANDS = (
+    "Device",
+    "Property",
+    "Label",
+    "Config",
+    "ConfigGroup",
+    "ConfigPixelSize",
+    "PixelSize_um",
+    "PixelSizeAffine",
+    "PixelSizeAngle_dxdz",
+    "PixelSizeAngle_dydz",
+    "PixelSizeOptimalZ_Um",
+    "Parent",
+    "Delay",
+    "FocusDirection",
+    "Equipment",
+    "ImageSynchro",
+)
+
+#: How much of a file is looked at for NUL bytes, the mark of a binary file (bytes).
+_BINARY_PROBE_BYTES = 8192
+
+
+def check_mm_config_text(path: Path) -> int:
+    """Check that ``path`` reads as a Micro-Manager configuration; return its number of Device lines.
+
+    Micro-Manager itself loads any text without complaint, skipping the lines it does not
+    know, so an empty file, a binary one or any other text would load no device and be
+    reported later as a core without a camera. Here the file must be text with at least
+    one ``Device,Label,Library,Adapter`` line (the first field of a line is its command,
+    :data:`MM_CONFIG_COMMANDS`; ``#`` lines are comments). Whether the devices load is
+    left to MMCore.
+
+    Parameters
+    ----------
+    path : Path
+        An existing file.
+
+    Returns
+    -------
+    int
+        The number of ``Device`` lines.
 
     Raises
     ------
     ConfigError
-        An unresolved interpolation (``${...}``) or a file that does not exist.
+        The file unreadable, empty, binary (a NUL byte), or without a Device line (the
+        message says which lines of Micro-Manager's syntax it has, if any, or quotes its
+        first line).
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> from pathlib import Path
+    >>> with tempfile.TemporaryDirectory() as d:
+    ...     cfg = Path(d) / "MMConfig.cfg"
+    ...     _ = cfg.write_text("# a camera\\nDevice,Camera,DemoCamera,DCam\\n")
+    ...     check_mm_config_text(cfg)
+    1
+    """
+    what = f"{path} is not a Micro-Manager configuration"
+    try:
+        with path.open("rb") as f:
+            head = f.read(_BINARY_PROBE_BYTES)
+            if b"\0" in head:  # a binary file (an image, an archive): not read further
+                raise ConfigError(
+                    f"{what} (a binary file; expected text lines such as Device,Label,Library,Adapter)"
+                )
+            data = head + f.read()
+    except OSError as exc:
+        raise ConfigError(f"rig.config_file {str(path)!r} cannot be read: {exc.strerror or exc}") from exc
+    if not data.strip():
+        raise ConfigError(f"{what} (the file is empty)")
+    text = data.decode("utf-8", errors="replace").removeprefix("\ufeff")
+    lines = [ln.strip() for ln in text.splitlines()]
+    lines = [ln for ln in lines if ln and not ln.startswith("#")]
+    commands = [ln.split(",", 1)[0].strip() for ln in lines if "," in ln]
+    n_devices = commands.count("Device")
+    if n_devices:
+        return n_devices
+    known = sorted({c for c in commands if c in MM_CONFIG_COMMANDS})
+    if known:
+        tail = f"only {', '.join(known)} lines: it loads no device"
+    elif lines:
+        first = lines[0] if len(lines[0]) <= 60 else lines[0][:57] + "..."
+        tail = f"no line of its syntax; the first reads {first!r}"
+    else:
+        tail = "only comments"
+    raise ConfigError(f"{what} (no Device line Device,Label,Library,Adapter; {tail})")
+
+
+def config_path(spec: MMCoreSpec) -> Path | None:
+    """The Micro-Manager configuration file ``spec`` names, checked (``None``: the demo devices).
+
+    Raises
+    ------
+    ConfigError
+        An unresolved interpolation (``${...}``), a path that does not exist or is a
+        directory, or a file that is not a Micro-Manager configuration
+        (:func:`check_mm_config_text`).
     """
     if spec.config_file is None:
         return None
@@ -650,8 +754,11 @@ def config_path(spec: MMCoreSpec) -> Path | None:
     if "${" in text:
         raise ConfigError(f"rig.config_file {text!r} is an unresolved interpolation; expected a file path")
     path = Path(text).expanduser()
+    if path.is_dir():
+        raise ConfigError(f"rig.config_file {text!r} is a directory, not a Micro-Manager configuration file")
     if not path.is_file():
         raise ConfigError(f"rig.config_file {text!r}: no such Micro-Manager configuration file")
+    check_mm_config_text(path)
     return path.resolve()
 
 
@@ -678,15 +785,18 @@ def load_core(spec: MMCoreSpec, core: Any | None = None, *, preloaded: bool = Fa
     Raises
     ------
     ConfigError
-        The file missing (or an unresolved ``${...}``).
+        The file missing, a directory, not a Micro-Manager configuration (empty, binary,
+        no ``Device`` line: :func:`check_mm_config_text`, before any core is made), or an
+        unresolved ``${...}``.
     DeviceConfigError
-        The file unparseable, an adapter that does not load, a role mapped to no device
+        A file MMCore cannot parse, an adapter that does not load, a role mapped to no device
         or to one of the wrong type, a property value out of range. What was loaded is
         left safe first (stages stopped, the amplifier input at 0 V) and unloaded.
     """
     path = config_path(spec)
     mm = _import_pymmcore_plus()
     core = core if core is not None else mm.CMMCorePlus()
+    _close_at_exit(core)
     adapters = spec.adapter_path
     if preloaded:
         pass
@@ -727,6 +837,82 @@ def load_core(spec: MMCoreSpec, core: Any | None = None, *, preloaded: bool = Fa
         leave_safe(core, roles)
         raise
     return core
+
+
+#: The cores :func:`load_core` has loaded and :func:`close_core` has not closed yet.
+_OPEN_CORES: weakref.WeakSet[Any] = weakref.WeakSet()
+
+
+def _close_at_exit(core: Any) -> None:
+    """Have ``core`` closed (:func:`close_core`) at interpreter exit, unless closed before."""
+    _OPEN_CORES.add(core)
+
+
+@atexit.register
+def _close_open_cores() -> None:
+    """Close the cores still open; ``atexit`` runs this before the interpreter finalises."""
+    for core in list(_OPEN_CORES):
+        close_core(core)
+
+
+def close_core(core: Any) -> list[str]:
+    """End a core cleanly: stop its sequence acquisition, unload its devices, detach its callback.
+
+    MMCore (pymmcore 12.5) delivers its notifications (a property changed, the system
+    configuration loaded, which ``unloadAllDevices`` posts too) on a thread of its own,
+    into pymmcore-plus's Python callback. One still on its way when the interpreter
+    finalises finds Python refusing its thread the GIL: Python ends the thread with
+    ``pthread_exit``, MMCore's delivery loop catches the unwinding without rethrowing it,
+    and the C library aborts the process (``FATAL: exception not rethrown``, exit status
+    134) after the script's own output. Detaching the callback while the interpreter still
+    runs joins that thread first, as pymmcore-plus's own finaliser does too late.
+
+    Every core :func:`load_core` loads is closed at interpreter exit if it was not before;
+    call this where a script or a run is done with its core. The core is not used after
+    (its ``events`` no longer fire). Never raises; safe to call twice.
+
+    Parameters
+    ----------
+    core : CMMCorePlus
+        The core (a :class:`pymmcore_plus.experimental.unicore.UniMMCore` too).
+
+    Returns
+    -------
+    list of str
+        The problems met (a device that would not stop or unload), empty when none.
+
+    Examples
+    --------
+    >>> import mm_test_adapters
+    >>> from pymmcore_plus import CMMCorePlus
+    >>> core = CMMCorePlus(adapter_paths=[mm_test_adapters.device_adapter_path()])
+    >>> core.loadSystemConfiguration(mm_test_adapters.device_adapter_path() + "/MMConfig_demo.cfg")
+    >>> close_core(core), list(core.getLoadedDevices())
+    ([], ['Core'])
+    """
+    problems: list[str] = []
+    _OPEN_CORES.discard(core)
+    with contextlib.suppress(*_MM_ERRORS):
+        if core.isSequenceRunning():
+            try:
+                core.stopSequenceAcquisition()
+            except _MM_ERRORS as exc:
+                problems.append(f"stop sequence acquisition: {_one_line(exc)}")
+    try:
+        core.unloadAllDevices()
+    except _MM_ERRORS as exc:
+        problems.append(f"unload: {_one_line(exc)}")
+    try:
+        import pymmcore
+    except ImportError:  # pragma: no cover - a core of another binding: nothing to detach here
+        return problems
+    if isinstance(core, pymmcore.CMMCore):
+        # pymmcore-plus refuses its own registerCallback; the base class's detaches the relay
+        try:
+            pymmcore.CMMCore.registerCallback(core, None)
+        except _MM_ERRORS as exc:
+            problems.append(f"detach callback: {_one_line(exc)}")
+    return problems
 
 
 def configure_core(core: Any, spec: MMCoreSpec, roles: RoleMap) -> None:

@@ -357,7 +357,9 @@ def make_world_core(
     ((120, 160), 'Camera', 'Focus')
     >>> core.getPosition() == link.world.focus_z  # the focal plane on the tips at the start
     True
-    >>> core.unloadAllDevices()
+    >>> from workbench.rig.mmcore import close_core
+    >>> close_core(core)  # devices unloaded, MMCore's callback thread joined: a clean exit
+    []
     """
     from workbench.rig.mmcore import _import_pymmcore_plus
 

@@ -8,14 +8,14 @@ from rig_helpers import DEMO, HAVE_MMCORE, NO_MMCORE, mm_rig, sim_rig
 
 @pytest.fixture(scope="session")
 def mm_core():
-    """A CMMCorePlus with the demo devices, unloaded at the end of the session."""
+    """A CMMCorePlus with the demo devices, closed at the end of the session."""
     if not HAVE_MMCORE:
         pytest.skip(NO_MMCORE)
-    from workbench.rig.mmcore import MMCoreSpec, load_core
+    from workbench.rig.mmcore import MMCoreSpec, close_core, load_core
 
     core = load_core(MMCoreSpec(**DEMO))
     yield core
-    core.unloadAllDevices()
+    close_core(core)
 
 
 @pytest.fixture(params=["sim", "mmcore"])

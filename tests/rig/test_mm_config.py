@@ -150,7 +150,7 @@ CORE = ["Property,Core,Camera,Cam", "Property,Core,Focus,Z", "Property,Core,XYSt
 
 
 def test_a_lab_s_labels_are_detected(tmp_path):
-    from workbench.rig.mmcore import MMCoreSpec, load_core, resolve_roles
+    from workbench.rig.mmcore import MMCoreSpec, close_core, load_core, resolve_roles
 
     path = tmp_path / "lab.cfg"
     path.write_text("\n".join(["Property,Core,Initialize,0", *LAB, "Property,Core,Initialize,1", *CORE, ""]))
@@ -159,7 +159,7 @@ def test_a_lab_s_labels_are_detected(tmp_path):
         roles = resolve_roles(core)
         assert (roles.stage_xy, roles.stage_z, roles.amplifier) == ("GripXY", "GripZ", "DA")
     finally:
-        core.unloadAllDevices()
+        close_core(core)
 
 
 @pytest.mark.parametrize(

@@ -14,11 +14,12 @@ pytestmark = pytest.mark.skipif(not HAVE_MMCORE, reason=NO_MMCORE)
 
 @pytest.fixture
 def world_core():
+    from workbench.rig.mmcore import close_core
     from workbench.rig.mmcore_sim import make_world_core
 
     core, link, spec = make_world_core(seed=0)
     yield core, link, spec
-    core.unloadAllDevices()
+    close_core(core)
 
 
 def test_the_core_s_calls_reach_the_world(world_core):

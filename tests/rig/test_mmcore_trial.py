@@ -42,7 +42,7 @@ def test_a_user_configuration_file_names_the_devices(tmp_path, mm_core):
     """A Micro-Manager .cfg with the lab's labels, loaded by MMCore itself (demo adapters stand in)."""
     import mm_test_adapters
 
-    from workbench.rig.mmcore import MMCoreSpec, MMDevices, load_core, make_mmcore_rig
+    from workbench.rig.mmcore import MMCoreSpec, MMDevices, close_core, load_core, make_mmcore_rig
 
     cfg = tmp_path / "lab.cfg"
     cfg.write_text(
@@ -91,7 +91,7 @@ def test_a_user_configuration_file_names_the_devices(tmp_path, mm_core):
         rig.focus.move_by_revolutions(2)
         assert core.getPosition("IX71 Focus") == pytest.approx(44.4, abs=0.06)
     finally:
-        core.unloadAllDevices()
+        close_core(core)
 
 
 def test_a_12_bit_camera_frame_is_shifted_to_the_top_of_uint16(mm_core):
