@@ -330,7 +330,7 @@ def test_cli_selects_a_channel_of_an_ome_tiff(tmp_path, default_stack):
     info = json.loads((run_dir / "run.json").read_text())
     assert info["stack"]["notes"] == [
         "axes ZCYX (Z=8 x C=2): frames along Z, C=1",
-        "z step 22.2 um from the file's calibration",
+        "z step 22.2 um from the file's calibration (OME PhysicalSizeZ)",
     ]
     curves = pd.read_csv(run_dir / "focus_curves.csv")
     np.testing.assert_allclose(curves["z_um"], np.arange(8) * 22.2)

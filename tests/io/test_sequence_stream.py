@@ -186,12 +186,17 @@ def test_an_ome_recording_s_calibration_and_interval_come_from_its_metadata(tmp_
     tifffile.imwrite(path, _frames(), ome=True, metadata=meta)
     seq = open_sequence(path)
     assert seq.pixel_um == pytest.approx((1.25, 1.3)) and seq.dt_s == pytest.approx(0.05)
-    assert "calibration 1.25 x 1.3 um/px from the file's metadata" in seq.notes
-    assert "frame interval 0.05 s from the file's metadata" in seq.notes
+    assert "calibration 1.25 x 1.3 um/px from the file's metadata (OME PhysicalSizeX/Y)" in seq.notes
+    assert "frame interval 0.05 s from the file's metadata (OME TimeIncrement)" in seq.notes
+    assert (seq.pixel_um_source, seq.dt_s_source) == ("file: OME PhysicalSizeX/Y", "file: OME TimeIncrement")
     given = open_sequence(path, pixel_um=(2.494, 2.491), dt_s=0.1)  # what the user says wins, noted
     assert given.pixel_um == (2.494, 2.491) and given.dt_s == 0.1
-    assert "calibration 2.494 x 2.491 um/px as given; the file says 1.25 x 1.3" in given.notes
-    assert "frame interval 0.1 s as given; the file says 0.05 s" in given.notes
+    assert (given.pixel_um_source, given.dt_s_source) == ("given: pixel_um", "given: dt_s")
+    assert (
+        "calibration 2.494 x 2.491 um/px as given; the file says 1.25 x 1.3 (OME PhysicalSizeX/Y)"
+        in given.notes
+    )
+    assert "frame interval 0.1 s as given; the file says 0.05 s (OME TimeIncrement)" in given.notes
 
 
 def test_an_imagej_recording_s_resolution_and_frame_interval_are_read(tmp_path):
@@ -200,16 +205,31 @@ def test_an_imagej_recording_s_resolution_and_frame_interval_are_read(tmp_path):
                      metadata={"axes": "TYX", "unit": "um", "finterval": 0.2})  # fmt: skip
     seq = open_sequence(path)
     assert seq.pixel_um == pytest.approx((0.8, 0.8)) and seq.dt_s == pytest.approx(0.2)
+    assert seq.calibration.record() == {
+        "pixel_um": pytest.approx([0.8, 0.8]),
+        "pixel_um_source": "file: ImageJ resolution (um)",
+        "dt_s": pytest.approx(0.2),
+        "dt_s_source": "file: ImageJ finterval (sec)",
+    }
 
 
-def test_without_metadata_a_recording_takes_the_paper_s_camera_and_rate(tmp_path):
+def test_without_metadata_a_recording_has_no_calibration_and_no_interval(tmp_path):
     path, _ = _uint8_tiff(tmp_path)
     seq = open_sequence(path)
-    assert seq.pixel_um == (2.494, 2.491) and seq.dt_s == 0.1
+    assert seq.pixel_um is None and seq.dt_s is None
+    assert seq.calibration.record() == {
+        "pixel_um": None,
+        "pixel_um_source": None,
+        "dt_s": None,
+        "dt_s_source": None,
+    }
     assert not any("calibration" in n or "interval" in n for n in seq.notes)
+    assert "dataset.pixel_um_x, dataset.pixel_um_y (um/px) and dataset.dt_s (s)" in seq.calibration.line()
 
 
 def test_a_video_s_frame_interval_comes_from_its_frame_rate(tmp_path):
     path, _ = _video(tmp_path, fps=20.0)
     seq = open_sequence(path)
-    assert seq.dt_s == pytest.approx(0.05) and "frame interval 0.05 s from the file's metadata" in seq.notes
+    assert seq.dt_s == pytest.approx(0.05) and seq.pixel_um is None
+    assert "frame interval 0.05 s from the file's metadata (the video container's frame rate)" in seq.notes
+    assert seq.dt_s_source == "file: the video container's frame rate"

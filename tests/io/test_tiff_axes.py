@@ -64,7 +64,7 @@ def test_a_time_point_of_an_imagej_hyperstack_takes_its_z_spacing(tmp_path):
     stack = _both(path, select={"T": 2})
     np.testing.assert_array_equal(stack.frames, data[2])
     np.testing.assert_allclose(stack.z_um, [0.0, 22.2, 44.4, 66.6])
-    assert "z step 22.2 um from the file's calibration" in stack.notes
+    assert "z step 22.2 um from the file's calibration (ImageJ spacing (micron))" in stack.notes
 
 
 def test_ome_physical_size_z_gives_the_step_in_um_and_a_given_step_wins(tmp_path):

@@ -1,6 +1,7 @@
 """Reading and writing stacks and sequences, and the results of runs."""
 
 from workbench.io.sequences import (
+    Calibration,
     ImageSequence,
     SequenceFrames,
     open_sequence,
@@ -19,6 +20,7 @@ from workbench.io.stacks import (
 )
 
 __all__ = [
+    "Calibration",
     "ColourConversionWarning",
     "ImageSequence",
     "SequenceFrames",

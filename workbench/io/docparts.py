@@ -34,7 +34,8 @@ path : str or Path
 z_step_um : float, optional
     Focus-drive step between frames (um). When not given: the z positions the
     workbench wrote into the file, else the file's Z calibration (OME
-    ``PhysicalSizeZ``, ImageJ ``spacing``), else NaN.
+    ``PhysicalSizeZ`` or the planes' ``PositionZ``, ImageJ ``spacing``,
+    Micro-Manager ``z-step_um``; the note names it), else NaN.
 true_frame : float, optional
     Known best-focus frame (from 1), for scoring accuracy.
 name : str, optional
@@ -60,12 +61,15 @@ truth : str or Path, optional
 name : str, optional
     Sequence name; default the file or folder name without suffix.
 dt_s : float, optional
-    Sampling interval (s). Default: the file's (OME ``TimeIncrement``, ImageJ
-    ``finterval``, a video's frame rate), else the paper's 0.1 s.
+    Sampling interval (s). Default: the file's (the OME planes' ``DeltaT`` or
+    ``TimeIncrement``, ImageJ ``finterval``, Micro-Manager ``Interval_ms``, a video's
+    frame rate), else none: the sequence's ``dt_s`` is None and its motion stays in frames.
 pixel_um : (float, float), optional
     Calibration (x, y) in um per px. Default: the file's (OME ``PhysicalSizeX/Y``,
-    ImageJ resolution and unit), else the paper's 2.494 x 2.491. A value given that
-    differs from the file's is used, and the difference noted.
+    ImageJ resolution and unit, Micro-Manager ``PixelSize_um``), else none: the
+    sequence's ``pixel_um`` is None and its positions stay in px. A value given that
+    differs from the file's is used, and the difference noted. Where each value came
+    from is the sequence's ``pixel_um_source`` and ``dt_s_source``.
 min_frames : int
     Fewest frames accepted (one frame is a valid, if trivial, sequence).
 {_SELECT}

@@ -9,6 +9,11 @@ outside [0, 1] rescaled, ``bit_depth`` for a camera with fewer bits than its
 file's type); video is read with OpenCV and converted to grey
 (``cv2.COLOR_BGR2GRAY``).
 
+The calibration (um per px) and the frame interval (s) are the caller's or the
+file's (:mod:`workbench.io.tiff_axes`, a video's frame rate), each with where it came
+from (:class:`Calibration`); a recording that records neither has none, and what is
+measured on it stays in px and frames. No default camera is assumed.
+
 :func:`open_sequence` opens a recording without loading it: its frames
 (:class:`SequenceFrames`) are read from the file when they are used, one at a
 time, so a tracking run on thousands of frames holds one frame in memory, not
@@ -29,7 +34,6 @@ import numpy as np
 import pandas as pd
 import tifffile
 
-from workbench import constants as K
 from workbench.datatypes import HasFrames
 from workbench.errors import ConfigError, DataReadError, InvalidStackError
 from workbench.io.bit_depth import full_scale, scaled
@@ -40,6 +44,7 @@ from workbench.io.tiff_axes import refuse_select
 __all__ = [
     "TRUTH_COLUMNS",
     "VIDEO_SUFFIXES",
+    "Calibration",
     "ImageSequence",
     "SequenceFrames",
     "open_sequence",
@@ -50,10 +55,98 @@ __all__ = [
 
 VIDEO_SUFFIXES = (".avi", ".mp4", ".mov", ".mkv", ".m4v", ".wmv", ".mpg", ".mpeg")
 
-#: What a recording's calibration and interval default to when neither the caller nor the
-#: file gives them: the paper's camera (Chang & Chien 2018, Actuators 7(2):27) at 10 Hz.
-DEFAULT_PIXEL_UM = K.PIXEL_UM
-DEFAULT_DT_S = 0.1
+#: The source of a value given to :func:`open_sequence` (the experiments name their option instead).
+GIVEN_PIXEL_UM = "given: pixel_um"
+GIVEN_DT_S = "given: dt_s"
+
+#: The file formats that record a calibration and an interval, for the line that asks for them.
+FILE_UNITS = "OME, ImageJ or Micro-Manager metadata; a video's frame rate"
+
+
+@dataclass(frozen=True)
+class Calibration:
+    """A sequence's pixel size and frame interval, each with where it came from; None when unknown.
+
+    Attributes
+    ----------
+    pixel_um : (float, float) or None
+        um per px (x, y).
+    pixel_um_source : str or None
+        Where ``pixel_um`` came from: ``"file: OME PhysicalSizeX/Y"``, ``"file: ImageJ
+        resolution (micron)"``, ``"option: dataset.pixel_um_x/y"``, ``"synthetic camera
+        (dataset.optics)"``, ...; None with the value.
+    dt_s : float or None
+        Seconds between frames.
+    dt_s_source : str or None
+        Where ``dt_s`` came from, as ``pixel_um_source``.
+
+    Examples
+    --------
+    >>> from workbench.io import Calibration
+    >>> cal = Calibration((0.152, 0.152), "file: ImageJ resolution (micron)", None, None)
+    >>> cal.spatial, cal.temporal, cal.complete
+    (True, False, False)
+    >>> cal.record()["dt_s_source"] is None
+    True
+    >>> print(cal.line())  # doctest: +NORMALIZE_WHITESPACE
+    calibration: 0.152 x 0.152 um/px (file: ImageJ resolution (micron)); frame interval unknown:
+    motion in frames (px^2/frame); dataset.dt_s, or a file that records it, gives s
+    """
+
+    pixel_um: tuple[float, float] | None = None
+    pixel_um_source: str | None = None
+    dt_s: float | None = None
+    dt_s_source: str | None = None
+
+    @property
+    def spatial(self) -> bool:
+        """The pixel size is known: positions in um."""
+        return self.pixel_um is not None
+
+    @property
+    def temporal(self) -> bool:
+        """The frame interval is known: times in s."""
+        return self.dt_s is not None
+
+    @property
+    def complete(self) -> bool:
+        """Both are known: motion in um and s."""
+        return self.spatial and self.temporal
+
+    def record(self) -> dict[str, Any]:
+        """The calibration for ``run.json``: ``pixel_um`` ([x, y] or None), ``dt_s`` and their sources."""
+        return {
+            "pixel_um": None if self.pixel_um is None else [float(v) for v in self.pixel_um],
+            "pixel_um_source": self.pixel_um_source,
+            "dt_s": None if self.dt_s is None else float(self.dt_s),
+            "dt_s_source": self.dt_s_source,
+        }
+
+    def line(self) -> str:
+        """One line: each value and where it came from, or which options give what is missing."""
+        px = (
+            f"{self.pixel_um[0]:g} x {self.pixel_um[1]:g} um/px ({self.pixel_um_source})"
+            if self.pixel_um is not None
+            else "pixel size unknown"
+        )
+        dt = f"frame interval {self.dt_s:g} s ({self.dt_s_source})" if self.dt_s is not None else ""
+        if self.complete:
+            return f"calibration: {px}; {dt}"
+        if not self.spatial and not self.temporal:
+            return (
+                "calibration: pixel size and frame interval unknown: tracks, drift and MSD stay in px "
+                "and frames; dataset.pixel_um_x, dataset.pixel_um_y (um/px) and dataset.dt_s (s), or a "
+                f"file that records them ({FILE_UNITS}), give um and s"
+            )
+        if self.spatial:
+            return (
+                f"calibration: {px}; frame interval unknown: motion in frames (px^2/frame); "
+                "dataset.dt_s, or a file that records it, gives s"
+            )
+        return (
+            f"calibration: pixel size unknown; {dt}: positions and MSD in px; dataset.pixel_um_x and "
+            "dataset.pixel_um_y, or a file that records them, give um"
+        )
 
 
 #: Columns a truth CSV must have (more are kept); px, frames from 1.
@@ -177,16 +270,20 @@ class ImageSequence(HasFrames):
     truth : DataFrame or None
         True tracks: ``frame`` (from 1), ``particle``, ``x``, ``y`` (px), and for
         synthetic data ``x_um``, ``y_um`` (um, from the image origin).
-    dt_s : float
-        Sampling interval (s); the paper's 0.1 s unless the file says otherwise.
-    pixel_um : (float, float)
-        Calibration (x, y) in um per px.
+    dt_s : float or None
+        Sampling interval (s); None when neither the caller nor the file gives it.
+    pixel_um : (float, float) or None
+        Calibration (x, y) in um per px; None when neither the caller nor the file gives it.
     bead_diameter_px : (float, float) or None
         Range of particle diameters when known (synthetic data), for the detectors.
     notes : tuple of str
         What was done on reading or generating (conversions, parameters).
     snr_db_frames : tuple of float
         SNR (Eq. 8) measured on each frame when noise was added (synthetic data).
+    pixel_um_source, dt_s_source : str or None
+        Where ``pixel_um`` and ``dt_s`` came from (see :class:`Calibration`); None with
+        the value. Left out beside a value, it is ``"given"``, or for a synthetic
+        sequence (``source`` ``synth:...``) ``"synthetic (the generator's)"``.
 
     References
     ----------
@@ -199,24 +296,48 @@ class ImageSequence(HasFrames):
     >>> import numpy as np
     >>> from workbench.io import ImageSequence
     >>> seq = ImageSequence(np.zeros((5, 48, 64), dtype=np.uint8), name="s", source="synth:doc")
-    >>> seq.n_frames, seq.shape, seq.dt_s
-    (5, (48, 64), 0.1)
+    >>> seq.n_frames, seq.shape, seq.dt_s, seq.pixel_um
+    (5, (48, 64), None, None)
+    >>> ImageSequence(seq.frames, "s", "synth:doc", dt_s=0.1).calibration.dt_s_source
+    "synthetic (the generator's)"
     """
 
     frames: np.ndarray | SequenceFrames
     name: str
     source: str
     truth: pd.DataFrame | None = None
-    dt_s: float = 0.1
-    pixel_um: tuple[float, float] = K.PIXEL_UM
+    dt_s: float | None = None
+    pixel_um: tuple[float, float] | None = None
     bead_diameter_px: tuple[float, float] | None = None
     notes: tuple[str, ...] = field(default_factory=tuple)
     snr_db_frames: tuple[float, ...] = field(default_factory=tuple)
+    pixel_um_source: str | None = None
+    dt_s_source: str | None = None
+
+    def __post_init__(self) -> None:
+        default = "synthetic (the generator's)" if self.source.startswith("synth:") else "given"
+        if self.pixel_um is None:
+            object.__setattr__(self, "pixel_um_source", None)
+        else:
+            object.__setattr__(self, "pixel_um", (float(self.pixel_um[0]), float(self.pixel_um[1])))
+            if self.pixel_um_source is None:
+                object.__setattr__(self, "pixel_um_source", default)
+        if self.dt_s is None:
+            object.__setattr__(self, "dt_s_source", None)
+        else:
+            object.__setattr__(self, "dt_s", float(self.dt_s))
+            if self.dt_s_source is None:
+                object.__setattr__(self, "dt_s_source", default)
 
     @property
     def shape(self) -> tuple[int, int]:
         """Frame size (rows, columns)."""
         return self._frame_size()
+
+    @property
+    def calibration(self) -> Calibration:
+        """The pixel size and frame interval with their sources (None where unknown)."""
+        return Calibration(self.pixel_um, self.pixel_um_source, self.dt_s, self.dt_s_source)
 
 
 @fill
@@ -289,8 +410,8 @@ def read_truth_csv(path: str | Path, *, n_frames: int | None = None) -> pd.DataF
     return table.sort_values(["particle", "frame"], kind="stable").reset_index(drop=True)
 
 
-def _video_pass(p: Path) -> Iterator[np.ndarray]:
-    """The frames of a video, decoded by OpenCV one at a time and converted to grey."""
+def _video_pass(p: Path, *, keep_colour: bool = False) -> Iterator[np.ndarray]:
+    """The frames of a video, decoded by OpenCV one at a time and converted to grey (or kept BGR)."""
     cap = cv2.VideoCapture(str(p))
     try:
         if not cap.isOpened():
@@ -299,7 +420,7 @@ def _video_pass(p: Path) -> Iterator[np.ndarray]:
             ok, frame = cap.read()
             if not ok:
                 return
-            yield cv2.cvtColor(frame, cv2.COLOR_BGR2GRAY) if frame.ndim == 3 else frame
+            yield cv2.cvtColor(frame, cv2.COLOR_BGR2GRAY) if frame.ndim == 3 and not keep_colour else frame
     finally:
         cap.release()
 
@@ -314,6 +435,12 @@ def video_frame_interval_s(p: Path) -> float | None:
     return 1.0 / fps if math.isfinite(fps) and fps > 0.0 else None
 
 
+def _channels_differ(frame: np.ndarray, levels: int = 2) -> bool:
+    """A BGR frame whose channels differ by more than ``levels`` somewhere (lossy codecs blur grey by 1-2)."""
+    bgr = frame[..., :3].astype(np.int16)
+    return bool(np.abs(bgr - bgr[..., 1:2]).max() > levels)
+
+
 def _open_video(
     p: Path, bit_depth: int | None, notes: list[str], scaled_dtype: type
 ) -> tuple[Callable[[], Iterator[np.ndarray]], int, tuple[int, int], np.dtype]:
@@ -321,8 +448,11 @@ def _open_video(
 
     OpenCV's frame count is the container's estimate, so the frames are counted by decoding.
     """
-    n, first = 0, None
-    for frame in _video_pass(p):
+    n, first, colour = 0, None, False
+    for frame in _video_pass(p, keep_colour=True):
+        if frame.ndim == 3:  # a grey video decodes as BGR too: colour is channels apart by > 2 levels
+            colour = colour or _channels_differ(frame)
+            frame = cv2.cvtColor(frame, cv2.COLOR_BGR2GRAY)
         n += 1
         if first is None:
             first = frame
@@ -332,7 +462,11 @@ def _open_video(
             )
     if first is None:
         raise DataReadError(f"video {p} holds no frames that OpenCV can decode")
-    notes.append("video decoded by OpenCV, converted to grey")
+    notes.append(
+        "RGB converted to grey (OpenCV COLOR_BGR2GRAY): a colour video"
+        if colour
+        else "video decoded by OpenCV, converted to grey (its channels are equal)"
+    )
     scale = full_scale(first.dtype, bit_depth, None, str(p), notes)
 
     def open_pass() -> Iterator[np.ndarray]:
@@ -382,18 +516,21 @@ def open_sequence(
 
     References
     ----------
-    .. [1] R.-J. Chang and Y.-C. Chien, "Polymer Microgripper with Autofocusing and
-       Visual Tracking Operations to Grip Particle Moving in Liquid", Actuators
-       7(2):27, 2018 (camera calibration 2.494 x 2.491 um/px, 10 Hz).
+    .. [1] OME data model, ``Pixels`` (``PhysicalSizeX/Y``, ``TimeIncrement``) and ``Plane``
+       (``DeltaT``); ImageJ's TIFF description (``unit``, ``finterval``); Micro-Manager's
+       summary metadata (``PixelSize_um``, ``Interval_ms``).
 
     Examples
     --------
     {{io_example_setup}}
     >>> frames = np.random.default_rng(0).integers(0, 256, (6, 8, 8), dtype=np.uint8)
     >>> path = wb.io.write_sequence(Path(tmp.name) / "seq.tif", frames)
-    >>> seq = wb.io.open_sequence(path)
+    >>> seq = wb.io.open_sequence(path)  # the file records no calibration: none is made up
     >>> seq.n_frames, seq.shape, seq.dt_s, seq.pixel_um
-    (6, (8, 8), 0.1, (2.494, 2.491))
+    (6, (8, 8), None, None)
+    >>> given = wb.io.open_sequence(path, pixel_um=(0.5, 0.5), dt_s=0.04)
+    >>> given.calibration.record()
+    {'pixel_um': [0.5, 0.5], 'pixel_um_source': 'given: pixel_um', 'dt_s': 0.04, 'dt_s_source': 'given: dt_s'}
     >>> tmp.cleanup()
     """
     if dt_s is not None and not (math.isfinite(dt_s) and dt_s > 0.0):
@@ -423,8 +560,8 @@ def open_sequence(
         )
         notes = list(reader.notes)
         layout = reader.layout
-        file_pixel_um = layout.pixel_um if layout is not None else None
-        file_dt_s = layout.frame_interval_s if layout is not None else None
+        file_pixel = (layout.pixel_um, layout.pixel_um_source) if layout is not None else (None, None)
+        file_dt = (layout.frame_interval_s, layout.frame_interval_source) if layout else (None, None)
         open_pass, n, frame_shape, dtype = (
             reader.iter_frames,
             reader.n_frames,
@@ -435,52 +572,59 @@ def open_sequence(
         refuse_select(select, p, series)
         notes = []
         open_pass, n, frame_shape, dtype = _open_video(p, bit_depth, notes, np.float32)
-        file_pixel_um, file_dt_s = None, video_frame_interval_s(p)
+        file_pixel, file_dt = (None, None), (video_frame_interval_s(p), "the video container's frame rate")
     else:
         raise DataReadError(f"{p} is neither a folder, a TIFF file nor a video ({', '.join(VIDEO_SUFFIXES)})")
     if n < min_frames:
         raise InvalidStackError(f"{p} has {n} frame(s); expected at least {min_frames}")
     table = read_truth_csv(truth, n_frames=n) if truth is not None else None
-    pixel_um, dt_s = _calibration(pixel_um, file_pixel_um, dt_s, file_dt_s, notes)
+    cal = _calibration(pixel_um, file_pixel, dt_s, file_dt, notes)
     return ImageSequence(
         frames=SequenceFrames(open_pass, n, frame_shape, dtype, str(p)),
         name=name or p.stem,
         source=str(p.resolve()),
         truth=table,
-        dt_s=dt_s,
-        pixel_um=pixel_um,
+        dt_s=cal.dt_s,
+        pixel_um=cal.pixel_um,
         notes=tuple(notes),
+        pixel_um_source=cal.pixel_um_source,
+        dt_s_source=cal.dt_s_source,
     )
 
 
 def _calibration(
     pixel_um: tuple[float, float] | None,
-    file_pixel_um: tuple[float, float] | None,
+    file_pixel: tuple[tuple[float, float] | None, str | None],
     dt_s: float | None,
-    file_dt_s: float | None,
+    file_dt: tuple[float | None, str | None],
     notes: list[str],
-) -> tuple[tuple[float, float], float]:
-    """The calibration (um/px) and interval (s): given, else the file's, else the paper's; noted."""
+) -> Calibration:
+    """The calibration (um/px) and interval (s): given, else the file's, else none; each with its source.
+
+    ``file_pixel`` and ``file_dt`` are the file's values with the metadata they came
+    from. A value given that differs from the file's is used, and the difference noted.
+    """
+    file_px, px_from = file_pixel
+    file_dt_s, dt_from = file_dt
+    px: tuple[float, float] | None = None
+    px_source = dt_source = None
     if pixel_um is not None:
-        px = (float(pixel_um[0]), float(pixel_um[1]))
-        if file_pixel_um is not None and not np.allclose(px, file_pixel_um, rtol=1e-3):
+        px, px_source = (float(pixel_um[0]), float(pixel_um[1])), GIVEN_PIXEL_UM
+        if file_px is not None and not np.allclose(px, file_px, rtol=1e-3):
             notes.append(f"calibration {px[0]:g} x {px[1]:g} um/px as given; the file says "
-                         f"{file_pixel_um[0]:g} x {file_pixel_um[1]:g}")  # fmt: skip
-    elif file_pixel_um is not None:
-        px = file_pixel_um
-        notes.append(f"calibration {px[0]:g} x {px[1]:g} um/px from the file's metadata")
-    else:
-        px = DEFAULT_PIXEL_UM
+                         f"{file_px[0]:g} x {file_px[1]:g} ({px_from})")  # fmt: skip
+    elif file_px is not None:
+        px, px_source = (float(file_px[0]), float(file_px[1])), f"file: {px_from}"
+        notes.append(f"calibration {px[0]:g} x {px[1]:g} um/px from the file's metadata ({px_from})")
+    dt: float | None = None
     if dt_s is not None:
-        dt = float(dt_s)
+        dt, dt_source = float(dt_s), GIVEN_DT_S
         if file_dt_s is not None and not math.isclose(dt, file_dt_s, rel_tol=1e-3):
-            notes.append(f"frame interval {dt:g} s as given; the file says {file_dt_s:g} s")
+            notes.append(f"frame interval {dt:g} s as given; the file says {file_dt_s:g} s ({dt_from})")
     elif file_dt_s is not None:
-        dt = file_dt_s
-        notes.append(f"frame interval {dt:g} s from the file's metadata")
-    else:
-        dt = DEFAULT_DT_S
-    return px, dt
+        dt, dt_source = float(file_dt_s), f"file: {dt_from}"
+        notes.append(f"frame interval {dt:g} s from the file's metadata ({dt_from})")
+    return Calibration(px, px_source, dt, dt_source)
 
 
 @fill

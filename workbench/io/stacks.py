@@ -36,7 +36,14 @@ from workbench.datatypes import FocusStack
 from workbench.errors import ConfigError, DataReadError, InvalidStackError
 from workbench.io.bit_depth import full_scale, low_range_note, scaled, to_full_scale
 from workbench.io.docparts import fill
-from workbench.io.tiff_axes import TiffLayout, iter_planes, read_planes, refuse_select, tiff_layout
+from workbench.io.tiff_axes import (
+    TiffLayout,
+    iter_planes,
+    quiet_tifffile,
+    read_planes,
+    refuse_select,
+    tiff_layout,
+)
 
 IMAGE_SUFFIXES = (".tif", ".tiff", ".png", ".bmp", ".jpg", ".jpeg", ".pgm")
 
@@ -59,7 +66,8 @@ def _natural_key(path: Path) -> list[object]:
 def _read_image_file(path: Path) -> np.ndarray:
     try:
         if path.suffix.lower() in (".tif", ".tiff"):
-            return tifffile.imread(path)
+            with quiet_tifffile():
+                return tifffile.imread(path)
         data = cv2.imread(str(path), cv2.IMREAD_UNCHANGED)
     except Exception as exc:  # tifffile raises several types for corrupt files
         raise DataReadError(f"cannot read image {path}: {exc}") from exc
@@ -159,11 +167,13 @@ def _z_and_truth(
     saved: tuple[list[float] | None, float | None],
     notes: list[str],
     calibrated_step_um: float | None = None,
+    calibration_source: str | None = None,
 ) -> tuple[np.ndarray, float | None]:
     """z of each frame (um) and the true frame: from the step, or from :func:`write_stack`'s metadata.
 
-    The step given wins over the file's calibration (OME ``PhysicalSizeZ``, ImageJ
-    ``spacing``). A negative step is a stack recorded downwards. A zero or non-finite
+    The step given wins over the file's calibration (OME ``PhysicalSizeZ`` or the planes'
+    ``PositionZ``, ImageJ ``spacing``, Micro-Manager ``z-step_um``: ``calibration_source``
+    names it in the note). A negative step is a stack recorded downwards. A zero or non-finite
     step, and a true frame outside 1..n, are refused (:class:`ConfigError`): every
     accuracy figure would be wrong without a word.
     """
@@ -176,7 +186,8 @@ def _z_and_truth(
         notes.append("z_um and true_frame from the workbench's TIFF metadata")
         return np.asarray(z_saved, dtype=np.float64), true_saved
     if z_step_um is None and calibrated_step_um is not None:
-        notes.append(f"z step {calibrated_step_um:g} um from the file's calibration")
+        named = f" ({calibration_source})" if calibration_source else ""
+        notes.append(f"z step {calibrated_step_um:g} um from the file's calibration{named}")
         z_step_um = calibrated_step_um
     z = np.arange(n) * z_step_um if z_step_um is not None else np.full(n, np.nan)
     return z, true_frame
@@ -185,7 +196,7 @@ def _z_and_truth(
 def _workbench_metadata(path: Path) -> tuple[list[float] | None, float | None]:
     """z positions and true frame that :func:`write_stack` stored, if any."""
     try:
-        with tifffile.TiffFile(path) as tif:
+        with quiet_tifffile(), tifffile.TiffFile(path) as tif:
             meta = tif.shaped_metadata
     except Exception:
         return None, None
@@ -251,7 +262,7 @@ def read_stack(
         raise DataReadError(f"stack path {p} does not exist")
     notes: list[str] = []
     saved: tuple[list[float] | None, float | None] = (None, None)
-    calibrated, file_bits = None, None
+    calibrated, file_bits, source = None, None, None
     if p.is_dir():
         refuse_select(select, p, series)
         data = read_image_folder(p, notes)
@@ -259,6 +270,7 @@ def read_stack(
         layout = tiff_layout(p, select, series)
         notes.extend(layout.notes)
         data, calibrated, file_bits = read_planes(p, layout), layout.z_step_um, layout.significant_bits
+        source = layout.z_step_source
         if z_step_um is None and true_frame is None:
             saved = _workbench_metadata(p)
     else:
@@ -268,7 +280,7 @@ def read_stack(
         raise InvalidStackError(
             f"{p} has {frames.shape[0]} frame(s); a focus stack needs at least {min_frames}"
         )
-    z, true_frame = _z_and_truth(frames.shape[0], z_step_um, true_frame, saved, notes, calibrated)
+    z, true_frame = _z_and_truth(frames.shape[0], z_step_um, true_frame, saved, notes, calibrated, source)
     frames = to_full_scale(frames, bit_depth, file_bits, str(p), notes)  # notes in open_stack's order
     return FocusStack(
         frames=frames,
@@ -578,7 +590,8 @@ def open_frames(
         notes.append("RGB converted to grey (skimage.color.rgb2gray)")
     if z is not None:
         calibrated = layout.z_step_um if layout is not None else None
-        z_um, true_frame = _z_and_truth(n, z[0], z[1], saved, notes, calibrated)
+        source = layout.z_step_source if layout is not None else None
+        z_um, true_frame = _z_and_truth(n, z[0], z[1], saved, notes, calibrated, source)
     else:
         z_um, true_frame = np.full(n, np.nan), None
     probe = StackReader(

@@ -1,4 +1,4 @@
-"""Which planes of a multi-dimensional TIFF make the frames of a stack or a sequence.
+"""Which planes of a multi-dimensional TIFF make the frames of a stack or a sequence, and its calibration.
 
 A Micro-Manager OME-TIFF or an ImageJ hyperstack holds more than one axis besides
 the image plane (tifffile names them: ``Z`` focus, ``C`` channel, ``T`` time, ``Q``
@@ -10,34 +10,127 @@ as interleaved planes.
 A file with several image series (a multi-position acquisition: one series per
 stage position) is read one series at a time, chosen by ``series``.
 
-The focus-drive step is taken from the file's own calibration when the frames run
-along ``Z``: OME ``PhysicalSizeZ`` (with its unit) or ImageJ ``spacing`` in microns.
+The calibration is the file's own, each value with the metadata it came from
+(:class:`TiffLayout`'s ``*_source``), and none when the file records none:
+
+* pixel size (um/px): OME ``PhysicalSizeX/Y`` (read with ``ome-types``), else ImageJ's
+  resolution in its ``unit`` (``yunit`` for y when given), else Micro-Manager's
+  ``PixelSize_um`` (summary, with ``PixelAspect``) or ``PixelSizeUm`` (the image's tag);
+* frame interval (s), when the frames run along ``T`` (or a plain page axis): the OME
+  planes' ``DeltaT`` (the median step, its spread noted when uneven), else OME
+  ``TimeIncrement``, else ImageJ ``finterval`` (in ``tunit``), else Micro-Manager's
+  ``Interval_ms`` or the images' ``ElapsedTime-ms``;
+* Z step (um), when the frames run along ``Z`` (or a plain page axis): OME
+  ``PhysicalSizeZ``, else the OME planes' ``PositionZ``, else ImageJ ``spacing``, else
+  Micro-Manager's ``z-step_um``.
+
 The camera's bit depth, where the file records it, is OME ``SignificantBits``
-(see :mod:`workbench.io.bit_depth`).
+(see :mod:`workbench.io.bit_depth`). tifffile's own log lines on a damaged file are
+held back while the workbench reads (:func:`quiet_tifffile`): the reader's one-line
+error says what went wrong.
 """
 
 from __future__ import annotations
 
-import xml.etree.ElementTree as ET
+import logging
+import math
+import threading
 from collections.abc import Iterator, Mapping
+from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import tifffile
 
 from workbench.errors import ConfigError, DataReadError, InvalidStackError
 
-#: Length units of OME ``PhysicalSizeZUnit`` and ImageJ ``unit``, in um.
-UM_PER_UNIT = {"µm": 1.0, "um": 1.0, "micron": 1.0, "microns": 1.0, "nm": 1e-3, "mm": 1e3, "m": 1e6}
+#: Length units of OME (``ome-types``' ``UnitsLength`` values) and of ImageJ's ``unit``, in um.
+UM_PER_UNIT = {
+    "m": 1e6,
+    "dm": 1e5,
+    "cm": 1e4,
+    "mm": 1e3,
+    "µm": 1.0,
+    "um": 1.0,
+    "micron": 1.0,
+    "microns": 1.0,
+    "nm": 1e-3,
+    "pm": 1e-6,
+    "Å": 1e-4,
+    "in": 25400.0,
+    "inch": 25400.0,
+}
 
-#: Time units of OME ``TimeIncrementUnit``, in s.
-S_PER_UNIT = {"s": 1.0, "ms": 1e-3, "µs": 1e-6, "us": 1e-6, "min": 60.0, "h": 3600.0}
+#: Time units of OME (``UnitsTime`` values) and of ImageJ's ``tunit``, in s.
+S_PER_UNIT = {
+    "s": 1.0,
+    "sec": 1.0,
+    "ds": 0.1,
+    "cs": 0.01,
+    "ms": 1e-3,
+    "msec": 1e-3,
+    "µs": 1e-6,
+    "us": 1e-6,
+    "ns": 1e-9,
+    "min": 60.0,
+    "h": 3600.0,
+    "hour": 3600.0,
+    "d": 86400.0,
+}
+
+#: Frame axes along which a file's interval applies (time, or a plain run of pages) and its Z step.
+TIME_AXES = ("T", "I", "Q")
+Z_AXES = ("Z", "I", "Q")
+
+#: Relative spread of the intervals (or Z steps) between frames above which they are called uneven.
+UNEVEN = 0.01
+
+_QUIET_LOCK = threading.Lock()
+_quiet_depth = 0
+_quiet_saved_level = logging.NOTSET
+
+
+@contextmanager
+def quiet_tifffile() -> Iterator[None]:
+    """Hold back tifffile's log records (a damaged file's ERROR lines) while the workbench reads.
+
+    The ``tifffile`` logger's level is raised to CRITICAL on entry and put back on the
+    way out of the outermost of nested (or interleaved, as generators are) uses; the
+    reader's own error then is the one line the user sees.
+
+    Examples
+    --------
+    >>> import logging
+    >>> from workbench.io.tiff_axes import quiet_tifffile
+    >>> logger = logging.getLogger("tifffile")
+    >>> before = logger.level
+    >>> with quiet_tifffile():
+    ...     logger.isEnabledFor(logging.ERROR)
+    False
+    >>> logger.level == before
+    True
+    """
+    global _quiet_depth, _quiet_saved_level
+    logger = logging.getLogger("tifffile")
+    with _QUIET_LOCK:
+        if _quiet_depth == 0:
+            _quiet_saved_level = logger.level
+            logger.setLevel(logging.CRITICAL)
+        _quiet_depth += 1
+    try:
+        yield
+    finally:
+        with _QUIET_LOCK:
+            _quiet_depth -= 1
+            if _quiet_depth == 0:
+                logger.setLevel(_quiet_saved_level)
 
 
 @dataclass(frozen=True)
 class TiffLayout:
-    """The frames of a TIFF's first series.
+    """The frames of a TIFF's series, and the calibration the file records.
 
     Attributes
     ----------
@@ -56,7 +149,7 @@ class TiffLayout:
         One TIFF page per plane, so a frame is read as one page; otherwise (a single
         page holding planar samples) the series is read whole.
     z_step_um : float or None
-        Focus step from the file's calibration when the frames run along ``Z``.
+        Focus step (um) from the file when the frames run along ``Z`` (or a plain page axis).
     notes : tuple of str
         What was chosen, for the stack's record.
     significant_bits : int or None
@@ -64,11 +157,14 @@ class TiffLayout:
     series : int
         Which of the file's image series (0 for a file with one).
     pixel_um : (float, float) or None
-        Calibration (x, y) in um per px from OME ``PhysicalSizeX``/``PhysicalSizeY`` or
-        ImageJ's resolution and ``unit``.
+        Calibration (x, y) in um per px from the file; None when it records none.
     frame_interval_s : float or None
-        Time between frames (s) from OME ``TimeIncrement`` or ImageJ ``finterval``, when
-        the frames run along ``T``.
+        Time between frames (s) from the file, when the frames run along ``T`` (or a
+        plain page axis).
+    pixel_um_source, frame_interval_source, z_step_source : str or None
+        The metadata each value came from (``"OME PhysicalSizeX/Y"``, ``"ImageJ
+        resolution (micron)"``, ``"OME Plane DeltaT (median of 49 intervals)"``, ...);
+        None with the value.
     """
 
     axes: str
@@ -83,11 +179,27 @@ class TiffLayout:
     series: int = 0
     pixel_um: tuple[float, float] | None = None
     frame_interval_s: float | None = None
+    pixel_um_source: str | None = None
+    frame_interval_source: str | None = None
+    z_step_source: str | None = None
 
     @property
     def n_frames(self) -> int:
         """Number of frames."""
         return int(self.planes.size)
+
+
+@dataclass(frozen=True)
+class _Found:
+    """The file's calibration: values and where they came from (None: not recorded)."""
+
+    pixel_um: tuple[float, float] | None = None
+    pixel_source: str | None = None
+    interval_s: float | None = None
+    interval_source: str | None = None
+    z_step_um: float | None = None
+    z_source: str | None = None
+    significant_bits: int | None = None
 
 
 def tiff_layout(path: Path, select: Mapping[str, int] | None = None, series: int | None = None) -> TiffLayout:
@@ -107,8 +219,9 @@ def tiff_layout(path: Path, select: Mapping[str, int] | None = None, series: int
         ``select`` names an axis the file does not have, or an index outside it; a
         ``series`` outside the file's.
     """
+    chosen_select = checked_select(select)
     try:
-        with tifffile.TiffFile(path) as tif:
+        with quiet_tifffile(), tifffile.TiffFile(path) as tif:
             if len(tif.series) == 0:
                 raise DataReadError(f"cannot read {path}: no image data")
             n_series = len(tif.series)
@@ -118,20 +231,19 @@ def tiff_layout(path: Path, select: Mapping[str, int] | None = None, series: int
             axes, shape = chosen.get_axes(False), tuple(int(s) for s in chosen.get_shape(False))
             shown, n_pages = chosen.axes, len(chosen.pages)
             samples = int(chosen.keyframe.samplesperpixel)
-            pixels = _ome_pixels(tif, k)  # the OME XML parsed once, for the step and the bits
-            calibration = _z_calibration(tif, pixels)
-            significant_bits = _significant_bits(pixels)
-            pixel_um, interval_s = _xy_calibration(tif, pixels), _time_increment(tif, pixels)
+            if axes.endswith("S") and shape[-1] == 1:  # one sample per pixel: grey
+                axes, shape = axes[:-1], shape[:-1]
+            rgb = axes.endswith("YXS") and shape[-1] in (3, 4) and samples > 1
+            n_plane_axes = 3 if rgb else 2
+            outer_axes, outer_shape = axes[:-n_plane_axes], shape[:-n_plane_axes]
+            frame_axis, index, notes = _choose(path, outer_axes, outer_shape, chosen_select, shown)
+            fixed = {a: int(i[0]) for a, i in zip(outer_axes, index, strict=True) if a != frame_axis}
+            found = _calibration(tif, k, frame_axis, fixed, outer_shape[outer_axes.index(frame_axis)]
+                                 if frame_axis else 1)  # fmt: skip
     except (DataReadError, InvalidStackError, ConfigError):
         raise
     except Exception as exc:  # tifffile raises several types for corrupt files
         raise DataReadError(f"cannot read {path}: {exc}") from exc
-    if axes.endswith("S") and shape[-1] == 1:  # one sample per pixel: grey
-        axes, shape = axes[:-1], shape[:-1]
-    rgb = axes.endswith("YXS") and shape[-1] in (3, 4) and samples > 1
-    n_plane_axes = 3 if rgb else 2
-    outer_axes, outer_shape = axes[:-n_plane_axes], shape[:-n_plane_axes]
-    frame_axis, index, notes = _choose(path, outer_axes, outer_shape, checked_select(select), shown)
     planes = (
         np.ravel_multi_index(np.meshgrid(*index, indexing="ij"), outer_shape).ravel()
         if outer_axes
@@ -144,12 +256,15 @@ def tiff_layout(path: Path, select: Mapping[str, int] | None = None, series: int
         planes=planes,
         rgb=rgb,
         pages_are_planes=n_pages == int(np.prod(outer_shape, dtype=np.int64)),
-        z_step_um=calibration if frame_axis == "Z" else None,
+        z_step_um=found.z_step_um,
         notes=tuple([f"series {k} of {n_series}", *notes] if n_series > 1 else notes),
-        significant_bits=significant_bits,
+        significant_bits=found.significant_bits,
         series=k,
-        pixel_um=pixel_um,
-        frame_interval_s=interval_s if frame_axis == "T" else None,
+        pixel_um=found.pixel_um,
+        frame_interval_s=found.interval_s,
+        pixel_um_source=found.pixel_source,
+        frame_interval_source=found.interval_source,
+        z_step_source=found.z_source,
     )
 
 
@@ -234,93 +349,261 @@ def _along(axis: str, size: int, select: dict[str, int], frame_axis: str | None)
     return np.arange(size) if axis == frame_axis else np.zeros(1, np.intp)
 
 
-def _z_calibration(tif: tifffile.TiffFile, pixels: ET.Element | None) -> float | None:
-    """Z spacing in um from OME ``PhysicalSizeZ`` (of the series' ``pixels``) or ImageJ ``spacing``.
+def _calibration(
+    tif: tifffile.TiffFile, series: int, frame_axis: str | None, fixed: dict[str, int], n_frames: int
+) -> _Found:
+    """Pixel size, frame interval and Z step of the chosen series, each from the first format recording it.
 
-    None when absent or in an unknown unit.
+    ``fixed`` holds the plane taken of every axis other than the frames' (to find the
+    frames' OME planes); ``n_frames`` is the frames' count along ``frame_axis``.
     """
-    if tif.is_ome and tif.ome_metadata:
-        if pixels is None or "PhysicalSizeZ" not in pixels.attrib:
-            return None
-        return _in_um(pixels.attrib["PhysicalSizeZ"], pixels.attrib.get("PhysicalSizeZUnit", "µm"))
-    meta = tif.imagej_metadata if tif.is_imagej else None
-    if meta and "spacing" in meta:
-        return _in_um(meta["spacing"], str(meta.get("unit", "")).replace("\\u00B5", "µ"))
-    return None
-
-
-def _xy_calibration(tif: tifffile.TiffFile, pixels: ET.Element | None) -> tuple[float, float] | None:
-    """(x, y) um per px from OME ``PhysicalSizeX/Y`` or ImageJ's resolution and ``unit``; None if absent."""
-    if tif.is_ome and tif.ome_metadata:
-        if pixels is None:
-            return None
-        x, y = (
-            _in_um(pixels.attrib.get(f"PhysicalSize{a}", ""), pixels.attrib.get(f"PhysicalSize{a}Unit", "µm"))
-            for a in "XY"
+    ome = _ome_pixels(tif, series)
+    imagej = tif.imagej_metadata if tif.is_imagej else None
+    mm = _micromanager(tif)
+    along_t = frame_axis in TIME_AXES
+    along_z = frame_axis in Z_AXES
+    pixel = _first(
+        (_ome_xy(ome), "OME PhysicalSizeX/Y"),
+        _imagej_xy(tif, imagej),
+        _mm_xy(tif, mm),
+    )
+    interval = (
+        _first(
+            _ome_plane_steps(ome, "T", fixed, n_frames, "delta_t", S_PER_UNIT, "s", "DeltaT"),
+            (_ome_time_increment(ome), "OME TimeIncrement"),
+            _imagej_interval(imagej),
+            _mm_interval(tif, mm, n_frames),
         )
-        return (x, y) if x is not None and y is not None else None
-    meta = tif.imagej_metadata if tif.is_imagej else None
-    unit = str(meta.get("unit", "")).replace("\\u00B5", "µ") if meta else ""
-    if unit.strip() not in UM_PER_UNIT:
+        if along_t
+        else (None, None)
+    )
+    z_step = (
+        _first(
+            (_ome_value(ome, "physical_size_z"), "OME PhysicalSizeZ"),
+            _ome_plane_steps(ome, "Z", fixed, n_frames, "position_z", UM_PER_UNIT, "µm", "PositionZ"),
+            _imagej_spacing(imagej),
+            (_positive(mm.get("z-step_um")) if mm else None, "Micro-Manager z-step_um"),
+        )
+        if along_z
+        else (None, None)
+    )
+    bits = getattr(ome, "significant_bits", None) if ome is not None else None
+    return _Found(
+        pixel_um=pixel[0],
+        pixel_source=pixel[1],
+        interval_s=interval[0],
+        interval_source=interval[1],
+        z_step_um=z_step[0],
+        z_source=z_step[1],
+        significant_bits=int(bits) if isinstance(bits, int) and bits > 0 else None,
+    )
+
+
+def _first(*candidates: tuple[Any, str | None]) -> tuple[Any, str | None]:
+    """The first (value, source) whose value is known; (None, None) when none is."""
+    for value, source in candidates:
+        if value is not None:
+            return value, source
+    return None, None
+
+
+def _positive(value: object, scale: float | None = 1.0) -> float | None:
+    """``value`` times ``scale`` as a finite number > 0, else None (absent, 0, text, unknown unit)."""
+    if scale is None or isinstance(value, bool):
         return None
+    try:
+        out = float(value) * scale  # type: ignore[arg-type]
+    except (TypeError, ValueError):
+        return None
+    return out if math.isfinite(out) and out > 0 else None
+
+
+def _unit(value: object) -> str:
+    """A unit as text: an OME enum's value, ImageJ's escaped micro sign read as the sign."""
+    text = str(getattr(value, "value", value) if value is not None else "").strip()
+    return text.replace("\\u00B5", "µ").replace("\u03bc", "µ")
+
+
+# --- OME (ome-types) ---------------------------------------------------------------------
+
+
+def _ome_pixels(tif: tifffile.TiffFile, series: int) -> Any | None:
+    """The ``Pixels`` of the ``series``-th OME ``Image`` (tifffile's series order), parsed by ome-types."""
+    if not (tif.is_ome and tif.ome_metadata):
+        return None
+    from ome_types import from_xml  # imported here: it is slow to import, and only OME files need it
+
+    try:
+        images = from_xml(tif.ome_metadata).images
+    except Exception:  # ome-types raises several types (pydantic, xsdata) for XML it cannot take
+        return None
+    return images[series].pixels if series < len(images) else None
+
+
+def _ome_value(pixels: Any | None, name: str) -> float | None:
+    """``PhysicalSize{X,Y,Z}`` of ``pixels`` in um; None when absent or in a unit that is no length."""
+    if pixels is None:
+        return None
+    return _positive(getattr(pixels, name), UM_PER_UNIT.get(_unit(getattr(pixels, f"{name}_unit"))))
+
+
+def _ome_xy(pixels: Any | None) -> tuple[float, float] | None:
+    x, y = _ome_value(pixels, "physical_size_x"), _ome_value(pixels, "physical_size_y")
+    return (x, y) if x is not None and y is not None else None
+
+
+def _ome_time_increment(pixels: Any | None) -> float | None:
+    if pixels is None:
+        return None
+    return _positive(pixels.time_increment, S_PER_UNIT.get(_unit(pixels.time_increment_unit)))
+
+
+def _ome_plane_steps(
+    pixels: Any | None,
+    axis: str,
+    fixed: dict[str, int],
+    n_frames: int,
+    field: str,
+    scale: dict[str, float],
+    default_unit: str,
+    label: str,
+) -> tuple[float | None, str | None]:
+    """The median step of the frames' OME planes' ``DeltaT`` (axis T, s) or ``PositionZ`` (axis Z, um).
+
+    The planes are those of the frames (every index along ``axis``, the ``fixed``
+    planes of the other axes), one each; with fewer than two, a missing value, a unit
+    that is no time or length (OME's default ``PositionZUnit`` is the stage's
+    ``reference frame``), or steps that are zero or change sign, there is none. Uneven
+    steps are named in the source with their range.
+    """
+    if pixels is None or n_frames < 2 or not pixels.planes:
+        return None, None
+    theirs = {"T": "the_t", "Z": "the_z", "C": "the_c"}
+    wanted = {theirs[a]: v for a, v in fixed.items() if a in theirs}
+    values: dict[int, float] = {}
+    for plane in pixels.planes:
+        if any(getattr(plane, k) != v for k, v in wanted.items()):
+            continue
+        value = getattr(plane, field)
+        factor = scale.get(_unit(getattr(plane, f"{field}_unit")) or default_unit)
+        if value is None or factor is None:
+            return None, None
+        values[int(getattr(plane, theirs[axis]))] = float(value) * factor
+    if sorted(values) != list(range(n_frames)):
+        return None, None
+    steps = np.diff([values[k] for k in range(n_frames)])
+    if not (np.all(steps > 0) or np.all(steps < 0)) or not np.all(np.isfinite(steps)):
+        return None, None
+    step = float(np.median(steps))
+    source = f"OME Plane {label} (median of {steps.size} steps)"
+    lo, hi = float(np.min(np.abs(steps))), float(np.max(np.abs(steps)))
+    if hi - lo > UNEVEN * abs(step):
+        unit = "s" if axis == "T" else "um"
+        source = f"OME Plane {label} (median of {steps.size} uneven steps, {lo:.4g}-{hi:.4g} {unit})"
+    return step, source
+
+
+# --- ImageJ --------------------------------------------------------------------------------
+
+
+def _imagej_xy(tif: tifffile.TiffFile, meta: dict | None) -> tuple[tuple[float, float] | None, str | None]:
+    """(x, y) um per px from ImageJ's resolution tags and its ``unit`` (``yunit`` for y)."""
+    if not meta:
+        return None, None
+    unit = _unit(meta.get("unit", ""))
+    y_unit = _unit(meta.get("yunit", "")) or unit
     tags = tif.pages[0].tags
     per_unit = []
     for name in ("XResolution", "YResolution"):
         tag = tags.get(name)
         value = tag.value if tag is not None else None
         per_unit.append(
-            value[0] / value[1] if isinstance(value, tuple) and len(value) == 2 and value[1] else None
+            value[0] / value[1] if isinstance(value, tuple) and len(value) == 2 and value[1] else 0
         )
-    if not all(v is not None and v > 0 for v in per_unit):
+    x = _positive(1.0 / per_unit[0], UM_PER_UNIT.get(unit)) if per_unit[0] > 0 else None
+    y = _positive(1.0 / per_unit[1], UM_PER_UNIT.get(y_unit)) if per_unit[1] > 0 else None
+    if x is None or y is None:
+        return None, None
+    return (
+        x,
+        y,
+    ), f"ImageJ resolution ({unit})" if y_unit == unit else f"ImageJ resolution ({unit}, {y_unit})"
+
+
+def _imagej_interval(meta: dict | None) -> tuple[float | None, str | None]:
+    if not meta or "finterval" not in meta:
+        return None, None
+    unit = _unit(meta.get("tunit", "sec")) or "sec"
+    return _positive(meta["finterval"], S_PER_UNIT.get(unit)), f"ImageJ finterval ({unit})"
+
+
+def _imagej_spacing(meta: dict | None) -> tuple[float | None, str | None]:
+    if not meta or "spacing" not in meta:
+        return None, None
+    unit = _unit(meta.get("zunit", "")) or _unit(meta.get("unit", ""))
+    return _positive(meta["spacing"], UM_PER_UNIT.get(unit)), f"ImageJ spacing ({unit})"
+
+
+# --- Micro-Manager (tifffile's micromanager_metadata) ----------------------------------------
+
+
+def _micromanager(tif: tifffile.TiffFile) -> dict | None:
+    """Micro-Manager's summary metadata (the file's header, through tifffile), or None."""
+    if not tif.is_micromanager:
         return None
-    x, y = (_in_um(1.0 / v, unit) for v in per_unit if v is not None)
-    return (x, y) if x is not None and y is not None else None
+    meta = tif.micromanager_metadata or {}
+    summary = meta.get("Summary")
+    if isinstance(summary, dict) and isinstance(summary.get("Summary"), dict):  # 2.0 nests it
+        summary = summary["Summary"]
+    return summary if isinstance(summary, dict) else {}
 
 
-def _time_increment(tif: tifffile.TiffFile, pixels: ET.Element | None) -> float | None:
-    """Seconds between time points from OME ``TimeIncrement`` or ImageJ ``finterval``; None if absent."""
-    if tif.is_ome and tif.ome_metadata:
-        if pixels is None or "TimeIncrement" not in pixels.attrib:
-            return None
-        scale = S_PER_UNIT.get(pixels.attrib.get("TimeIncrementUnit", "s").strip())
-        value = pixels.attrib["TimeIncrement"]
-    else:
-        meta = tif.imagej_metadata if tif.is_imagej else None
-        if not meta or "finterval" not in meta:
-            return None
-        scale, value = 1.0, meta["finterval"]
+def _mm_image_tag(tif: tifffile.TiffFile, page: int) -> dict:
+    """The ``MicroManagerMetadata`` tag of page ``page`` (its per-image metadata), or {}."""
     try:
-        dt = float(value) * scale if scale is not None else None
-    except (TypeError, ValueError):
-        return None
-    return dt if dt is not None and np.isfinite(dt) and dt > 0 else None
+        tag = tif.pages[page].tags.get("MicroManagerMetadata")
+    except (IndexError, AttributeError):
+        return {}
+    value = tag.value if tag is not None else None
+    return value if isinstance(value, dict) else {}
 
 
-def _significant_bits(pixels: ET.Element | None) -> int | None:
-    """OME ``SignificantBits`` of a series' ``Pixels`` element; None when absent or not a count."""
-    value = pixels.attrib.get("SignificantBits", "") if pixels is not None else ""
-    return int(value) if value.isdigit() and int(value) > 0 else None
+def _mm_xy(tif: tifffile.TiffFile, summary: dict | None) -> tuple[tuple[float, float] | None, str | None]:
+    """Micro-Manager's ``PixelSize_um`` (y times ``PixelAspect``), else the image's ``PixelSizeUm``."""
+    if summary is None:
+        return None, None
+    x = _positive(summary.get("PixelSize_um"))
+    if x is not None:
+        aspect = _positive(summary.get("PixelAspect", 1.0)) or 1.0
+        return (x, x * aspect), "Micro-Manager PixelSize_um"
+    x = _positive(_mm_image_tag(tif, 0).get("PixelSizeUm"))
+    return ((x, x), "Micro-Manager PixelSizeUm") if x is not None else (None, None)
 
 
-def _ome_pixels(tif: tifffile.TiffFile, series: int) -> ET.Element | None:
-    """The ``Pixels`` element of the ``series``-th OME ``Image`` (tifffile's series order), if any."""
-    if not (tif.is_ome and tif.ome_metadata):
-        return None
-    try:
-        root = ET.fromstring(tif.ome_metadata)
-    except ET.ParseError:
-        return None
-    pixels = [e for e in root.iter() if e.tag.endswith("}Pixels") or e.tag == "Pixels"]
-    return pixels[series] if series < len(pixels) else None
+def _mm_interval(
+    tif: tifffile.TiffFile, summary: dict | None, n_frames: int
+) -> tuple[float | None, str | None]:
+    """Micro-Manager's ``Interval_ms`` (0: as fast as it could), else the images' ``ElapsedTime-ms``.
 
-
-def _in_um(value: object, unit: str) -> float | None:
-    scale = UM_PER_UNIT.get(unit.strip())
-    try:
-        step = float(value) * scale if scale is not None else None  # type: ignore[arg-type]
-    except (TypeError, ValueError):
-        return None
-    return step if step is not None and np.isfinite(step) and step > 0 else None
+    The elapsed times are those of the first pages (up to 200), one per frame, when
+    each frame is one page.
+    """
+    if summary is None:
+        return None, None
+    dt = _positive(summary.get("Interval_ms"), 1e-3)
+    if dt is not None:
+        return dt, "Micro-Manager Interval_ms"
+    n = min(n_frames, 200, len(tif.pages))
+    try:  # the first frame's elapsed time is 0
+        times = np.array([float(_mm_image_tag(tif, k)["ElapsedTime-ms"]) for k in range(n)]) * 1e-3
+    except (KeyError, TypeError, ValueError):
+        return None, None
+    if n < 2 or not np.all(np.isfinite(times)):
+        return None, None
+    steps = np.diff(times)
+    if not np.all(steps > 0):
+        return None, None
+    return float(np.median(steps)), f"Micro-Manager ElapsedTime-ms (median of {steps.size} steps)"
 
 
 def read_planes(path: Path, layout: TiffLayout) -> np.ndarray:
@@ -328,7 +611,7 @@ def read_planes(path: Path, layout: TiffLayout) -> np.ndarray:
     n_plane_axes = 3 if layout.rgb else 2
     every = layout.planes.size == int(np.prod(layout.shape[: len(layout.shape) - n_plane_axes]))
     try:
-        with tifffile.TiffFile(path) as tif:
+        with quiet_tifffile(), tifffile.TiffFile(path) as tif:
             series = tif.series[layout.series]
             if layout.pages_are_planes and not every:  # a few pages, each read into its place
                 pages = series.pages
@@ -351,7 +634,7 @@ def iter_planes(path: Path, layout: TiffLayout) -> Iterator[np.ndarray]:
         yield from read_planes(path, layout)
         return
     try:
-        with tifffile.TiffFile(path) as tif:
+        with quiet_tifffile(), tifffile.TiffFile(path) as tif:
             pages = tif.series[layout.series].pages
             for k in layout.planes:
                 yield pages[int(k)].asarray()
