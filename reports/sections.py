@@ -496,7 +496,12 @@ def tracking_section(run: Run, folder: Path, rel: str) -> Section:
         ]
     counted = ["n_tracks"] if "n_tracks" in metrics.columns else []
     if scored.empty and {"n_tracks", "mean_track_frames"} <= set(metrics.columns):  # no truth to score
-        speed = ["median_speed_mm_s"] if "median_speed_mm_s" in metrics.columns else []  # newer runs
+        # a speed in mm/s only where the recording was calibrated; else px a frame (newer runs have both)
+        speed = [
+            c
+            for c in ("median_speed_mm_s", "median_speed_px_frame")
+            if c in metrics.columns and metrics[c].notna().any()
+        ][:1]
         shown = ran[["sequence", "tracker", "n_tracks", "mean_track_frames", *speed, "ms_per_frame"]]
         caption = "Tracks per sequence and tracker (no truth to score them against)"
     else:

@@ -217,8 +217,9 @@ SynthSequenceConfig = schema(
 #: keyword parameters of :func:`workbench.io.open_sequence`, with the calibration as two keys.
 #:
 #: * ``dt_s``, ``pixel_um_x``, ``pixel_um_y``: frame interval (s) and calibration (um/px); null:
-#:   the file's metadata (OME TimeIncrement, PhysicalSizeX/Y; ImageJ finterval, resolution), else
-#:   the paper's 0.1 s and 2.494 x 2.491 um/px.
+#:   the file's metadata (OME PhysicalSizeX/Y, TimeIncrement or the planes' DeltaT; ImageJ
+#:   resolution and unit, finterval; Micro-Manager PixelSize_um, Interval_ms; a video's frame
+#:   rate), else none: the motion stays in px and frames (no default camera is assumed).
 #: * ``select``: the plane of each axis other than the frames' (OME-TIFF, ImageJ hyperstack), e.g.
 #:   ``{C: 0}``; typed Any so that ``dataset.select={C:1}`` replaces it.
 #: * ``bead_diameter_um``: the particles' diameters [low, high] (um), to check the detector's sizes

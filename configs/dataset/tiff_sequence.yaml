@@ -4,11 +4,12 @@
 #   workbench experiment=tracking_compare dataset=tiff_sequence dataset.path=run.tif dataset.truth=truth.csv
 # 12-bit data in 16-bit files: dataset.bit_depth=12 (default: the file's OME SignificantBits, else the
 # type's own range); the detector's Canny thresholds are 8-bit levels of that scale.
-# Calibration and frame interval: the file's (OME PhysicalSizeX/Y, TimeIncrement; ImageJ resolution,
-# finterval; a video's frame rate), else 2.494 x 2.491 um/px and 0.1 s; dataset.pixel_um_x/y and
-# dataset.dt_s override them. A tracker whose search radius (px per frame) cannot follow the motion
-# gets a warning: the motion is measured on the recording's detections, or dataset.drift_mm_s (mm/s)
-# when given (0 checks nothing).
+# Calibration and frame interval: dataset.pixel_um_x/y (um/px) and dataset.dt_s (s), else the file's
+# (OME PhysicalSizeX/Y, TimeIncrement or DeltaT; ImageJ resolution, unit, finterval; Micro-Manager
+# PixelSize_um, Interval_ms; a video's frame rate), else none: tracks, drift and MSD stay in px and
+# frames, and the run says which options give um and s. A tracker whose search radius (px per frame)
+# cannot follow the motion gets a warning: the motion is measured on the recording's detections, or
+# dataset.drift_mm_s (mm/s; needs the calibration and the interval) when given (0 checks nothing).
 defaults:
   - /schema/dataset/tiff_sequence@_here_
   - override /noise@_global_.noise: none

@@ -308,8 +308,10 @@ def test_tracking_runs_on_recorded_sequences_get_a_section(tmp_path):
     twelve_bit = np.rint(seq.frames * (4095 / 255)).astype(np.uint16)  # the same frames from a 12-bit camera
     write_sequence(tmp_path / "rec.tif", twelve_bit)
     root = tmp_path / "results"
-    # reach 0.37 mm/s, below the paper's platform speed given as the recording's drift
+    # reach 0.37 mm/s at the paper's camera, below its platform speed given as the recording's drift
     slow_camera = [
+        "dataset.pixel_um_x=2.494",
+        "dataset.pixel_um_y=2.491",
         "dataset.dt_s=0.2",
         "experiment.trackers.pcss.search_radius_px=30",
         "dataset.drift_mm_s=0.6",

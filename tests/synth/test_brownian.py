@@ -32,7 +32,8 @@ def test_truth_msd_recovers_d_and_n(brownian):
     motion, emsd, _ = motion_summary(seq.truth, seq.pixel_um, seq.dt_s, TrackSpec(max_lag_frames=20))
     assert 0.9 <= motion["msd_exponent"] <= 1.1
     assert motion["diffusion_um2_s"] == pytest.approx(spec.diffusion_um2_s(1.0), rel=0.10)
-    assert motion["n_long_tracks"] >= 90 and list(emsd.columns) == ["lag_s", "msd_um2", "n"]
+    assert motion["n_long_tracks"] >= 90
+    assert list(emsd.columns) == ["lag_s", "msd_um2", "n", "lag_frames", "msd_px2"]  # DESIGN.md's, then px
 
 
 def test_brownian_off_keeps_the_sequence_bytes():

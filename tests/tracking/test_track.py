@@ -42,7 +42,8 @@ def test_brightfield_gives_five_whole_tracks(brightfield_run):
     motion = pd.read_csv(run_dir / "motion.csv")
     assert list(motion.columns) == [
         "n_tracks", "n_long_tracks", "drift_um_s_x", "drift_um_s_y",
-        "msd_exponent", "msd_A_um2_s", "diffusion_um2_s",
+        "msd_exponent", "msd_A_um2_s", "diffusion_um2_s",  # DESIGN.md's, then the same in px and frames
+        "drift_px_frame_x", "drift_px_frame_y", "msd_A_px2_frame", "diffusion_px2_frame",
     ]  # fmt: skip
     assert int(motion["n_tracks"].iloc[0]) == 5
     for name in ("emsd.csv", "features.csv", "tracks_overlay.png", "msd.png"):

@@ -82,7 +82,7 @@ def test_writes_the_contracted_tables_and_figures(two_runs):
     assert list(metrics.columns) == [
         "sequence", "tracker", "alpha", "beta", "jsc", "jsc_theta",
         "rmse_px", "id_switches", "target_followed", "ms_per_frame",  # DESIGN.md's columns, in order
-        "n_tracks", "mean_track_frames", "median_speed_mm_s",  # then the truth-free ones
+        "n_tracks", "mean_track_frames", "median_speed_mm_s", "median_speed_px_frame",  # truth-free
         "error",  # empty, or why the tracker failed
     ]  # fmt: skip
     assert metrics["error"].isna().all()
@@ -212,8 +212,18 @@ def test_a_recording_at_another_magnification_gets_a_warning_naming_the_detector
     )
     notes = json.loads((tmp_path / "a" / "run.json").read_text())["detector_notes"]
     assert list(notes) == ["rec"] and "radius_px=[11,21]" in notes["rec"]
-    run_experiment(_compose_recording(rec, *common), tmp_path / "b")  # the paper's 2.49 um/px: the sizes fit
+    paper_camera = ["dataset.pixel_um_x=2.494", "dataset.pixel_um_y=2.491"]
+    run_experiment(_compose_recording(rec, *common, *paper_camera), tmp_path / "b")  # 2.49 um/px: sizes fit
     assert "warning" not in capsys.readouterr().out
+    # without a calibration the beads' size in um has no size in px: not checked, and said so
+    run_experiment(_compose_recording(rec, *common), tmp_path / "n")
+    assert "warning" not in capsys.readouterr().out
+    info = json.loads((tmp_path / "n" / "run.json").read_text())
+    assert info["detector_notes"] == {}
+    assert (
+        "dataset.bead_diameter_um not checked against the detector's px sizes: no calibration"
+        in (info["sequence_notes"]["rec"])
+    )
     with pytest.raises(ConfigError, match=r"dataset.bead_diameter_um = \[50, 30\] must be \[low, high\]"):
         run_experiment(_compose_recording(rec, *common, "dataset.bead_diameter_um=[50,30]"), tmp_path / "c")
 
@@ -227,10 +237,20 @@ def test_a_recording_s_own_calibration_and_interval_reach_the_checks_and_the_spe
     cfg = _compose_recording(tmp_path / "rec.ome.tif", "experiment.only=[pcss]")
     run_experiment(cfg, tmp_path / "run")
     printed = capsys.readouterr().out
-    assert "sequence rec.ome: calibration 1.25 x 1.25 um/px from the file's metadata" in printed
+    assert (
+        "sequence rec.ome: calibration: 1.25 x 1.25 um/px (file: OME PhysicalSizeX/Y); "
+        "frame interval 0.1 s (file: OME TimeIncrement)" in printed
+    )
+    assert json.loads((tmp_path / "run" / "run.json").read_text())["calibration"] == {
+        "pixel_um": [1.25, 1.25],
+        "pixel_um_source": "file: OME PhysicalSizeX/Y",
+        "dt_s": 0.1,
+        "dt_s_source": "file: OME TimeIncrement",
+    }
     assert "the beads' radii 12.0-20.0 px lie outside the detector's 5-11 px" in printed
     used = pd.read_csv(tmp_path / "run" / "sequences.csv").iloc[0]
     assert (used["pixel_um_x"], used["pixel_um_y"], used["dt_s"]) == (1.25, 1.25, 0.1)
+    assert used["pixel_um_source"] == "file: OME PhysicalSizeX/Y"
     speed = pd.read_csv(tmp_path / "run" / "tracking_metrics.csv")["median_speed_mm_s"].iloc[0]
     assert speed == pytest.approx(0.6 * 1.25 / 2.4925, rel=0.05)  # 24 px a frame, at the file's 1.25 um/px
 
@@ -243,6 +263,7 @@ def test_a_tracker_whose_radius_misses_the_paper_s_drift_in_a_recording_gets_a_w
         *common,
         "dataset.pixel_um_x=1.25",
         "dataset.pixel_um_y=1.25",
+        "dataset.dt_s=0.1",
         "dataset.bead_diameter_um=[15,25]",  # the beads' 12-20 px at 1.25 um/px: the detector's sizes fit
     ]
     run_experiment(_compose_recording(rec, *fine), tmp_path / "a")  # 70 px at 1.25 um/px: 0.875 mm/s, enough
@@ -262,7 +283,14 @@ def test_a_tracker_whose_radius_misses_the_paper_s_drift_in_a_recording_gets_a_w
     notes = json.loads((tmp_path / "b" / "run.json").read_text())["tracker_notes"]
     assert list(notes) == ["rec"] and len(notes["rec"]) == 1
     # at the paper's calibration a longer interval moves the beads as far
-    slower = [*common, paper, "dataset.dt_s=0.2", "experiment.trackers.pcss.search_radius_px=30"]
+    paper_camera = ["dataset.pixel_um_x=2.494", "dataset.pixel_um_y=2.491"]
+    slower = [
+        *common,
+        *paper_camera,
+        paper,
+        "dataset.dt_s=0.2",
+        "experiment.trackers.pcss.search_radius_px=30",
+    ]
     run_experiment(_compose_recording(rec, *slower), tmp_path / "c")
     assert "tracker pcss follows drifts up to 0.37 mm/s" in capsys.readouterr().out
     # a platform known to move slower needs no more reach: 0.3 mm/s is 12 px a frame at 1.25 um/px

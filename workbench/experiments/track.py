@@ -9,15 +9,28 @@ frames, :func:`~workbench.tracking.spots.choose_detector`; sizes in um through
 measured displacements (:func:`~workbench.tracking.motion.choose_linker`: trackpy with a
 measured search radius and a memory for diffusing particles, enhanced PCSS for a drifting
 platform), or set by ``experiment.linker``. Both choices are printed and recorded in
-``run.json``. Writes:
+``run.json``.
 
-* ``tracks.csv``: frame (from 1), particle, x, y (px), x_um, y_um;
+The units are the recording's own: its calibration (um/px) and frame interval (s) come
+from ``dataset.pixel_um_x``, ``dataset.pixel_um_y`` and ``dataset.dt_s``, else from the
+file (OME, ImageJ, Micro-Manager metadata; a video's frame rate); a synthetic sequence
+has its generator's. One printed line and run.json's ``calibration`` (``pixel_um``,
+``pixel_um_source``, ``dt_s``, ``dt_s_source``) say where each came from; without them
+the um and s columns below are empty, the summary, the MSD figure and the px columns
+are in px and frames, and the line names the options that give units. A colour recording
+converted to grey gets one ``warning:`` line. Writes:
+
+* ``tracks.csv``: frame (from 1), particle, x, y (px), x_um, y_um (empty without calibration);
 * ``motion.csv``, one row: n_tracks, n_long_tracks (at least ``experiment.min_track_frames``
-  frames), drift_um_s_x, drift_um_s_y, msd_exponent, msd_A_um2_s, diffusion_um2_s (= A / 4);
-* ``emsd.csv``: lag_s, msd_um2, n; ``drift.csv``: frame, x_um, y_um (the drift subtracted);
+  frames), drift_um_s_x, drift_um_s_y, msd_exponent, msd_A_um2_s, diffusion_um2_s (= A / 4;
+  um and s: empty without the calibration and the interval), then drift_px_frame_x,
+  drift_px_frame_y, msd_A_px2_frame, diffusion_px2_frame (px and frames, always);
+* ``emsd.csv``: lag_s, msd_um2, n, lag_frames, msd_px2; ``drift.csv``: frame, x_um, y_um,
+  x_px, y_px (the drift subtracted);
 * ``features.csv``: frame, n_features (0 where the detector found nothing: a result);
 * ``tracks_overlay.png`` (the tracks over frame ``experiment.overlay_frame``) and
-  ``msd.png`` (the ensemble MSD on log-log axes with its power-law fit).
+  ``msd.png`` (the ensemble MSD on log-log axes with its power-law fit, in um^2 and s
+  when calibrated, else in px^2 and frames).
 """
 
 from __future__ import annotations
@@ -34,36 +47,29 @@ import pandas as pd
 from matplotlib.figure import Figure
 
 from workbench.errors import ConfigError
-from workbench.experiments.datasets import select_option
-from workbench.experiments.tracking_compare import _detect_all, _generate, _given_calibration
+from workbench.experiments.tracking_compare import _detect_all, _generate, open_recording, recording_lines
 from workbench.io.results import RunOutput
-from workbench.io.sequences import ImageSequence, open_sequence
-from workbench.params import build, call
+from workbench.io.sequences import ImageSequence
+from workbench.params import build
 from workbench.progress import progress_bar
 from workbench.synth import NoiseSpec
 from workbench.tracking.detect import DetectorSpec
 from workbench.tracking.figures import tracks_overlay_figure
 from workbench.tracking.linking import link
-from workbench.tracking.motion import TrackSpec, choose_linker, measure_displacements, motion_summary
+from workbench.tracking.motion import (
+    MOTION_COLUMNS,
+    TrackSpec,
+    choose_linker,
+    measure_displacements,
+    motion_summary,
+)
 from workbench.tracking.spots import resolve
-
-MOTION_COLUMNS = [
-    "n_tracks",
-    "n_long_tracks",
-    "drift_um_s_x",
-    "drift_um_s_y",
-    "msd_exponent",
-    "msd_A_um2_s",
-    "diffusion_um2_s",
-]
 
 
 def _sequence(cfg: Any) -> ImageSequence:
     ds = cfg.dataset
     if ds.kind == "tiff_sequence":
-        return call(
-            open_sequence, ds, ds.path, pixel_um=_given_calibration(ds), select=select_option(ds.select)
-        )
+        return open_recording(ds)
     if ds.kind == "synth_sequence":
         return _generate(str(ds.name), ds, int(cfg.seed), build(NoiseSpec, cfg.noise))
     raise ConfigError(f"dataset kind {ds.kind!r} is not a sequence; expected tiff_sequence or synth_sequence")
@@ -90,8 +96,11 @@ def run(cfg: Any, out: RunOutput) -> dict[str, Any]:
             f"experiment.overlay_frame {exp.overlay_frame} must be >= 1 (frames are numbered from 1)"
         )
     seq = _sequence(cfg)
+    cal = seq.calibration
     notes = list(seq.notes)
-    det_spec = build(DetectorSpec, exp.detector).in_px(seq.pixel_um)
+    det_spec = build(DetectorSpec, exp.detector).in_px(seq.pixel_um)  # sizes in um need the calibration
+    for line in recording_lines(seq):
+        print(line)
     det_spec, chosen = resolve(det_spec, seq.frames)
     if chosen:
         notes.append(chosen)
@@ -117,10 +126,11 @@ def run(cfg: Any, out: RunOutput) -> dict[str, Any]:
     tracks = tracks[["frame", "particle", "x", "y"]].astype(
         {"frame": np.int64, "particle": np.int64, "x": np.float64, "y": np.float64}
     )
-    tracks = tracks.assign(x_um=tracks["x"] * seq.pixel_um[0], y_um=tracks["y"] * seq.pixel_um[1])
+    px_x, px_y = seq.pixel_um if seq.pixel_um is not None else (math.nan, math.nan)  # empty without
+    tracks = tracks.assign(x_um=tracks["x"] * px_x, y_um=tracks["y"] * px_y)
     motion, emsd, drift = motion_summary(tracks, seq.pixel_um, seq.dt_s, track_spec)
     out.write_csv("tracks.csv", tracks)
-    out.write_csv("motion.csv", pd.DataFrame([motion], columns=MOTION_COLUMNS))
+    out.write_csv("motion.csv", pd.DataFrame([motion], columns=list(MOTION_COLUMNS)))
     out.write_csv("emsd.csv", emsd)
     out.write_csv("drift.csv", drift)
     out.write_csv("features.csv", pd.DataFrame({"frame": counts.index, "n_features": counts.to_numpy()}))
@@ -134,22 +144,28 @@ def run(cfg: Any, out: RunOutput) -> dict[str, Any]:
             title=f"{tracker.kind} on {seq.name}, frame {k}",
         ),
     )
-    out.save_figure("msd.png", _msd_figure(emsd, motion, seq.name))
+    out.save_figure("msd.png", _msd_figure(emsd, motion, seq.name, cal.complete))
     if exp.print_summary:
         per_frame = float(counts.mean()) if len(counts) else 0.0
+        if cal.complete:
+            d, drift_x, drift_y = motion["diffusion_um2_s"], motion["drift_um_s_x"], motion["drift_um_s_y"]
+            d_unit, drift_unit = "um^2/s", "um/s"
+        else:  # the recording's own units: no camera is assumed
+            d, drift_x, drift_y = (
+                motion[k] for k in ("diffusion_px2_frame", "drift_px_frame_x", "drift_px_frame_y")
+            )
+            d_unit, drift_unit = "px^2/frame", "px/frame"
         print(
             f"{seq.name}: {per_frame:.0f} particles/frame, {motion['n_tracks']} tracks, "
             f"{motion['n_long_tracks']} of >= {track_spec.min_track_frames} frames; "
-            f"MSD exponent {motion['msd_exponent']:.3f}, D = {motion['diffusion_um2_s']:.4g} um^2/s; "
-            f"drift ({motion['drift_um_s_x']:.3g}, {motion['drift_um_s_y']:.3g}) um/s"
+            f"MSD exponent {motion['msd_exponent']:.3f}, D = {d:.4g} {d_unit}; "
+            f"drift ({drift_x:.3g}, {drift_y:.3g}) {drift_unit}"
         )
     return {
         "sequence": seq.name,
         "source": seq.source,
         "n_frames": seq.n_frames,
-        "dt_s": seq.dt_s,
-        "pixel_um_x": seq.pixel_um[0],
-        "pixel_um_y": seq.pixel_um[1],
+        "calibration": cal.record(),
         "detector": {
             "kind": det_spec.kind,
             "polarity": det_spec.polarity,
@@ -171,18 +187,25 @@ def run(cfg: Any, out: RunOutput) -> dict[str, Any]:
     }
 
 
-def _msd_figure(emsd: pd.DataFrame, motion: dict[str, float], name: str) -> Figure:
+def _msd_figure(emsd: pd.DataFrame, motion: dict[str, float], name: str, calibrated: bool) -> Figure:
+    """The ensemble MSD and its fit: in um^2 and s when ``calibrated``, else in px^2 and frames."""
+    if calibrated:
+        lag, msd, a_key, a_unit = "lag_s", "msd_um2", "msd_A_um2_s", "um^2/s^n"
+        xlabel, ylabel = "lag time (s)", "MSD (um^2)"
+    else:
+        lag, msd, a_key, a_unit = "lag_frames", "msd_px2", "msd_A_px2_frame", "px^2/frame^n"
+        xlabel, ylabel = "lag (frames)", "MSD (px^2)"
     fig, ax = plt.subplots(figsize=(5.0, 3.8), layout="constrained")
     if len(emsd):
-        ax.loglog(emsd["lag_s"], emsd["msd_um2"], "o", markersize=3, label="ensemble MSD")
-        n, a = motion["msd_exponent"], motion["msd_A_um2_s"]
+        ax.loglog(emsd[lag], emsd[msd], "o", markersize=3, label="ensemble MSD")
+        n, a = motion["msd_exponent"], motion[a_key]
         if math.isfinite(n) and math.isfinite(a):
-            t = emsd["lag_s"].to_numpy()
-            ax.loglog(t, a * t**n, "-", label=f"fit A t^n: n = {n:.3f}, A = {a:.3g} um^2/s^n")
+            t = emsd[lag].to_numpy(np.float64)
+            ax.loglog(t, a * t**n, "-", label=f"fit A t^n: n = {n:.3f}, A = {a:.3g} {a_unit}")
         ax.legend(fontsize=8)
     else:
         ax.text(0.5, 0.5, "no track long enough for an MSD", ha="center", va="center", transform=ax.transAxes)
-    ax.set_xlabel("lag time (s)")
-    ax.set_ylabel("MSD (um^2)")
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
     ax.set_title(f"Ensemble MSD, {name}", fontsize=9)
     return fig

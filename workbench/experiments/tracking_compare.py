@@ -14,15 +14,24 @@ they are read, the same at every pass, and recorded (the sequence's notes, run.j
 cannot follow the motion gets a warning: the motion is ``dataset.drift_mm_s`` when
 given, else the step measured on the detections
 (:func:`~workbench.tracking.linking.measured_step_px`, run.json's ``measured_step_px``).
-Writes:
+
+A recording's calibration and interval are the options' (``dataset.pixel_um_x/y``,
+``dataset.dt_s``) or the file's, never a default camera's: one printed line and run.json's
+``calibration`` (``pixel_um``, ``pixel_um_source``, ``dt_s``, ``dt_s_source``, as
+``experiment=track`` writes it) say where each came from, or which options give them.
+Without them the speeds in mm/s stay empty (``median_speed_px_frame`` is there always),
+the beads' size in um is not checked against the detector's px, and a
+``dataset.drift_mm_s`` is refused (no px per frame without them). A colour recording
+converted to grey gets one ``warning:`` line. Writes:
 
 * ``tracks_<tracker>.csv``: frame, particle, x, y (px, frames from 1), then the
   sequence the track belongs to (last, so the first four columns are DESIGN.md's);
 * ``tracking_metrics.csv``: sequence, tracker, alpha, beta, jsc, jsc_theta,
   rmse_px, id_switches, target_followed (empty without truth), ms_per_frame
   (detection + linking; for a recording also the reading of its frames, about
-  0.1 ms a frame from a TIFF), then n_tracks, mean_track_frames and median_speed_mm_s
-  (truth-free: :func:`~workbench.tracking.scores.track_statistics`; 0 tracks is a result),
+  0.1 ms a frame from a TIFF), then n_tracks, mean_track_frames, median_speed_mm_s (empty
+  without the calibration and the interval) and median_speed_px_frame (truth-free:
+  :func:`~workbench.tracking.scores.track_statistics`; 0 tracks is a result),
   and ``error``: empty, or why the tracker failed (a peer's own error, e.g. trackpy's drift
   predictor on a frame that links nothing), its other values then empty while the other
   trackers' results are written;
@@ -30,8 +39,9 @@ Writes:
   detection are also said on one line (``warning: sequence S: the detector found no
   particle in frame(s) 2-3 (2 of 5 frames)``) and kept in run.json's ``detector_notes``;
 * ``truth.csv`` (synthetic or given truth), ``sequences.csv`` (the parameters
-  of each sequence and its measured SNR, Eq. 8; for a recording, its frames and the
-  calibration and interval it was tracked with; then n_detections and
+  of each sequence and its measured SNR, Eq. 8; for a recording, its frames; then the
+  calibration and interval it was tracked with, pixel_um_x, pixel_um_y, dt_s (empty when
+  unknown), pixel_um_source and dt_s_source; then n_detections and
   frames_without_detections);
 * ``detection_metrics.csv`` (with truth): sequence, detector, rmse_px, recall,
   precision, ms_per_frame of the Hough (integer, centroid- and edge-refined), edge
@@ -51,6 +61,7 @@ from __future__ import annotations
 
 import math
 import time
+import warnings
 import zlib
 from dataclasses import replace
 from typing import Any
@@ -62,9 +73,16 @@ from scipy.optimize import linear_sum_assignment
 
 from workbench.errors import ConfigError, InvalidImageError, require_range
 from workbench.experiments.datasets import recorded_noise, select_option
-from workbench.io import write_stack
+from workbench.io import ColourConversionWarning, write_stack
 from workbench.io.results import RunOutput
-from workbench.io.sequences import ImageSequence, SequenceFrames, open_sequence, write_sequence
+from workbench.io.sequences import (
+    GIVEN_DT_S,
+    GIVEN_PIXEL_UM,
+    ImageSequence,
+    SequenceFrames,
+    open_sequence,
+    write_sequence,
+)
 from workbench.params import build, call
 from workbench.progress import Bar, progress_bar
 from workbench.synth import Camera, NoiseSpec, Optics, apply_noise
@@ -89,8 +107,15 @@ METRIC_COLUMNS = [
     "n_tracks",
     "mean_track_frames",
     "median_speed_mm_s",
+    "median_speed_px_frame",
     "error",
 ]
+
+#: Where a value given on the command line came from, as run.json and the printed line name it.
+OPTION_PIXEL_UM = "option: dataset.pixel_um_x/y"
+OPTION_DT_S = "option: dataset.dt_s"
+SYNTH_PIXEL_UM = "synthetic camera (dataset.optics)"
+SYNTH_DT_S = "synthetic sequence (dataset.dt_s)"
 
 
 #: The detectors ``detection_metrics.csv`` compares (``experiment.detector_variants``), as
@@ -137,7 +162,7 @@ def _generate(name: str, ds: Any, seed: int, noise: NoiseSpec) -> ImageSequence:
     # Streams keyed by the sequence's name, so a sequence is the same whichever others run beside it.
     key = zlib.crc32(name.encode("utf-8"))
     scene_seed = seed if ds.scene_seed is None else int(ds.scene_seed)
-    return call(
+    seq = call(
         synth_sequence,
         ds,
         build(SequenceSpec, ds),
@@ -148,6 +173,53 @@ def _generate(name: str, ds: Any, seed: int, noise: NoiseSpec) -> ImageSequence:
         camera=build(Camera, ds.camera),
         name=name,
     )
+    # the generator's own camera and interval: the truth the sequence was made with
+    return replace(seq, pixel_um_source=SYNTH_PIXEL_UM, dt_s_source=SYNTH_DT_S)
+
+
+def open_recording(ds: Any) -> ImageSequence:
+    """``dataset=tiff_sequence`` opened to stream, the values given named by their options.
+
+    The calibration and interval are ``dataset.pixel_um_x/y`` and ``dataset.dt_s`` when
+    given, else the file's, else none (:func:`~workbench.io.sequences.open_sequence`). A
+    colour recording's conversion to grey is said by :func:`recording_lines`, on one line,
+    rather than as a Python warning.
+    """
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", ColourConversionWarning)
+        seq = call(
+            open_sequence, ds, ds.path, pixel_um=_given_calibration(ds), select=select_option(ds.select)
+        )
+    options = {GIVEN_PIXEL_UM: OPTION_PIXEL_UM, GIVEN_DT_S: OPTION_DT_S}
+    return replace(
+        seq,
+        pixel_um_source=options.get(seq.pixel_um_source or "", seq.pixel_um_source),
+        dt_s_source=options.get(seq.dt_s_source or "", seq.dt_s_source),
+    )
+
+
+def recording_lines(seq: ImageSequence, label: str = "") -> list[str]:
+    """What is printed on opening a sequence: its calibration line, and a colour conversion's warning.
+
+    ``label`` names the sequence in the lines (``"sequence rec"``; empty: the calibration
+    line alone, the warning by the sequence's name).
+    """
+    lines = [f"{label}: {seq.calibration.line()}" if label else seq.calibration.line()]
+    colour = [n for n in seq.notes if n.startswith("RGB converted to grey")]
+    if colour:
+        how = "OpenCV COLOR_BGR2GRAY" if "OpenCV" in colour[0] else "Rec. 709 luma, skimage.color.rgb2gray"
+        lines.append(
+            f"warning: {label or seq.name}: RGB frames converted to grey on reading ({how}); "
+            "the particles are tracked on that grey image"
+        )
+    return lines
+
+
+def calibration_record(seqs: list[ImageSequence]) -> dict[str, Any]:
+    """run.json's ``calibration``: the sequences' one calibration, or each sequence's when they differ."""
+    records = {s.name: s.calibration.record() for s in seqs}
+    distinct = {repr(r) for r in records.values()}
+    return next(iter(records.values())) if len(distinct) == 1 else records
 
 
 def _given_calibration(ds: Any) -> tuple[float, float] | None:
@@ -313,6 +385,7 @@ def run(cfg: Any, out: RunOutput) -> dict[str, Any]:
                 "shear_per_frame": float(ds.shear_per_frame),
                 "with_tips": bool(ds.with_tips),
                 "drop_detections": drop,
+                **_calibration_columns(seq),
             }
             seqs.append((seq, sweeps, params, _default_target(seq, ds.target)))
     elif kind == "tiff_sequence":
@@ -321,20 +394,22 @@ def run(cfg: Any, out: RunOutput) -> dict[str, Any]:
             raise ConfigError(
                 f"dataset.drift_mm_s = {ds.drift_mm_s} must be a speed >= 0 (mm/s; 0 checks nothing)"
             )
-        seq = call(  # streamed: a recording of thousands of frames is never loaded whole
-            open_sequence, ds, ds.path, pixel_um=_given_calibration(ds), select=select_option(ds.select)
-        )
+        seq = open_recording(ds)  # streamed: a recording of thousands of frames is never loaded whole
+        if ds.drift_mm_s:  # a speed in mm/s is px a frame only with the calibration and the interval:
+            for tname, spec in trackers.items():  # refused here, before any output, without them
+                reach_warning(tname, spec, seq.pixel_um, seq.dt_s, float(ds.drift_mm_s))
         if ds.bead_diameter_um is not None:  # the particles' size in px, for the detector check
             d_um = require_range(ds.bead_diameter_um, "dataset.bead_diameter_um")
-            px = 0.5 * (seq.pixel_um[0] + seq.pixel_um[1])  # given, the file's, or the paper's
-            seq = replace(seq, bead_diameter_px=(d_um[0] / px, d_um[1] / px))
-        # the calibration and interval used (given, the file's or the paper's), for the record
-        used = {
-            "n_frames": seq.n_frames,
-            "dt_s": seq.dt_s,
-            "pixel_um_x": seq.pixel_um[0],
-            "pixel_um_y": seq.pixel_um[1],
-        }
+            if seq.pixel_um is not None:
+                px = 0.5 * (seq.pixel_um[0] + seq.pixel_um[1])  # given or the file's
+                seq = replace(seq, bead_diameter_px=(d_um[0] / px, d_um[1] / px))
+            else:
+                note = "dataset.bead_diameter_um not checked against the detector's px sizes: no calibration"
+                seq = replace(seq, notes=(*seq.notes, note))
+        for line in recording_lines(seq, f"sequence {seq.name}"):
+            print(line)
+        # the calibration and interval used (given, the file's, or none), for the record
+        used = {"n_frames": seq.n_frames, **_calibration_columns(seq)}
         added = recorded_noise(ds, build(NoiseSpec, cfg.noise))
         if added is not None:  # noise on the user's own recording: an explicit choice, recorded
             seq = replace(
@@ -500,7 +575,8 @@ def run(cfg: Any, out: RunOutput) -> dict[str, Any]:
         if kind == "tiff_sequence":  # how the recording was read (axes, scaling), before the scores
             for seq, *_ in seqs:
                 for note in seq.notes:
-                    print(f"sequence {seq.name}: {note}")
+                    if not _said_on_opening(note):
+                        print(f"sequence {seq.name}: {note}")
         _print_table(metrics)
     overlay_info = None
     if overlay is not None:
@@ -523,7 +599,27 @@ def run(cfg: Any, out: RunOutput) -> dict[str, Any]:
         "frames_without_detections": {str(r["sequence"]): r["frames_without_detections"] for r in seq_rows},
         "measured_step_px": measured,
         "recorded_noise": added,
+        "calibration": calibration_record([s for s, *_ in seqs]),
     }
+
+
+def _calibration_columns(seq: ImageSequence) -> dict[str, Any]:
+    """sequences.csv's calibration columns: the values (NaN when unknown) and where they came from."""
+    cal = seq.calibration
+    return {
+        "pixel_um_x": cal.pixel_um[0] if cal.pixel_um is not None else math.nan,
+        "pixel_um_y": cal.pixel_um[1] if cal.pixel_um is not None else math.nan,
+        "dt_s": cal.dt_s if cal.dt_s is not None else math.nan,
+        "pixel_um_source": cal.pixel_um_source or "",
+        "dt_s_source": cal.dt_s_source or "",
+    }
+
+
+def _said_on_opening(note: str) -> bool:
+    """A note :func:`recording_lines` already printed: the file's calibration, the colour conversion."""
+    return note.startswith("RGB converted to grey") or (
+        note.startswith(("calibration ", "frame interval ")) and "from the file's metadata" in note
+    )
 
 
 def _figures(out: RunOutput, metrics: pd.DataFrame, sequences: pd.DataFrame, overlay: Any, exp: Any,
@@ -573,10 +669,8 @@ def _overlay_choice(exp: Any, sequences: list[str], trackers: list[str]) -> tupl
 def _print_table(metrics: pd.DataFrame) -> None:
     scored = metrics["alpha"].notna().any()
     cols = ["sequence", "tracker"]
-    cols += (
-        ["alpha", "jsc", "rmse_px", "id_switches"]
-        if scored
-        else ["n_tracks", "mean_track_frames", "median_speed_mm_s"]
-    )
+    # a speed in mm/s needs the calibration and the interval; without them, px a frame
+    speed = "median_speed_mm_s" if metrics["median_speed_mm_s"].notna().any() else "median_speed_px_frame"
+    cols += ["alpha", "jsc", "rmse_px", "id_switches"] if scored else ["n_tracks", "mean_track_frames", speed]
     table = metrics[[*cols, "ms_per_frame"]]
     print(table.to_string(index=False, float_format=lambda v: f"{v:.3f}", na_rep="-"))

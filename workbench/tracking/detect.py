@@ -129,11 +129,17 @@ class DetectorSpec:
     min_snr: float = 5.0
     radius_um: tuple[float, float] | None = None
 
-    def in_px(self, pixel_um: tuple[float, float]) -> DetectorSpec:
+    def in_px(self, pixel_um: tuple[float, float] | None) -> DetectorSpec:
         """This spec with ``radius_um`` turned into ``radius_px`` at ``pixel_um`` (um/px, x and y).
 
         Returns the spec unchanged when ``radius_um`` is None. ``min_dist_px`` scales with
         the radius.
+
+        Raises
+        ------
+        ConfigError
+            ``radius_um`` given for a recording of unknown calibration (``pixel_um`` None):
+            a size in um has no size in px without it.
 
         Examples
         --------
@@ -141,9 +147,18 @@ class DetectorSpec:
         >>> spec = DetectorSpec(kind="spots", radius_um=(1.0, 1.5)).in_px((0.25, 0.25))
         >>> spec.radius_px, spec.radius_um
         ((4.0, 6.0), None)
+        >>> DetectorSpec(kind="spots").in_px(None).radius_px  # sizes in px need no calibration
+        (5.0, 11.0)
         """
         if self.radius_um is None:
             return self
+        if pixel_um is None:
+            lo, hi = self.radius_um
+            raise ConfigError(
+                f"experiment.detector.radius_um [{lo:g}, {hi:g}] um needs the recording's calibration, "
+                "which neither the options nor the file give: set dataset.pixel_um_x and "
+                "dataset.pixel_um_y (um/px), or give the size in px (experiment.detector.radius_px)"
+            )
         px = 0.5 * (float(pixel_um[0]) + float(pixel_um[1]))
         lo, hi = self.radius_um[0] / px, self.radius_um[1] / px
         scale = hi / self.radius_px[1]

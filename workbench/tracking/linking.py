@@ -313,8 +313,8 @@ def measured_step_px(detections: pd.DataFrame, *, max_pairs: int = 12, max_point
 def reach_warning(
     name: str,
     spec: TrackerSpec,
-    pixel_um: tuple[float, float],
-    dt_s: float,
+    pixel_um: tuple[float, float] | None,
+    dt_s: float | None,
     drift_mm_s: float | None = PAPER_DRIFT_MM_S,
     *,
     measured_px: float | None = None,
@@ -330,6 +330,15 @@ def reach_warning(
     particle moved past the radius ends without an error. The radius suggested (a fifth
     more than the step) is never larger than the frame (``frame_px``, its larger side):
     a step beyond it is named as such, with what to check.
+
+    A speed in mm/s becomes px per frame only with the recording's calibration
+    (``pixel_um``) and interval (``dt_s``); without them (None) a ``drift_mm_s`` is
+    refused rather than converted with made-up units, and the measured step needs neither.
+
+    Raises
+    ------
+    ConfigError
+        ``drift_mm_s`` given for a recording without calibration or interval.
 
     Examples
     --------
@@ -349,6 +358,16 @@ def reach_warning(
             f"{measured_px:.3g} px a frame the particles move in this recording (measured on its "
             f"detections; dataset.drift_mm_s gives a speed instead): set "
             f"experiment.trackers.{name}.search_radius_px to at least {need_px}"
+        )
+    if drift_mm_s <= 0.0:  # 0: nothing to check
+        return None
+    if pixel_um is None or dt_s is None:
+        wanted = (("calibration (dataset.pixel_um_x/y)", pixel_um), ("interval (dataset.dt_s)", dt_s))
+        missing = " and ".join(what for what, value in wanted if value is None)
+        raise ConfigError(
+            f"dataset.drift_mm_s = {drift_mm_s:g} mm/s cannot be checked against tracker {name}'s search "
+            f"radius in px a frame: the recording's {missing} is unknown; give it, or leave "
+            "dataset.drift_mm_s null to check the step measured on the detections"
         )
     reach = reach_mm_s(spec, pixel_um, dt_s)
     if reach >= drift_mm_s:

@@ -12,7 +12,10 @@ Brownian (plus a slow drift), for trackpy with a search radius of the drift plus
 ``compute_drift``/``subtract_drift``) and fits the ensemble MSD (``emsd``) with a power
 law ``MSD = A t^n``; in 2-D, ``D = A / 4`` when ``n = 1``.
 
-Positions in px (x = column, y = row) and um (``x_um``, ``y_um``); frames from 1.
+Positions in px (x = column, y = row) and, with the recording's calibration, um
+(``x_um``, ``y_um``); frames from 1. The motion is measured in px and frames always, and
+in um and s only with the calibration and the interval: a recording without them has
+its um and s columns empty, never filled with a made-up camera.
 """
 
 from __future__ import annotations
@@ -31,9 +34,40 @@ from scipy.spatial import cKDTree
 from workbench.errors import ConfigError
 from workbench.tracking.linking import TrackerSpec
 
-__all__ = ["Displacements", "TrackSpec", "choose_linker", "measure_displacements", "motion_summary"]
+__all__ = [
+    "EMSD_COLUMNS",
+    "MOTION_COLUMNS",
+    "Displacements",
+    "TrackSpec",
+    "choose_linker",
+    "measure_displacements",
+    "motion_summary",
+]
 
 LINKERS = ("auto", "trackpy", "enhanced_pcss", "pcss", "nearest")
+
+#: ``motion.csv``: DESIGN.md's columns (um and s: empty without the calibration and the
+#: interval), then the same motion in px and frames.
+MOTION_COLUMNS = (
+    "n_tracks",
+    "n_long_tracks",
+    "drift_um_s_x",
+    "drift_um_s_y",
+    "msd_exponent",
+    "msd_A_um2_s",
+    "diffusion_um2_s",
+    "drift_px_frame_x",
+    "drift_px_frame_y",
+    "msd_A_px2_frame",
+    "diffusion_px2_frame",
+)
+
+#: ``emsd.csv``: lag_s (empty without the interval), msd_um2 (empty without the calibration), n,
+#: then the lag in frames and the MSD in px^2.
+EMSD_COLUMNS = ("lag_s", "msd_um2", "n", "lag_frames", "msd_px2")
+
+#: ``drift.csv``: frame, the cumulative drift in um (empty without the calibration) and in px.
+DRIFT_COLUMNS = ("frame", "x_um", "y_um", "x_px", "y_px")
 
 
 @dataclass(frozen=True)
@@ -279,8 +313,8 @@ def _trackpy_quiet() -> Iterator[None]:
 
 def motion_summary(
     tracks: pd.DataFrame,
-    pixel_um: tuple[float, float],
-    dt_s: float,
+    pixel_um: tuple[float, float] | None,
+    dt_s: float | None,
     spec: TrackSpec | None = None,
 ) -> tuple[dict[str, float], pd.DataFrame, pd.DataFrame]:
     """Track counts, drift and the power-law fit of the ensemble MSD of a recording's tracks.
@@ -289,24 +323,31 @@ def motion_summary(
     ----------
     tracks : DataFrame
         Columns ``frame`` (from 1), ``particle``, ``x``, ``y`` (px).
-    pixel_um : (float, float)
-        Calibration (um/px, x and y).
-    dt_s : float
-        Frame interval (s).
+    pixel_um : (float, float) or None
+        Calibration (um/px, x and y); None when the recording has none.
+    dt_s : float or None
+        Frame interval (s); None when the recording has none.
     spec : TrackSpec, optional
         ``min_track_frames``, ``max_lag_frames``, ``subtract_drift``, ``drift_smoothing_frames``.
 
     Returns
     -------
     motion : dict
-        ``n_tracks``, ``n_long_tracks``, ``drift_um_s_x``, ``drift_um_s_y`` (slope of the
-        long tracks' cumulative drift, um/s), ``msd_exponent`` (n), ``msd_A_um2_s`` (A of
-        ``MSD = A t^n``, um^2 at t = 1 s) and ``diffusion_um2_s`` (A / 4); NaN where there
-        are no long tracks.
+        :data:`MOTION_COLUMNS`: ``n_tracks``, ``n_long_tracks``; with the calibration and
+        the interval ``drift_um_s_x``, ``drift_um_s_y`` (slope of the long tracks'
+        cumulative drift, um/s), ``msd_A_um2_s`` (A of ``MSD = A t^n``, um^2 at t = 1 s)
+        and ``diffusion_um2_s`` (A / 4), NaN without them; always ``drift_px_frame_x/_y``
+        (px per frame), ``msd_A_px2_frame`` (A with t in frames, px^2 at a lag of one
+        frame) and ``diffusion_px2_frame`` (its A / 4, px^2 per frame); ``msd_exponent``
+        (n: of the um fit when calibrated, else of the px fit; the same for square pixels).
+        NaN where there are no long tracks.
     emsd : DataFrame
-        ``lag_s``, ``msd_um2``, ``n`` (displacements averaged at that lag).
+        :data:`EMSD_COLUMNS`: ``lag_s`` (NaN without the interval), ``msd_um2`` (NaN
+        without the calibration), ``n`` (displacements averaged at that lag),
+        ``lag_frames``, ``msd_px2``.
     drift : DataFrame
-        ``frame``, ``x_um``, ``y_um``: the cumulative drift subtracted.
+        ``frame``, ``x_um``, ``y_um`` (NaN without the calibration), ``x_px``, ``y_px``:
+        the cumulative drift subtracted.
 
     References
     ----------
@@ -326,52 +367,105 @@ def motion_summary(
     >>> motion, emsd, _ = motion_summary(tracks, (0.5, 0.5), 0.1, TrackSpec(max_lag_frames=20))
     >>> round(motion["msd_exponent"], 1), round(motion["diffusion_um2_s"], 2)  # D = 0.25 / (2 0.1)
     (1.0, 1.25)
+    >>> round(motion["diffusion_px2_frame"], 3)  # the same motion in px and frames: ~0.5 px^2/frame
+    0.493
+    >>> bare, emsd, _ = motion_summary(tracks, None, None, TrackSpec(max_lag_frames=20))
+    >>> bool(np.isnan(bare["diffusion_um2_s"])), round(bare["diffusion_px2_frame"], 3)
+    (True, 0.493)
+    >>> bool(emsd["lag_s"].isna().all()), emsd["lag_frames"].tolist()[:3]
+    (True, [1, 2, 3])
     """
     spec = spec or TrackSpec()
     length = tracks.groupby("particle")["frame"].transform("size") if len(tracks) else tracks["frame"]
     long = tracks[length >= spec.min_track_frames].copy()
     n_long = int(long["particle"].nunique())
-    motion = {
-        "n_tracks": int(tracks["particle"].nunique()),
-        "n_long_tracks": n_long,
-        "drift_um_s_x": math.nan,
-        "drift_um_s_y": math.nan,
-        "msd_exponent": math.nan,
-        "msd_A_um2_s": math.nan,
-        "diffusion_um2_s": math.nan,
-    }
-    empty_emsd = pd.DataFrame({"lag_s": np.zeros(0), "msd_um2": np.zeros(0), "n": np.zeros(0, np.int64)})
-    empty_drift = pd.DataFrame({"frame": np.zeros(0, np.int64), "x_um": np.zeros(0), "y_um": np.zeros(0)})
+    motion: dict[str, float] = dict.fromkeys(MOTION_COLUMNS, math.nan)
+    motion.update(n_tracks=int(tracks["particle"].nunique()), n_long_tracks=n_long)
+    empty_emsd = pd.DataFrame(
+        {c: np.zeros(0, np.int64) if c in ("n", "lag_frames") else np.zeros(0) for c in EMSD_COLUMNS},
+        columns=list(EMSD_COLUMNS),
+    )
+    empty_drift = pd.DataFrame(
+        {c: np.zeros(0, np.int64) if c == "frame" else np.zeros(0) for c in DRIFT_COLUMNS},
+        columns=list(DRIFT_COLUMNS),
+    )
     if n_long == 0:
         return motion, empty_emsd, empty_drift
-    import trackpy
-
-    long["x"] = long["x"] * float(pixel_um[0])  # um, so that x and y may differ in calibration
-    long["y"] = long["y"] * float(pixel_um[1])
     long = long[["frame", "particle", "x", "y"]].reset_index(drop=True)
-    with _trackpy_quiet():
-        drift = trackpy.compute_drift(long, smoothing=int(spec.drift_smoothing_frames))
-        if len(drift) >= 2:
-            t = drift.index.to_numpy(np.float64) * dt_s
-            motion["drift_um_s_x"] = float(np.polyfit(t, drift["x"].to_numpy(), 1)[0])
-            motion["drift_um_s_y"] = float(np.polyfit(t, drift["y"].to_numpy(), 1)[0])
-        if spec.subtract_drift and len(drift):
-            long = trackpy.subtract_drift(long, drift).reset_index(drop=True)
-        em = trackpy.emsd(long, 1.0, 1.0 / dt_s, max_lagtime=int(spec.max_lag_frames), detail=True)
-    em = em[np.isfinite(em["msd"]) & (em["msd"] > 0)]
-    emsd = pd.DataFrame(
-        {"lag_s": em["lagt"].to_numpy(np.float64), "msd_um2": em["msd"].to_numpy(), "n": em["N"].to_numpy()}
-    )
-    if len(emsd) >= 2:
-        n, log_a = np.polyfit(np.log(emsd["lag_s"]), np.log(emsd["msd_um2"]), 1)
-        motion["msd_exponent"] = float(n)
-        motion["msd_A_um2_s"] = float(np.exp(log_a))
-        motion["diffusion_um2_s"] = float(np.exp(log_a)) / 4.0
+    px = _drift_and_msd(long, spec, 1.0)  # px and frames, whatever the recording says
+    frames = px["drift"].index.to_numpy(np.int64)
     drift_table = pd.DataFrame(
         {
-            "frame": drift.index.to_numpy(np.int64),
-            "x_um": drift["x"].to_numpy(),
-            "y_um": drift["y"].to_numpy(),
+            "frame": frames,
+            "x_um": np.full(frames.size, math.nan),
+            "y_um": np.full(frames.size, math.nan),
+            "x_px": px["drift"]["x"].to_numpy(),
+            "y_px": px["drift"]["y"].to_numpy(),
         }
     )
-    return motion, emsd, drift_table
+    if len(px["drift"]) >= 2:
+        t = px["drift"].index.to_numpy(np.float64)
+        motion["drift_px_frame_x"] = float(np.polyfit(t, px["drift"]["x"].to_numpy(), 1)[0])
+        motion["drift_px_frame_y"] = float(np.polyfit(t, px["drift"]["y"].to_numpy(), 1)[0])
+    em = px["emsd"]
+    emsd = pd.DataFrame(
+        {
+            "lag_s": np.full(len(em), math.nan),
+            "msd_um2": np.full(len(em), math.nan),
+            "n": em["N"].to_numpy(),
+            "lag_frames": np.rint(em["lagt"].to_numpy(np.float64)).astype(np.int64),
+            "msd_px2": em["msd"].to_numpy(),
+        }
+    )
+    n_px, a_px = _power_law(emsd["lag_frames"], emsd["msd_px2"])
+    motion["msd_exponent"], motion["msd_A_px2_frame"] = n_px, a_px
+    motion["diffusion_px2_frame"] = a_px / 4.0
+    if pixel_um is not None:
+        # um, so that x and y may differ in calibration: the drift and the MSD measured again
+        um = long.assign(x=long["x"] * float(pixel_um[0]), y=long["y"] * float(pixel_um[1]))
+        fps = 1.0 if dt_s is None else 1.0 / dt_s
+        on_um = _drift_and_msd(um, spec, fps)
+        drift_table["x_um"] = on_um["drift"]["x"].to_numpy()
+        drift_table["y_um"] = on_um["drift"]["y"].to_numpy()
+        by_lag = dict(zip(np.rint(on_um["emsd"]["lagt"].to_numpy() * fps).astype(np.int64),
+                          on_um["emsd"]["msd"].to_numpy(), strict=True))  # fmt: skip
+        emsd["msd_um2"] = [by_lag.get(int(k), math.nan) for k in emsd["lag_frames"]]
+        if dt_s is not None:
+            if len(on_um["drift"]) >= 2:
+                t = on_um["drift"].index.to_numpy(np.float64) * dt_s
+                motion["drift_um_s_x"] = float(np.polyfit(t, on_um["drift"]["x"].to_numpy(), 1)[0])
+                motion["drift_um_s_y"] = float(np.polyfit(t, on_um["drift"]["y"].to_numpy(), 1)[0])
+            lag_s = dict(zip(np.rint(on_um["emsd"]["lagt"].to_numpy() * fps).astype(np.int64),
+                             on_um["emsd"]["lagt"].to_numpy(np.float64), strict=True))  # fmt: skip
+            emsd["lag_s"] = [lag_s.get(int(k), math.nan) for k in emsd["lag_frames"]]
+            n_um, a_um = _power_law(emsd["lag_s"], emsd["msd_um2"])
+            motion["msd_exponent"], motion["msd_A_um2_s"] = n_um, a_um
+            motion["diffusion_um2_s"] = a_um / 4.0
+    elif dt_s is not None:
+        emsd["lag_s"] = emsd["lag_frames"] / (1.0 / dt_s)
+    return motion, emsd[list(EMSD_COLUMNS)], drift_table
+
+
+def _drift_and_msd(long: pd.DataFrame, spec: TrackSpec, fps: float) -> dict[str, pd.DataFrame]:
+    """trackpy's drift of the long tracks and their ensemble MSD (lags ``lagt`` in frames / ``fps``).
+
+    Positions in whatever unit ``long`` holds; only finite, positive MSDs are kept.
+    """
+    import trackpy
+
+    with _trackpy_quiet():
+        drift = trackpy.compute_drift(long, smoothing=int(spec.drift_smoothing_frames))
+        if spec.subtract_drift and len(drift):
+            long = trackpy.subtract_drift(long, drift).reset_index(drop=True)
+        em = trackpy.emsd(long, 1.0, fps, max_lagtime=int(spec.max_lag_frames), detail=True)
+    em = em[np.isfinite(em["msd"]) & (em["msd"] > 0)]
+    return {"drift": drift, "emsd": em}
+
+
+def _power_law(t: pd.Series, msd: pd.Series) -> tuple[float, float]:
+    """(n, A) of ``msd = A t^n`` fitted as a line in log-log over the finite points; NaN with fewer than 2."""
+    ok = np.isfinite(t.to_numpy(np.float64)) & np.isfinite(msd.to_numpy(np.float64))
+    if int(ok.sum()) < 2:
+        return math.nan, math.nan
+    n, log_a = np.polyfit(np.log(t[ok]), np.log(msd[ok]), 1)
+    return float(n), float(np.exp(log_a))

@@ -361,17 +361,19 @@ def score_tracks(
     )
 
 
-def track_statistics(tracks: pd.DataFrame, pixel_um: tuple[float, float], dt_s: float) -> dict[str, float]:
+def track_statistics(
+    tracks: pd.DataFrame, pixel_um: tuple[float, float] | None, dt_s: float | None
+) -> dict[str, float]:
     """Truth-free description of a tracks table: how many tracks, how long, how fast.
 
     Parameters
     ----------
     tracks : DataFrame
         ``frame, particle, x, y`` (px).
-    pixel_um : (float, float)
-        Calibration (x, y) in um per px.
-    dt_s : float
-        Sampling interval (s).
+    pixel_um : (float, float) or None
+        Calibration (x, y) in um per px; None when the recording has none.
+    dt_s : float or None
+        Sampling interval (s); None when the recording has none.
 
     Returns
     -------
@@ -380,7 +382,9 @@ def track_statistics(tracks: pd.DataFrame, pixel_um: tuple[float, float], dt_s: 
         median over every step of every track (consecutive points of one particle, divided
         by the frames between them) of its displacement in um over its time: on a platform
         drifting at 0.6 mm/s, tracks that follow their beads give about 0.6, and links
-        between wrong beads scatter it (NaN without a step).
+        between wrong beads scatter it (NaN without a step, and without the calibration or
+        the interval: no speed is made up); ``median_speed_px_frame``, the same in px per
+        frame (always).
 
     References
     ----------
@@ -393,16 +397,27 @@ def track_statistics(tracks: pd.DataFrame, pixel_um: tuple[float, float], dt_s: 
     >>> from workbench.tracking import track_statistics
     >>> tracks = pd.DataFrame({"frame": [1, 2, 3], "particle": 0, "x": [0.0, 24.06, 48.12], "y": 0.0})
     >>> stats = track_statistics(tracks, (2.494, 2.491), 0.1)
-    >>> stats["n_tracks"], round(stats["median_speed_mm_s"], 2)
-    (1, 0.6)
+    >>> stats["n_tracks"], round(stats["median_speed_mm_s"], 2), stats["median_speed_px_frame"]
+    (1, 0.6, 24.06)
+    >>> track_statistics(tracks, None, None)["median_speed_mm_s"]
+    nan
     """
     lengths = tracks.groupby("particle")["frame"].size()
     mean = float(lengths.mean()) if lengths.size else 0.0
     ordered = tracks.sort_values(["particle", "frame"], kind="stable")
     same = ordered["particle"].to_numpy()[1:] == ordered["particle"].to_numpy()[:-1]
     frames = np.diff(ordered["frame"].to_numpy())[same]
-    dx_um = np.diff(ordered["x"].to_numpy())[same] * pixel_um[0]
-    dy_um = np.diff(ordered["y"].to_numpy())[same] * pixel_um[1]
-    speeds_mm_s = np.hypot(dx_um, dy_um) / (frames * dt_s) / 1000.0
-    median = float(np.median(speeds_mm_s)) if speeds_mm_s.size else math.nan
-    return {"n_tracks": int(lengths.size), "mean_track_frames": mean, "median_speed_mm_s": median}
+    dx_px = np.diff(ordered["x"].to_numpy())[same]
+    dy_px = np.diff(ordered["y"].to_numpy())[same]
+    px_frame = np.hypot(dx_px, dy_px) / frames
+    median_px = float(np.median(px_frame)) if px_frame.size else math.nan
+    median = math.nan
+    if pixel_um is not None and dt_s is not None and px_frame.size:
+        speeds_mm_s = np.hypot(dx_px * pixel_um[0], dy_px * pixel_um[1]) / (frames * dt_s) / 1000.0
+        median = float(np.median(speeds_mm_s))
+    return {
+        "n_tracks": int(lengths.size),
+        "mean_track_frames": mean,
+        "median_speed_mm_s": median,
+        "median_speed_px_frame": median_px,
+    }
