@@ -199,3 +199,27 @@ def test_ray_without_its_plugin_is_one_line_exit_2_naming_the_extra(tmp_path):
         "; hydra/launcher=ray needs hydra-ray-launcher, not installed here (pip install -e '.[ray]')"
     )
     assert _tree(tmp_path) == []
+
+
+def test_a_key_of_another_rig_option_names_that_option(tmp_path):
+    result = _cli(tmp_path, "experiment=grasp_trials", "rig.config_file=/lab/MMConfig.cfg")
+    assert result.returncode == 2, result.stderr
+    assert _error_lines(result) == [
+        "workbench: error: unknown key 'rig.config_file' for rig=sim: a key of rig=mmcore "
+        "(choose it, or an option of your own built on it)"
+    ]
+    assert _tree(tmp_path) == []
+
+
+def test_a_local_settings_file_with_a_key_of_another_rig_names_the_file_and_the_option(tmp_path):
+    lab = tmp_path / "lab"
+    (lab / "local").mkdir(parents=True)
+    (lab / "local" / "default.yaml").write_text(
+        "# @package _global_\nrig:\n  config_file: /lab/MMConfig.cfg\n", encoding="utf-8"
+    )
+    result = _cli(tmp_path, "--config-dir", str(lab), "experiment=grasp_trials")
+    assert result.returncode == 2, result.stderr
+    assert _error_lines(result) == [
+        "workbench: error: unknown key 'rig.config_file' in local/default for rig=sim: a key of "
+        "rig=mmcore (choose it, or an option of your own built on it)"
+    ]

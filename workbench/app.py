@@ -38,6 +38,7 @@ from pathlib import Path
 from typing import Any, NoReturn
 
 import hydra
+from hydra.core.config_store import ConfigStore
 from hydra.core.hydra_config import HydraConfig
 from hydra.core.override_parser.overrides_parser import OverridesParser
 from hydra.errors import ConfigCompositionException, HydraException, OverrideParseException
@@ -508,19 +509,56 @@ def did_you_mean(name: str, known: list[str]) -> str:
     return f" (did you mean {' or '.join(close)}?)" if close else ""
 
 
+def _schemas_with_key(full_key: str, parent: Any) -> tuple[str | None, list[str]]:
+    """For a key right under a config group (``rig.config_file``): the group's schema ``parent`` is of,
+    and the group's schemas that have the key (Hydra's ConfigStore, ``schema/<group>/<name>``)."""
+    group, _, key = full_key.partition(".")
+    if group not in _GROUP_DIRS or not key or "." in key:
+        return None, []
+    store = ConfigStore.instance()
+    try:
+        names = store.list(f"schema/{group}")
+    except OSError:  # no schema stored for the group
+        return None, []
+    chosen, having = None, []
+    for name in names:
+        node = store.load(f"schema/{group}/{name}").node
+        name = name.removesuffix(".yaml")
+        if OmegaConf.get_type(node) is OmegaConf.get_type(parent):
+            chosen = name
+        if key in node:
+            having.append(name)
+    return chosen, having
+
+
 def _unknown_key_line(exc: BaseException) -> str | None:
     """The one line for a key the config does not have (None for any other error).
 
     Hydra raises :class:`ConfigCompositionException` ("Could not override 'K'") from
     OmegaConf's :class:`ConfigAttributeError` (or :class:`ConfigKeyError`), whose
-    ``parent_node`` holds the keys there are.
+    ``parent_node`` holds the keys there are; for a key a config file sets (a git-ignored
+    ``configs/local/default.yaml``: "In 'local/default': ...") while handling it, so the
+    error is its context. A key of another option of the group (``rig.config_file`` under
+    ``rig=sim``) is named as that option's.
     """
-    cause = exc.__cause__ if isinstance(exc, ConfigCompositionException) else exc
+    if isinstance(exc, ConfigCompositionException):
+        cause = exc.__cause__ or exc.__context__
+    else:
+        cause = exc
     if not isinstance(cause, ConfigKeyError | ConfigAttributeError) or cause.parent_node is None:
         return None
     full_key = str(cause.full_key or cause.key or "")
     if not full_key:
         return None
+    text = str(exc)
+    source = text[len("In '") :].split("'", 1)[0] if text.startswith("In '") else ""
+    head = f"unknown key {full_key!r}" + (f" in {source}" if source else "")
+    group = full_key.split(".", 1)[0]
+    chosen, having = _schemas_with_key(full_key, cause.parent_node)
+    if having and chosen not in having:  # rig.config_file under rig=sim: a key of rig=mmcore
+        options = " or ".join(f"{group}={name}" for name in having)
+        given = f" for {group}={chosen}" if chosen else ""
+        return f"{head}{given}: a key of {options} (choose it, or an option of your own built on it)"
     last = full_key.split("/", 1)[0].rsplit(".", 1)[-1]  # "nosie/x": a group named wrongly
     keys = sorted(str(k) for k in cause.parent_node.keys() if str(k) != "hydra")
     candidates = list(keys)
@@ -528,7 +566,7 @@ def _unknown_key_line(exc: BaseException) -> str | None:
         candidates += [g for g in _GROUP_DIRS if g not in keys]
     where = full_key.rsplit(".", 1)[0] if "." in full_key else ""
     there = f"the keys of {where}" if where else "the keys there"
-    return f"unknown key {full_key!r}{did_you_mean(last, candidates)}; {there}: {', '.join(keys)}"
+    return f"{head}{did_you_mean(last, candidates)}; {there}: {', '.join(keys)}"
 
 
 def _suggest_option(folded: str) -> str:
