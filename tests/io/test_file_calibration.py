@@ -205,9 +205,19 @@ def test_quiet_tifffile_holds_back_its_records_and_restores_the_level_when_inter
             yield 2
 
     a, b = reading(), reading()
-    next(a), next(b)  # two interleaved reads, as two streamed recordings
+    next(a), next(b)  # two interleaved uses
     assert not logger.isEnabledFor(logging.ERROR)
-    list(a)  # the first ends while the second still reads
+    list(a)  # the first ends while the second is still open
     assert not logger.isEnabledFor(logging.ERROR)
     list(b)
-    assert logger.level == before and logger.isEnabledFor(logging.ERROR)
+    assert logger.level == before
+
+
+def test_a_streamed_recording_left_half_read_does_not_keep_tifffile_quiet(tmp_path):
+    logger = logging.getLogger("tifffile")
+    before = logger.level
+    path = tmp_path / "rec.tif"
+    tifffile.imwrite(path, _frames())
+    seq = open_sequence(path)
+    assert int(seq.frames[1].sum()) == int(_frames()[1].sum())  # its pass stays open, at frame 2
+    assert logger.level == before

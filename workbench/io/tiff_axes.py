@@ -633,10 +633,18 @@ def iter_planes(path: Path, layout: TiffLayout) -> Iterator[np.ndarray]:
     if not layout.pages_are_planes:
         yield from read_planes(path, layout)
         return
+    # tifffile is quiet while it reads, not while the frame is out: a pass left open (a streamed
+    # recording's) must not hold back its log lines for everyone else
     try:
-        with quiet_tifffile(), tifffile.TiffFile(path) as tif:
-            pages = tif.series[layout.series].pages
-            for k in layout.planes:
-                yield pages[int(k)].asarray()
+        with quiet_tifffile():
+            tif = tifffile.TiffFile(path)
     except Exception as exc:  # tifffile raises several types for corrupt files
         raise DataReadError(f"cannot read {path}: {exc}") from exc
+    with tif:
+        for k in layout.planes:
+            try:
+                with quiet_tifffile():
+                    frame = tif.series[layout.series].pages[int(k)].asarray()
+            except Exception as exc:
+                raise DataReadError(f"cannot read {path}: {exc}") from exc
+            yield frame
