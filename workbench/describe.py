@@ -94,21 +94,23 @@ def _series(p: Path, series: int | None, k: int) -> list[str]:
         truth = f", true frame {true_saved:g}" if true_saved is not None else ""
         lines.append(f"    Z: the workbench's own z_um of {len(z_saved)} frames{truth}")
     else:
-        step = f"{layout.z_step_um:g} um (the file's calibration)" if layout.z_step_um else "not recorded"
+        step = f"{layout.z_step_um:g} um ({layout.z_step_source})" if layout.z_step_um else "not recorded"
         lines.append(f"    Z step: {step}; dataset.z_step_um overrides it")
     if layout.pixel_um is not None:
         x_um, y_um = layout.pixel_um
         lines.append(
-            f"    calibration: {x_um:g} x {y_um:g} um/px (the file's; tracking: dataset.pixel_um_x/y)"
+            f"    calibration: {x_um:g} x {y_um:g} um/px ({layout.pixel_um_source}); "
+            "dataset.pixel_um_x/y overrides it"
         )
     else:
-        lines.append(
-            "    calibration: not recorded (tracking takes 2.494 x 2.491 um/px; dataset.pixel_um_x/y)"
-        )
+        lines.append("    calibration: not recorded (positions stay in px; dataset.pixel_um_x/y gives um)")
     if layout.frame_interval_s is not None:
         lines.append(
-            f"    frame interval: {layout.frame_interval_s:g} s (the file's; tracking: dataset.dt_s)"
+            f"    frame interval: {layout.frame_interval_s:g} s ({layout.frame_interval_source}); "
+            "dataset.dt_s overrides it"
         )
+    elif layout.frame_axis == "T":
+        lines.append("    frame interval: not recorded (motion stays per frame; dataset.dt_s gives s)")
     lines.append(f"    frame 1: {_levels(first)}")
     return lines
 

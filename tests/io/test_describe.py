@@ -18,7 +18,7 @@ def test_a_multi_position_ome_tiff_lists_its_series_with_their_bits_and_steps(tm
     lines = describe(path)
     assert lines[0] == f"{path}: OME TIFF, 2 image series (choose one with dataset.series)"
     assert "    frames: 4 along Z" in lines and "    frames: 3 along Z" in lines
-    assert "    Z step: 5 um (the file's calibration); dataset.z_step_um overrides it" in lines
+    assert "    Z step: 5 um (OME PhysicalSizeZ); dataset.z_step_um overrides it" in lines
     assert "    camera bits: 12 (OME SignificantBits): level / 4095; dataset.bit_depth overrides" in lines
     assert "    frame 1: levels 3000..3000 of 0..65535 (reaches 12 bits)" in lines
 
@@ -55,11 +55,13 @@ def test_a_time_series_shows_its_calibration_and_frame_interval(tmp_path):
     meta = {"axes": "TYX", "PhysicalSizeX": 1.25, "PhysicalSizeY": 1.25, "TimeIncrement": 0.05}
     tifffile.imwrite(path, np.zeros((3, 16, 16), np.uint8), ome=True, metadata=meta)
     lines = describe(path)
-    assert "    calibration: 1.25 x 1.25 um/px (the file's; tracking: dataset.pixel_um_x/y)" in lines
-    assert "    frame interval: 0.05 s (the file's; tracking: dataset.dt_s)" in lines
+    assert (
+        "    calibration: 1.25 x 1.25 um/px (OME PhysicalSizeX/Y); dataset.pixel_um_x/y overrides it"
+    ) in lines
+    assert "    frame interval: 0.05 s (OME TimeIncrement); dataset.dt_s overrides it" in lines
     tifffile.imwrite(tmp_path / "plain.tif", np.zeros((3, 16, 16), np.uint8), photometric="minisblack")
     plain = describe(tmp_path / "plain.tif")
-    assert "    calibration: not recorded (tracking takes 2.494 x 2.491 um/px; dataset.pixel_um_x/y)" in plain
+    assert "    calibration: not recorded (positions stay in px; dataset.pixel_um_x/y gives um)" in plain
     assert not any("frame interval" in line for line in plain)
 
 
