@@ -12,7 +12,7 @@ else was swept.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import matplotlib.pyplot as plt
@@ -62,7 +62,14 @@ HEADLINES: dict[str, Headline] = {
     "depth_estimation": Headline("depth.json", None, (("depth_um", "depth by Eq. 9 (um)"),)),
     "tracking_compare": Headline("tracking_metrics.csv", "tracker", (("alpha", "Chenouard alpha"),)),
     "track": Headline(
-        "motion.csv", None, (("diffusion_um2_s", "diffusion D (um^2/s)"), ("msd_exponent", "MSD exponent n"))
+        "motion.csv",
+        None,
+        (
+            ("diffusion_um2_s", "diffusion D (um^2/s)"),
+            # an uncalibrated recording's D stays in px^2 per frame (its um^2/s column is empty)
+            ("diffusion_px2_frame", "diffusion D (px^2/frame)"),
+            ("msd_exponent", "MSD exponent n"),
+        ),
     ),
     "grasp_trials": Headline("trials_summary.csv", "speed_mm_s", (("rate", "grasp success rate"),)),
     "paper": Headline("steps.csv", "step", (("wall_s", "wall time of the step (s)"),)),
@@ -183,9 +190,11 @@ def sweep_section(runs: list[Run], folder: Path, rel: str) -> Section:
         joined = collect_table(root, headline.table, experiment=experiment)
     except (WorkbenchError, pd.errors.ParserError, UnicodeDecodeError) as exc:
         raise ReportInputError(f"{headline.table}: {exc}") from exc
-    missing = [m for m, _ in headline.metrics if m not in joined.columns]
-    if missing:
-        raise ReportInputError(f"{headline.table} lacks column(s) {missing} (an older schema?)")
+    present = [m for m, _ in headline.metrics if m in joined.columns]
+    if not present:
+        names = [m for m, _ in headline.metrics]
+        raise ReportInputError(f"{headline.table} lacks every headline column {names} (an older schema?)")
+    headline = replace(headline, metrics=tuple(m for m in headline.metrics if m[0] in present))
     what = ", ".join(swept) or "nothing (one job)"
     section = Section(
         rel, f"Sweep of {experiment} over {what} ({len(runs)} jobs) — {root.name}", sweep_run(runs)

@@ -168,3 +168,17 @@ def test_the_grasp_figure_pools_the_trials_with_wilson_intervals():
     bars = bar.lines[2][0].get_segments()
     low, high = wilson_interval(8, 10)
     np.testing.assert_allclose([bars[0][0][1], bars[0][1][1]], [low, high])
+
+
+def test_a_sweep_of_uncalibrated_recordings_plots_d_in_px_per_frame(tmp_path):
+    """No calibration: D is in px^2/frame, its um^2/s column empty, and the sweep plots the px one."""
+    root = tmp_path / "results"
+    cmd = [sys.executable, "-m", "workbench", "-m", "experiment=track", "dataset=tiff_sequence",
+           f"dataset.path={ROOT / 'tests' / 'data' / 'brightfield'}", "experiment.min_track_frames=4,6",
+           f"paths.results={root}", "progress=false"]  # fmt: skip
+    done = subprocess.run(cmd, cwd=tmp_path, capture_output=True, text=True, check=False)
+    assert done.returncode == 0, done.stderr[-2000:]
+    (section,) = build_report(root, tmp_path / "out")[0]
+    names = [Path(f.file).name for f in section.figures]
+    assert "sweep_1_diffusion_px2_frame.png" in names
+    assert "sweep_1_diffusion_um2_s.png" not in names
