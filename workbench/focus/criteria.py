@@ -19,7 +19,6 @@ from numpy.typing import ArrayLike
 from scipy.signal import find_peaks, savgol_filter
 from scipy.stats import spearmanr
 
-from workbench.docstrings import fill
 from workbench.errors import InvalidStackError
 from workbench.focus.stack import normalise_curve
 
@@ -164,7 +163,6 @@ def peak_to_floor(values: ArrayLike) -> float:
     return float(v.max()) / lo if lo > 0.0 else math.nan
 
 
-@fill
 def summarise_curve(values: ArrayLike, *, true_frame: float | None = None) -> dict[str, float]:
     """Every criterion of one curve, keyed by the ``focus_summary.csv`` column names.
 
@@ -197,7 +195,8 @@ def summarise_curve(values: ArrayLike, *, true_frame: float | None = None) -> di
 
     References
     ----------
-    {{ref_sun_1}}
+    .. [1] Y. Sun, S. Duthaler and B. J. Nelson, "Autofocusing in computer microscopy:
+       selecting the optimal focus algorithm", Microsc. Res. Tech. 65:139, 2004.
 
     Examples
     --------
@@ -240,7 +239,6 @@ def summarise_curve(values: ArrayLike, *, true_frame: float | None = None) -> di
     }
 
 
-@fill
 def summarise_curves(
     curves: pd.DataFrame,
     *,
@@ -268,11 +266,15 @@ def summarise_curves(
 
     References
     ----------
-    {{ref_sun_1}}
+    .. [1] Y. Sun, S. Duthaler and B. J. Nelson, "Autofocusing in computer microscopy:
+       selecting the optimal focus algorithm", Microsc. Res. Tech. 65:139, 2004.
 
     Examples
     --------
-    {{example_stack}}
+    >>> import numpy as np
+    >>> from scipy import ndimage
+    >>> import workbench as wb
+    >>> sharp = np.random.default_rng(0).random((32, 32))
     >>> stack = np.stack([ndimage.gaussian_filter(sharp, s) for s in (2.0, 1.0, 0.0, 1.0, 2.0)])
     >>> summary = wb.focus.summarise_curves(wb.focus.curve(stack, ["e_phf2", "smd"]), true_frame=3)
     >>> summary[["measure", "peak_frame", "error_steps"]].to_numpy().tolist()
@@ -317,7 +319,6 @@ SUN_CRITERIA: dict[str, bool] = {
 }
 
 
-@fill
 def subpeak_gaussian(values: ArrayLike) -> float:
     """Sub-step peak frame (from 1) of a Gaussian through the maximum and its two neighbours.
 
@@ -338,7 +339,8 @@ def subpeak_gaussian(values: ArrayLike) -> float:
 
     References
     ----------
-    {{ref_sun_1}}
+    .. [1] Y. Sun, S. Duthaler and B. J. Nelson, "Autofocusing in computer microscopy:
+       selecting the optimal focus algorithm", Microsc. Res. Tech. 65:139, 2004.
 
     Examples
     --------
@@ -403,7 +405,6 @@ def summarise_curve_extended(
     return row
 
 
-@fill
 def combined_score(
     summary: pd.DataFrame,
     *,
@@ -441,7 +442,8 @@ def combined_score(
 
     References
     ----------
-    {{ref_sun_1}}
+    .. [1] Y. Sun, S. Duthaler and B. J. Nelson, "Autofocusing in computer microscopy:
+       selecting the optimal focus algorithm", Microsc. Res. Tech. 65:139, 2004.
 
     Examples
     --------
@@ -482,7 +484,6 @@ def combined_score(
     return out
 
 
-@fill
 def summarise_focus(
     curves: pd.DataFrame,
     *,
@@ -516,11 +517,15 @@ def summarise_focus(
 
     References
     ----------
-    {{ref_sun_1}}
+    .. [1] Y. Sun, S. Duthaler and B. J. Nelson, "Autofocusing in computer microscopy:
+       selecting the optimal focus algorithm", Microsc. Res. Tech. 65:139, 2004.
 
     Examples
     --------
-    {{example_stack}}
+    >>> import numpy as np
+    >>> from scipy import ndimage
+    >>> import workbench as wb
+    >>> sharp = np.random.default_rng(0).random((32, 32))
     >>> stack = np.stack([ndimage.gaussian_filter(sharp, s) for s in (2.0, 1.0, 0.0, 1.0, 2.0)])
     >>> curves = wb.focus.curve(stack, ["e_phf2", "tenenbaum"], z_um=np.arange(5) * 22.2)
     >>> summary = wb.focus.summarise_focus(curves, true_frame=3)
