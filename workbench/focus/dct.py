@@ -53,21 +53,37 @@ def dcte(g: FloatImage, *, block_px: int = BLOCK_PX) -> float:
 
     Flat image: 0.
 
-    {{parameters}}
-    {{block_px}}
+    Parameters
+    ----------
+    image : array_like, shape (H, W)
+        Grey image: uint8, uint16 or float in [0, 1]. ``g`` below is the image as float64 on
+        [0, 1] (integers divided by their range).
+    block_px : int, optional
+        Side of the square DCT blocks (px); default 8, as JPEG.
 
-    {{returns}}
+    Returns
+    -------
+    float
+        DCTE; larger is sharper.
 
     References
     ----------
     .. [1] C.-H. Shen and H. H. Chen, "Robust focus measure for low-contrast images",
        Proc. IEEE ICCE 2006, p. 69.
-    {{ref_pertuz_2}}
+    .. [2] S. Pertuz, D. Puig and M. A. Garcia, "Analysis of focus measure operators for
+       shape-from-focus", Pattern Recognit. 46:1415, 2013.
 
-    {{examples}}
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from scipy import ndimage
+    >>> from workbench.focus import dcte
+    >>> sharp = np.random.default_rng(0).integers(0, 256, (32, 32), dtype=np.uint8)
+    >>> blurred = ndimage.uniform_filter(sharp, 5)
     >>> print(f"{dcte(sharp):.4g}")
     0.3662
-    {{example_sharper}}
+    >>> bool(dcte(sharp) > dcte(blurred))
+    True
     """
     c2 = np.square(block_dct(g, block_px))
     dc2 = c2[:, 0, 0]
@@ -81,22 +97,38 @@ def dctr(g: FloatImage, *, block_px: int = BLOCK_PX) -> float:
     The five lowest AC coefficients in zig-zag order (``C_uv``: u down, v across, from 0).
     Flat image: 0.
 
-    {{parameters}}
-    {{block_px}}
+    Parameters
+    ----------
+    image : array_like, shape (H, W)
+        Grey image: uint8, uint16 or float in [0, 1]. ``g`` below is the image as float64 on
+        [0, 1] (integers divided by their range).
+    block_px : int, optional
+        Side of the square DCT blocks (px); default 8, as JPEG.
 
-    {{returns}}
+    Returns
+    -------
+    float
+        DCTR; larger is sharper.
 
     References
     ----------
     .. [1] S.-Y. Lee, J.-T. Yoo, Y. Kumar and S.-W. Kim, "Reduced energy-ratio measure
        for robust autofocusing in digital camera", IEEE Signal Process. Lett. 16:133,
        2009.
-    {{ref_pertuz_2}}
+    .. [2] S. Pertuz, D. Puig and M. A. Garcia, "Analysis of focus measure operators for
+       shape-from-focus", Pattern Recognit. 46:1415, 2013.
 
-    {{examples}}
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from scipy import ndimage
+    >>> from workbench.focus import dctr
+    >>> sharp = np.random.default_rng(0).integers(0, 256, (32, 32), dtype=np.uint8)
+    >>> blurred = ndimage.uniform_filter(sharp, 5)
     >>> print(f"{dctr(sharp):.4g}")
     0.02935
-    {{example_sharper}}
+    >>> bool(dctr(sharp) > dctr(blurred))
+    True
     """
     c2 = np.square(block_dct(g, block_px))
     low = c2[:, 0, 1] + c2[:, 0, 2] + c2[:, 1, 0] + c2[:, 1, 1] + c2[:, 2, 0]
