@@ -45,22 +45,39 @@ def dcts(g: FloatImage, *, support: float = 1.0) -> float:
     ``-sum |c| log2 |c|`` of the coefficients ``c = DCT(g) / ||DCT(g)||_2`` inside the
     support (readings taken: see :mod:`workbench.focus.entropy`). Black image: 0.
 
-    {{parameters}}
+    Parameters
+    ----------
+    image : array_like, shape (H, W)
+        Grey image: uint8, uint16 or float in [0, 1]. ``g`` below is the image as float64 on
+        [0, 1] (integers divided by their range).
     support : float, optional
         Fraction in (0, 1] of the DCT's index diagonal kept (coefficients with ``u / H + v /
         W < 2 support``); default 1 keeps all.
 
-    {{returns}}
+    Returns
+    -------
+    float
+        DCTS; larger is sharper.
 
     References
     ----------
-    {{ref_royer_1}}
-    {{ref_kristan_2}}
+    .. [1] L. A. Royer et al., "Adaptive light-sheet microscopy for long-term, high-
+       resolution imaging in living organisms", Nat. Biotechnol. 34:1267, 2016.
+    .. [2] M. Kristan, J. Pers, M. Perse and S. Kovacic, "A Bayes-spectral-entropy-based
+       measure of camera focus using a discrete cosine transform", Pattern Recognit.
+       Lett. 27:1431, 2006.
 
-    {{examples}}
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from scipy import ndimage
+    >>> from workbench.focus import dcts
+    >>> sharp = np.random.default_rng(0).integers(0, 256, (32, 32), dtype=np.uint8)
+    >>> blurred = ndimage.uniform_filter(sharp, 5)
     >>> print(f"{dcts(sharp):.4g}")
     78.25
-    {{example_sharper}}
+    >>> bool(dcts(sharp) > dcts(blurred))
+    True
     """
     if not 0.0 < support <= 1.0:
         raise ConfigError(f"DCT support {support} must lie in (0, 1] (fraction of the index diagonal)")
@@ -92,20 +109,37 @@ def haar_entropy(g: FloatImage, *, levels: int = 3) -> float:
     ``-sum |c| log2 |c|`` of the orthonormal Haar coefficients, the approximation
     included, divided by their L2 norm (see :mod:`workbench.focus.entropy`). Black image: 0.
 
-    {{parameters}}
+    Parameters
+    ----------
+    image : array_like, shape (H, W)
+        Grey image: uint8, uint16 or float in [0, 1]. ``g`` below is the image as float64 on
+        [0, 1] (integers divided by their range).
     levels : int, optional
         Haar decomposition levels; default 3.
 
-    {{returns}}
+    Returns
+    -------
+    float
+        Haar entropy; larger is sharper.
 
     References
     ----------
-    {{ref_royer_1}}
-    {{ref_kristan_2}}
+    .. [1] L. A. Royer et al., "Adaptive light-sheet microscopy for long-term, high-
+       resolution imaging in living organisms", Nat. Biotechnol. 34:1267, 2016.
+    .. [2] M. Kristan, J. Pers, M. Perse and S. Kovacic, "A Bayes-spectral-entropy-based
+       measure of camera focus using a discrete cosine transform", Pattern Recognit.
+       Lett. 27:1431, 2006.
 
-    {{examples}}
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from scipy import ndimage
+    >>> from workbench.focus import haar_entropy
+    >>> sharp = np.random.default_rng(0).integers(0, 256, (32, 32), dtype=np.uint8)
+    >>> blurred = ndimage.uniform_filter(sharp, 5)
     >>> print(f"{haar_entropy(sharp):.4g}")
     85.73
-    {{example_sharper}}
+    >>> bool(haar_entropy(sharp) > haar_entropy(blurred))
+    True
     """
     return normalised_entropy(np.concatenate([c.ravel() for c in haar_coefficients(g, levels)]))
