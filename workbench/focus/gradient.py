@@ -36,25 +36,42 @@ def tenenbaum(g: FloatImage, *, threshold: float = 0.0) -> float:
     The 1-px border, where the 3x3 kernel would leave the image, is excluded.
     Flat image: 0.
 
-    {{parameters}}
+    Parameters
+    ----------
+    image : array_like, shape (H, W)
+        Grey image: uint8, uint16 or float in [0, 1]. ``g`` below is the image as float64 on
+        [0, 1] (integers divided by their range).
     threshold : float, optional
         Krotkov's threshold T on ``Sx^2 + Sy^2`` (squared [0, 1] grey units); default 0
         keeps every pixel.
 
-    {{returns}}
+    Returns
+    -------
+    float
+        Tenenbaum; larger is sharper.
 
     References
     ----------
     .. [1] J. M. Tenenbaum, "Accommodation in computer vision", PhD thesis, Stanford
        University, 1970.
-    {{ref_krotkov_2}}
-    {{ref_sun_3}}
-    {{ref_chang_compared_4}}
+    .. [2] E. Krotkov, "Focusing", Int. J. Comput. Vis. 1:223, 1987.
+    .. [3] Y. Sun, S. Duthaler and B. J. Nelson, "Autofocusing in computer microscopy:
+       selecting the optimal focus algorithm", Microsc. Res. Tech. 65:139, 2004.
+    .. [4] R.-J. Chang and Y.-C. Chien, "Polymer Microgripper with Autofocusing and
+       Visual Tracking Operations to Grip Particle Moving in Liquid", Actuators 7(2):27,
+       2018, Section 3.2 (one of the measures compared).
 
-    {{examples}}
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from scipy import ndimage
+    >>> from workbench.focus import tenenbaum
+    >>> sharp = np.random.default_rng(0).integers(0, 256, (32, 32), dtype=np.uint8)
+    >>> blurred = ndimage.uniform_filter(sharp, 5)
     >>> print(f"{tenenbaum(sharp):.4g}")
     1942
-    {{example_sharper}}
+    >>> bool(tenenbaum(sharp) > tenenbaum(blurred))
+    True
     """
     magnitude = sobel_squared_magnitude(g)
     if threshold > 0.0:
@@ -76,20 +93,36 @@ def smd(g: FloatImage) -> float:
     pixels where both neighbours exist (rows 1..H-1, columns 0..W-2), as the
     formula is written. Flat image: 0.
 
-    {{parameters}}
+    Parameters
+    ----------
+    image : array_like, shape (H, W)
+        Grey image: uint8, uint16 or float in [0, 1]. ``g`` below is the image as float64 on
+        [0, 1] (integers divided by their range).
 
-    {{returns}}
+    Returns
+    -------
+    float
+        SMD; larger is sharper.
 
     References
     ----------
     .. [1] R. A. Jarvis, "Focus optimisation criteria for computer image processing",
        Microscope 24:163, 1976.
-    {{ref_chang_compared_2}}
+    .. [2] R.-J. Chang and Y.-C. Chien, "Polymer Microgripper with Autofocusing and
+       Visual Tracking Operations to Grip Particle Moving in Liquid", Actuators 7(2):27,
+       2018, Section 3.2 (one of the measures compared).
 
-    {{examples}}
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from scipy import ndimage
+    >>> from workbench.focus import smd
+    >>> sharp = np.random.default_rng(0).integers(0, 256, (32, 32), dtype=np.uint8)
+    >>> blurred = ndimage.uniform_filter(sharp, 5)
     >>> print(f"{smd(sharp):.4g}")
     653.3
-    {{example_sharper}}
+    >>> bool(smd(sharp) > smd(blurred))
+    True
     """
     centre = g[1:, :-1]
     up = g[:-1, :-1]
@@ -144,22 +177,39 @@ def forward_differences(g: FloatImage) -> tuple[FloatImage, FloatImage]:
 def gder(g: FloatImage, *, sigma_px: float = GAUSS_SIGMA_PX, truncate: float = GAUSS_TRUNCATE) -> float:
     """Gaussian derivative: ``mean((g * Gx)^2 + (g * Gy)^2)``, Gaussian scale ``sigma_px`` (px). Flat: 0.
 
-    {{parameters}}
-    {{sigma_px}}
-    {{truncate}}
+    Parameters
+    ----------
+    image : array_like, shape (H, W)
+        Grey image: uint8, uint16 or float in [0, 1]. ``g`` below is the image as float64 on
+        [0, 1] (integers divided by their range).
+    sigma_px : float, optional
+        Gaussian scale (px); default 2.8, Pertuz's 15-px window.
+    truncate : float, optional
+        Kernel half-width in Gaussian scales; default 2.5.
 
-    {{returns}}
+    Returns
+    -------
+    float
+        GDER; larger is sharper.
 
     References
     ----------
     .. [1] J.-M. Geusebroek, F. Cornelissen, A. W. M. Smeulders and H. Geerts, "Robust
        autofocusing in microscopy", Cytometry 39:1, 2000.
-    {{ref_pertuz_2}}
+    .. [2] S. Pertuz, D. Puig and M. A. Garcia, "Analysis of focus measure operators for
+       shape-from-focus", Pattern Recognit. 46:1415, 2013.
 
-    {{examples}}
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from scipy import ndimage
+    >>> from workbench.focus import gder
+    >>> sharp = np.random.default_rng(0).integers(0, 256, (32, 32), dtype=np.uint8)
+    >>> blurred = ndimage.uniform_filter(sharp, 5)
     >>> print(f"{gder(sharp):.4g}")
     0.0002725
-    {{example_sharper}}
+    >>> bool(gder(sharp) > gder(blurred))
+    True
     """
     rx, ry = gaussian_gradient(g, sigma_px, truncate)
     return float(np.mean(rx * rx + ry * ry))
@@ -169,19 +219,35 @@ def gder(g: FloatImage, *, sigma_px: float = GAUSS_SIGMA_PX, truncate: float = G
 def grae(g: FloatImage) -> float:
     """Energy of gradient: ``mean(Ix^2 + Iy^2)`` of forward differences. Flat image: 0.
 
-    {{parameters}}
+    Parameters
+    ----------
+    image : array_like, shape (H, W)
+        Grey image: uint8, uint16 or float in [0, 1]. ``g`` below is the image as float64 on
+        [0, 1] (integers divided by their range).
 
-    {{returns}}
+    Returns
+    -------
+    float
+        GRAE; larger is sharper.
 
     References
     ----------
-    {{ref_subbarao_1}}
-    {{ref_pertuz_2}}
+    .. [1] M. Subbarao, T.-S. Choi and A. Nikzad, "Focusing techniques", Opt. Eng.
+       32:2824, 1993.
+    .. [2] S. Pertuz, D. Puig and M. A. Garcia, "Analysis of focus measure operators for
+       shape-from-focus", Pattern Recognit. 46:1415, 2013.
 
-    {{examples}}
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from scipy import ndimage
+    >>> from workbench.focus import grae
+    >>> sharp = np.random.default_rng(0).integers(0, 256, (32, 32), dtype=np.uint8)
+    >>> blurred = ndimage.uniform_filter(sharp, 5)
     >>> print(f"{grae(sharp):.4g}")
     0.346
-    {{example_sharper}}
+    >>> bool(grae(sharp) > grae(blurred))
+    True
     """
     ix, iy = forward_differences(g)
     return float(np.mean(ix * ix + iy * iy))
@@ -196,21 +262,37 @@ def grat(g: FloatImage, *, min_gradient: float = 0.0) -> float:
     with more edge pixels is not rewarded for them): the published sum is divided by the
     fixed number N of pixels, which keeps it a sum up to a constant. Flat image: 0.
 
-    {{parameters}}
+    Parameters
+    ----------
+    image : array_like, shape (H, W)
+        Grey image: uint8, uint16 or float in [0, 1]. ``g`` below is the image as float64 on
+        [0, 1] (integers divided by their range).
     min_gradient : float, optional
         Threshold T on ``Phi`` ([0, 1] grey units); default 0.
 
-    {{returns}}
+    Returns
+    -------
+    float
+        GRAT; larger is sharper.
 
     References
     ----------
-    {{ref_santos_1}}
-    {{ref_pertuz_2}}
+    .. [1] A. Santos et al., "Evaluation of autofocus functions in molecular cytogenetic
+       analysis", J. Microsc. 188:264, 1997.
+    .. [2] S. Pertuz, D. Puig and M. A. Garcia, "Analysis of focus measure operators for
+       shape-from-focus", Pattern Recognit. 46:1415, 2013.
 
-    {{examples}}
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from scipy import ndimage
+    >>> from workbench.focus import grat
+    >>> sharp = np.random.default_rng(0).integers(0, 256, (32, 32), dtype=np.uint8)
+    >>> blurred = ndimage.uniform_filter(sharp, 5)
     >>> print(f"{grat(sharp):.4g}")
     0.4674
-    {{example_sharper}}
+    >>> bool(grat(sharp) > grat(blurred))
+    True
     """
     ix, iy = forward_differences(g)
     phi = np.maximum(np.abs(ix), np.abs(iy))
@@ -223,20 +305,37 @@ def gras(g: FloatImage, *, min_squared: float = 0.0) -> float:
 
     ``min_squared`` T in squared [0, 1] grey units (default 0). Flat image: 0.
 
-    {{parameters}}
-    {{min_squared}}
+    Parameters
+    ----------
+    image : array_like, shape (H, W)
+        Grey image: uint8, uint16 or float in [0, 1]. ``g`` below is the image as float64 on
+        [0, 1] (integers divided by their range).
+    min_squared : float, optional
+        Threshold T on the squared differences (squared [0, 1] grey units); default 0.
 
-    {{returns}}
+    Returns
+    -------
+    float
+        GRAS; larger is sharper.
 
     References
     ----------
-    {{ref_eskicioglu_1}}
-    {{ref_pertuz_2}}
+    .. [1] A. M. Eskicioglu and P. S. Fisher, "Image quality measures and their
+       performance", IEEE Trans. Commun. 43:2959, 1995.
+    .. [2] S. Pertuz, D. Puig and M. A. Garcia, "Analysis of focus measure operators for
+       shape-from-focus", Pattern Recognit. 46:1415, 2013.
 
-    {{examples}}
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from scipy import ndimage
+    >>> from workbench.focus import gras
+    >>> sharp = np.random.default_rng(0).integers(0, 256, (32, 32), dtype=np.uint8)
+    >>> blurred = ndimage.uniform_filter(sharp, 5)
     >>> print(f"{gras(sharp):.4g}")
     0.1757
-    {{example_sharper}}
+    >>> bool(gras(sharp) > gras(blurred))
+    True
     """
     ix2 = np.square(g[:, 1:] - g[:, :-1])
     return float(np.sum(ix2, where=ix2 >= min_squared) / ix2.size)
@@ -255,19 +354,34 @@ def teng(g: FloatImage) -> float:
     The same quantity as the paper's ``tenenbaum`` up to the border (kept here, dropped
     there) and the normalisation (mean here, sum there). Flat image: 0.
 
-    {{parameters}}
+    Parameters
+    ----------
+    image : array_like, shape (H, W)
+        Grey image: uint8, uint16 or float in [0, 1]. ``g`` below is the image as float64 on
+        [0, 1] (integers divided by their range).
 
-    {{returns}}
+    Returns
+    -------
+    float
+        TENG; larger is sharper.
 
     References
     ----------
-    {{ref_krotkov_1}}
-    {{ref_pertuz_2}}
+    .. [1] E. Krotkov, "Focusing", Int. J. Comput. Vis. 1:223, 1987.
+    .. [2] S. Pertuz, D. Puig and M. A. Garcia, "Analysis of focus measure operators for
+       shape-from-focus", Pattern Recognit. 46:1415, 2013.
 
-    {{examples}}
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from scipy import ndimage
+    >>> from workbench.focus import teng
+    >>> sharp = np.random.default_rng(0).integers(0, 256, (32, 32), dtype=np.uint8)
+    >>> blurred = ndimage.uniform_filter(sharp, 5)
     >>> print(f"{teng(sharp):.4g}")
     2.252
-    {{example_sharper}}
+    >>> bool(teng(sharp) > teng(blurred))
+    True
     """
     gx, gy = _sobel_replicate(g)
     return float(np.mean(gx * gx + gy * gy))
@@ -284,22 +398,39 @@ def tenv(g: FloatImage, *, magnitude: str = "sqrt") -> float:
     ``S = sqrt(Gx^2 + Gy^2)`` (``magnitude="sqrt"``, default); ``fmeasure.m`` takes the
     variance of ``Gx^2 + Gy^2`` (``magnitude="squared"``). Flat image: 0.
 
-    {{parameters}}
+    Parameters
+    ----------
+    image : array_like, shape (H, W)
+        Grey image: uint8, uint16 or float in [0, 1]. ``g`` below is the image as float64 on
+        [0, 1] (integers divided by their range).
     magnitude : {"sqrt", "squared"}, optional
         Variance of ``sqrt(Gx^2 + Gy^2)`` (``"sqrt"``, default, Pech-Pacheco et al.) or of
         ``Gx^2 + Gy^2`` (``"squared"``, ``fmeasure.m``).
 
-    {{returns}}
+    Returns
+    -------
+    float
+        TENV; larger is sharper.
 
     References
     ----------
-    {{ref_pech_pacheco_1}}
-    {{ref_pertuz_2}}
+    .. [1] J. L. Pech-Pacheco, G. Cristobal, J. Chamorro-Martinez and J. Fernandez-
+       Valdivia, "Diatom autofocusing in brightfield microscopy: a comparative study",
+       Proc. ICPR 2000, vol. 3, p. 314.
+    .. [2] S. Pertuz, D. Puig and M. A. Garcia, "Analysis of focus measure operators for
+       shape-from-focus", Pattern Recognit. 46:1415, 2013.
 
-    {{examples}}
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from scipy import ndimage
+    >>> from workbench.focus import tenv
+    >>> sharp = np.random.default_rng(0).integers(0, 256, (32, 32), dtype=np.uint8)
+    >>> blurred = ndimage.uniform_filter(sharp, 5)
     >>> print(f"{tenv(sharp):.4g}")
     0.4537
-    {{example_sharper}}
+    >>> bool(tenv(sharp) > tenv(blurred))
+    True
     """
     if magnitude not in TENV_MAGNITUDES:
         raise ConfigError(f"tenv magnitude {magnitude!r}; expected one of {TENV_MAGNITUDES}")
