@@ -29,20 +29,38 @@ def energy_laplacian(g: FloatImage) -> float:
     Summed over the interior where the 3x3 kernel fits (1-px border dropped).
     Flat image: 0.
 
-    {{parameters}}
+    Parameters
+    ----------
+    image : array_like, shape (H, W)
+        Grey image: uint8, uint16 or float in [0, 1]. ``g`` below is the image as float64 on
+        [0, 1] (integers divided by their range).
 
-    {{returns}}
+    Returns
+    -------
+    float
+        Energy Laplace; larger is sharper.
 
     References
     ----------
-    {{ref_subbarao_1}}
-    {{ref_sun_2}}
-    {{ref_chang_compared_3}}
+    .. [1] M. Subbarao, T.-S. Choi and A. Nikzad, "Focusing techniques", Opt. Eng.
+       32:2824, 1993.
+    .. [2] Y. Sun, S. Duthaler and B. J. Nelson, "Autofocusing in computer microscopy:
+       selecting the optimal focus algorithm", Microsc. Res. Tech. 65:139, 2004.
+    .. [3] R.-J. Chang and Y.-C. Chien, "Polymer Microgripper with Autofocusing and
+       Visual Tracking Operations to Grip Particle Moving in Liquid", Actuators 7(2):27,
+       2018, Section 3.2 (one of the measures compared).
 
-    {{examples}}
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from scipy import ndimage
+    >>> from workbench.focus import energy_laplacian
+    >>> sharp = np.random.default_rng(0).integers(0, 256, (32, 32), dtype=np.uint8)
+    >>> blurred = ndimage.uniform_filter(sharp, 5)
     >>> print(f"{energy_laplacian(sharp):.4g}")
     3.599e+04
-    {{example_sharper}}
+    >>> bool(energy_laplacian(sharp) > energy_laplacian(blurred))
+    True
     """
     response = cv2.filter2D(g, cv2.CV_64F, LAPLACIAN_KERNEL, borderType=cv2.BORDER_REFLECT)
     return float(np.sum(np.square(response[1:-1, 1:-1])))
@@ -73,19 +91,35 @@ def filter_replicate(g: FloatImage, kernel: np.ndarray) -> FloatImage:
 def lape(g: FloatImage) -> float:
     """Energy of Laplacian: ``mean((g * L)^2)`` with MATLAB's ``fspecial('laplacian', 0.2)``. Flat: 0.
 
-    {{parameters}}
+    Parameters
+    ----------
+    image : array_like, shape (H, W)
+        Grey image: uint8, uint16 or float in [0, 1]. ``g`` below is the image as float64 on
+        [0, 1] (integers divided by their range).
 
-    {{returns}}
+    Returns
+    -------
+    float
+        LAPE; larger is sharper.
 
     References
     ----------
-    {{ref_subbarao_1}}
-    {{ref_pertuz_2}}
+    .. [1] M. Subbarao, T.-S. Choi and A. Nikzad, "Focusing techniques", Opt. Eng.
+       32:2824, 1993.
+    .. [2] S. Pertuz, D. Puig and M. A. Garcia, "Analysis of focus measure operators for
+       shape-from-focus", Pattern Recognit. 46:1415, 2013.
 
-    {{examples}}
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from scipy import ndimage
+    >>> from workbench.focus import lape
+    >>> sharp = np.random.default_rng(0).integers(0, 256, (32, 32), dtype=np.uint8)
+    >>> blurred = ndimage.uniform_filter(sharp, 5)
     >>> print(f"{lape(sharp):.4g}")
     1.073
-    {{example_sharper}}
+    >>> bool(lape(sharp) > lape(blurred))
+    True
     """
     return float(np.mean(np.square(filter_replicate(g, FSPECIAL_LAPLACIAN))))
 
@@ -94,20 +128,35 @@ def lape(g: FloatImage) -> float:
 def lapm(g: FloatImage) -> float:
     """Modified Laplacian: ``mean(|g * [-1 2 -1]| + |g * [-1 2 -1]^T|)``. Flat image: 0.
 
-    {{parameters}}
+    Parameters
+    ----------
+    image : array_like, shape (H, W)
+        Grey image: uint8, uint16 or float in [0, 1]. ``g`` below is the image as float64 on
+        [0, 1] (integers divided by their range).
 
-    {{returns}}
+    Returns
+    -------
+    float
+        LAPM; larger is sharper.
 
     References
     ----------
     .. [1] S. K. Nayar and Y. Nakagawa, "Shape from focus", IEEE Trans. Pattern Anal.
        Mach. Intell. 16:824, 1994.
-    {{ref_pertuz_2}}
+    .. [2] S. Pertuz, D. Puig and M. A. Garcia, "Analysis of focus measure operators for
+       shape-from-focus", Pattern Recognit. 46:1415, 2013.
 
-    {{examples}}
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from scipy import ndimage
+    >>> from workbench.focus import lapm
+    >>> sharp = np.random.default_rng(0).integers(0, 256, (32, 32), dtype=np.uint8)
+    >>> blurred = ndimage.uniform_filter(sharp, 5)
     >>> print(f"{lapm(sharp):.4g}")
     1.148
-    {{example_sharper}}
+    >>> bool(lapm(sharp) > lapm(blurred))
+    True
     """
     lx = filter_replicate(g, SECOND_DIFFERENCE)
     ly = filter_replicate(g, SECOND_DIFFERENCE.T)
@@ -123,19 +172,36 @@ def lapv(g: FloatImage) -> float:
     ``fmeasure.m`` uses ``std2(.)^2``, the sample variance (divide by N - 1): the same
     curve up to the factor N / (N - 1).
 
-    {{parameters}}
+    Parameters
+    ----------
+    image : array_like, shape (H, W)
+        Grey image: uint8, uint16 or float in [0, 1]. ``g`` below is the image as float64 on
+        [0, 1] (integers divided by their range).
 
-    {{returns}}
+    Returns
+    -------
+    float
+        LAPV; larger is sharper.
 
     References
     ----------
-    {{ref_pech_pacheco_1}}
-    {{ref_pertuz_2}}
+    .. [1] J. L. Pech-Pacheco, G. Cristobal, J. Chamorro-Martinez and J. Fernandez-
+       Valdivia, "Diatom autofocusing in brightfield microscopy: a comparative study",
+       Proc. ICPR 2000, vol. 3, p. 314.
+    .. [2] S. Pertuz, D. Puig and M. A. Garcia, "Analysis of focus measure operators for
+       shape-from-focus", Pattern Recognit. 46:1415, 2013.
 
-    {{examples}}
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from scipy import ndimage
+    >>> from workbench.focus import lapv
+    >>> sharp = np.random.default_rng(0).integers(0, 256, (32, 32), dtype=np.uint8)
+    >>> blurred = ndimage.uniform_filter(sharp, 5)
     >>> print(f"{lapv(sharp):.4g}")
     1.073
-    {{example_sharper}}
+    >>> bool(lapv(sharp) > lapv(blurred))
+    True
     """
     return float(np.var(filter_replicate(g, FSPECIAL_LAPLACIAN)))
 
@@ -144,9 +210,16 @@ def lapv(g: FloatImage) -> float:
 def lapd(g: FloatImage) -> float:
     """Diagonal Laplacian: ``mean(|Lx| + |Ly| + |Ld1| + |Ld2|)`` of the four second differences. Flat: 0.
 
-    {{parameters}}
+    Parameters
+    ----------
+    image : array_like, shape (H, W)
+        Grey image: uint8, uint16 or float in [0, 1]. ``g`` below is the image as float64 on
+        [0, 1] (integers divided by their range).
 
-    {{returns}}
+    Returns
+    -------
+    float
+        LAPD; larger is sharper.
 
     References
     ----------
@@ -154,12 +227,20 @@ def lapd(g: FloatImage) -> float:
        focus for holographic reconstructions with regard to focus operators,
        neighborhood-size, and height value interpolation", IEEE Trans. Image Process.
        18:151, 2009.
-    {{ref_pertuz_2}}
+    .. [2] S. Pertuz, D. Puig and M. A. Garcia, "Analysis of focus measure operators for
+       shape-from-focus", Pattern Recognit. 46:1415, 2013.
 
-    {{examples}}
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from scipy import ndimage
+    >>> from workbench.focus import lapd
+    >>> sharp = np.random.default_rng(0).integers(0, 256, (32, 32), dtype=np.uint8)
+    >>> blurred = ndimage.uniform_filter(sharp, 5)
     >>> print(f"{lapd(sharp):.4g}")
     1.993
-    {{example_sharper}}
+    >>> bool(lapd(sharp) > lapd(blurred))
+    True
     """
     total = np.abs(filter_replicate(g, SECOND_DIFFERENCE))
     total += np.abs(filter_replicate(g, SECOND_DIFFERENCE.T))
