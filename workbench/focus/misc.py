@@ -27,20 +27,35 @@ def acmo(g: FloatImage) -> float:
     the quantised image (``fmeasure.m`` works on ``im2uint8``; here in [0, 1] units, i.e.
     its value / 255). Flat image: 0.
 
-    {{parameters}}
+    Parameters
+    ----------
+    image : array_like, shape (H, W)
+        Grey image: uint8, uint16 or float in [0, 1]. ``g`` below is the image as float64 on
+        [0, 1] (integers divided by their range).
 
-    {{returns}}
+    Returns
+    -------
+    float
+        ACMO; larger is sharper.
 
     References
     ----------
     .. [1] M. V. Shirvaikar, "An optimal measure for camera focus and exposure", Proc.
        36th Southeastern Symp. System Theory, 2004, p. 472.
-    {{ref_pertuz_2}}
+    .. [2] S. Pertuz, D. Puig and M. A. Garcia, "Analysis of focus measure operators for
+       shape-from-focus", Pattern Recognit. 46:1415, 2013.
 
-    {{examples}}
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from scipy import ndimage
+    >>> from workbench.focus import acmo
+    >>> sharp = np.random.default_rng(0).integers(0, 256, (32, 32), dtype=np.uint8)
+    >>> blurred = ndimage.uniform_filter(sharp, 5)
     >>> print(f"{acmo(sharp):.4g}")
     0.2586
-    {{example_sharper}}
+    >>> bool(acmo(sharp) > acmo(blurred))
+    True
     """
     counts = np.bincount(grey_levels(g).ravel(), minlength=N_LEVELS)
     p = counts / g.size
@@ -61,22 +76,39 @@ def bren(g: FloatImage, *, min_squared: float = 0.0) -> float:
     maximum, and leaves grey values in the last two rows/columns; Brenner's published
     measure is the first difference at a distance of two pixels. Flat image: 0.
 
-    {{parameters}}
-    {{min_squared}}
+    Parameters
+    ----------
+    image : array_like, shape (H, W)
+        Grey image: uint8, uint16 or float in [0, 1]. ``g`` below is the image as float64 on
+        [0, 1] (integers divided by their range).
+    min_squared : float, optional
+        Threshold T on the squared differences (squared [0, 1] grey units); default 0.
 
-    {{returns}}
+    Returns
+    -------
+    float
+        BREN; larger is sharper.
 
     References
     ----------
     .. [1] J. F. Brenner et al., "An automated microscope for cytologic research: a
        preliminary evaluation", J. Histochem. Cytochem. 24:100, 1976.
-    {{ref_santos_2}}
-    {{ref_pertuz_3}}
+    .. [2] A. Santos et al., "Evaluation of autofocus functions in molecular cytogenetic
+       analysis", J. Microsc. 188:264, 1997.
+    .. [3] S. Pertuz, D. Puig and M. A. Garcia, "Analysis of focus measure operators for
+       shape-from-focus", Pattern Recognit. 46:1415, 2013.
 
-    {{examples}}
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from scipy import ndimage
+    >>> from workbench.focus import bren
+    >>> sharp = np.random.default_rng(0).integers(0, 256, (32, 32), dtype=np.uint8)
+    >>> blurred = ndimage.uniform_filter(sharp, 5)
     >>> print(f"{bren(sharp):.4g}")
     0.274
-    {{example_sharper}}
+    >>> bool(bren(sharp) > bren(blurred))
+    True
     """
     base = g[:-2, :-2]
     dh = np.abs(g[:-2, 2:] - base)
@@ -97,20 +129,35 @@ def cont(g: FloatImage) -> float:
     pixel scores its own grey level times the number of outside neighbours; the border
     is replicated here as for the other filters. Flat image: 0.
 
-    {{parameters}}
+    Parameters
+    ----------
+    image : array_like, shape (H, W)
+        Grey image: uint8, uint16 or float in [0, 1]. ``g`` below is the image as float64 on
+        [0, 1] (integers divided by their range).
 
-    {{returns}}
+    Returns
+    -------
+    float
+        CONT; larger is sharper.
 
     References
     ----------
     .. [1] H. Nanda and R. Cutler, "Practical calibrations for a real-time digital
        omnidirectional camera", Proc. IEEE CVPR 2001, technical sketches.
-    {{ref_pertuz_2}}
+    .. [2] S. Pertuz, D. Puig and M. A. Garcia, "Analysis of focus measure operators for
+       shape-from-focus", Pattern Recognit. 46:1415, 2013.
 
-    {{examples}}
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from scipy import ndimage
+    >>> from workbench.focus import cont
+    >>> sharp = np.random.default_rng(0).integers(0, 256, (32, 32), dtype=np.uint8)
+    >>> blurred = ndimage.uniform_filter(sharp, 5)
     >>> print(f"{cont(sharp):.4g}")
     2.687
-    {{example_sharper}}
+    >>> bool(cont(sharp) > cont(blurred))
+    True
     """
     padded = np.pad(g, 1, mode="edge")
     rows, cols = g.shape
@@ -137,7 +184,11 @@ def curv(g: FloatImage) -> float:
     arithmetic, which clips every negative response to 0. Flat image of grey level L:
     ``1.2 L`` (the surface has no constant term, so ``p2 = p3 = 0.6 L`` fit a flat patch).
 
-    {{parameters}}
+    Parameters
+    ----------
+    image : array_like, shape (H, W)
+        Grey image: uint8, uint16 or float in [0, 1]. ``g`` below is the image as float64 on
+        [0, 1] (integers divided by their range).
 
     Returns
     -------
@@ -146,13 +197,22 @@ def curv(g: FloatImage) -> float:
 
     References
     ----------
-    {{ref_helmli_1}}
-    {{ref_pertuz_2}}
+    .. [1] F. S. Helmli and S. Scherer, "Adaptive shape from focus with an error
+       estimation in light microscopy", Proc. ISPA 2001, p. 188.
+    .. [2] S. Pertuz, D. Puig and M. A. Garcia, "Analysis of focus measure operators for
+       shape-from-focus", Pattern Recognit. 46:1415, 2013.
 
-    {{examples}}
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from scipy import ndimage
+    >>> from workbench.focus import curv
+    >>> sharp = np.random.default_rng(0).integers(0, 256, (32, 32), dtype=np.uint8)
+    >>> blurred = ndimage.uniform_filter(sharp, 5)
     >>> print(f"{curv(sharp):.4g}")
     0.7943
-    {{example_sharper}}
+    >>> bool(curv(sharp) > curv(blurred))
+    True
     """
     s1x = filter_replicate(g, _M1)
     s1y = filter_replicate(g, _M1.T)
@@ -171,8 +231,13 @@ def helm(g: FloatImage, *, window_px: int = LOCAL_WINDOW_PX) -> float:
     ``U`` is 0 the ratio is undefined and ``R = 1`` (``fmeasure.m`` sets ``R = 1`` where
     ``g = 0``). Flat image: 1.
 
-    {{parameters}}
-    {{window_px}}
+    Parameters
+    ----------
+    image : array_like, shape (H, W)
+        Grey image: uint8, uint16 or float in [0, 1]. ``g`` below is the image as float64 on
+        [0, 1] (integers divided by their range).
+    window_px : int, optional
+        Side of the square local window (px); default 15, Pertuz's ``WSize``.
 
     Returns
     -------
@@ -181,13 +246,22 @@ def helm(g: FloatImage, *, window_px: int = LOCAL_WINDOW_PX) -> float:
 
     References
     ----------
-    {{ref_helmli_1}}
-    {{ref_pertuz_2}}
+    .. [1] F. S. Helmli and S. Scherer, "Adaptive shape from focus with an error
+       estimation in light microscopy", Proc. ISPA 2001, p. 188.
+    .. [2] S. Pertuz, D. Puig and M. A. Garcia, "Analysis of focus measure operators for
+       shape-from-focus", Pattern Recognit. 46:1415, 2013.
 
-    {{examples}}
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from scipy import ndimage
+    >>> from workbench.focus import helm
+    >>> sharp = np.random.default_rng(0).integers(0, 256, (32, 32), dtype=np.uint8)
+    >>> blurred = ndimage.uniform_filter(sharp, 5)
     >>> print(f"{helm(sharp):.4g}")
     3.824
-    {{example_sharper}}
+    >>> bool(helm(sharp) > helm(blurred))
+    True
     """
     if int(window_px) != window_px or window_px < 1:
         raise ConfigError(f"local window {window_px!r} px must be a positive integer")
@@ -211,23 +285,40 @@ def sfil(g: FloatImage, *, sigma_px: float = GAUSS_SIGMA_PX, truncate: float = G
     (``R(:,:,7)`` twice), so 270 deg is never considered; all eight angles are used
     here. Flat image: 0.
 
-    {{parameters}}
-    {{sigma_px}}
-    {{truncate}}
+    Parameters
+    ----------
+    image : array_like, shape (H, W)
+        Grey image: uint8, uint16 or float in [0, 1]. ``g`` below is the image as float64 on
+        [0, 1] (integers divided by their range).
+    sigma_px : float, optional
+        Gaussian scale (px); default 2.8, Pertuz's 15-px window.
+    truncate : float, optional
+        Kernel half-width in Gaussian scales; default 2.5.
 
-    {{returns}}
+    Returns
+    -------
+    float
+        SFIL; larger is sharper.
 
     References
     ----------
     .. [1] R. Minhas, A. A. Mohammed, Q. M. J. Wu and M. A. Sid-Ahmed, "3D shape from
        focus and depth map computation using steerable filters", Proc. ICIAR 2009, LNCS
        5627, p. 573.
-    {{ref_pertuz_2}}
+    .. [2] S. Pertuz, D. Puig and M. A. Garcia, "Analysis of focus measure operators for
+       shape-from-focus", Pattern Recognit. 46:1415, 2013.
 
-    {{examples}}
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from scipy import ndimage
+    >>> from workbench.focus import sfil
+    >>> sharp = np.random.default_rng(0).integers(0, 256, (32, 32), dtype=np.uint8)
+    >>> blurred = ndimage.uniform_filter(sharp, 5)
     >>> print(f"{sfil(sharp):.4g}")
     0.01373
-    {{example_sharper}}
+    >>> bool(sfil(sharp) > sfil(blurred))
+    True
     """
     rx, ry = gaussian_gradient(g, sigma_px, truncate)
     best = rx.copy()  # theta = 0
@@ -244,19 +335,35 @@ def sfrq(g: FloatImage) -> float:
     the differences that exist. ``fmeasure.m`` instead averages the per-pixel magnitude
     ``sqrt(Ix^2 + Iy^2)`` (and leaves grey values in its last row/column). Flat: 0.
 
-    {{parameters}}
+    Parameters
+    ----------
+    image : array_like, shape (H, W)
+        Grey image: uint8, uint16 or float in [0, 1]. ``g`` below is the image as float64 on
+        [0, 1] (integers divided by their range).
 
-    {{returns}}
+    Returns
+    -------
+    float
+        SFRQ; larger is sharper.
 
     References
     ----------
-    {{ref_eskicioglu_1}}
-    {{ref_pertuz_2}}
+    .. [1] A. M. Eskicioglu and P. S. Fisher, "Image quality measures and their
+       performance", IEEE Trans. Commun. 43:2959, 1995.
+    .. [2] S. Pertuz, D. Puig and M. A. Garcia, "Analysis of focus measure operators for
+       shape-from-focus", Pattern Recognit. 46:1415, 2013.
 
-    {{examples}}
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from scipy import ndimage
+    >>> from workbench.focus import sfrq
+    >>> sharp = np.random.default_rng(0).integers(0, 256, (32, 32), dtype=np.uint8)
+    >>> blurred = ndimage.uniform_filter(sharp, 5)
     >>> print(f"{sfrq(sharp):.4g}")
     0.588
-    {{example_sharper}}
+    >>> bool(sfrq(sharp) > sfrq(blurred))
+    True
     """
     rf2 = float(np.mean(np.square(g[:, 1:] - g[:, :-1])))
     cf2 = float(np.mean(np.square(g[1:, :] - g[:-1, :])))
@@ -272,18 +379,33 @@ def vola(g: FloatImage) -> float:
     with the image itself, adding ``g^2 - g^2`` and ``g (g - g(y+1))`` terms in the last
     rows. Flat image: 0 up to the two missing rows (``level^2 / H``).
 
-    {{parameters}}
+    Parameters
+    ----------
+    image : array_like, shape (H, W)
+        Grey image: uint8, uint16 or float in [0, 1]. ``g`` below is the image as float64 on
+        [0, 1] (integers divided by their range).
 
-    {{returns}}
+    Returns
+    -------
+    float
+        VOLA; larger is sharper.
 
     References
     ----------
     .. [1] D. Vollath, "Automatic focusing by correlative methods", J. Microsc. 147:279,
        1987.
-    {{ref_santos_2}}
-    {{ref_pertuz_3}}
+    .. [2] A. Santos et al., "Evaluation of autofocus functions in molecular cytogenetic
+       analysis", J. Microsc. 188:264, 1997.
+    .. [3] S. Pertuz, D. Puig and M. A. Garcia, "Analysis of focus measure operators for
+       shape-from-focus", Pattern Recognit. 46:1415, 2013.
 
-    {{examples}}
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from scipy import ndimage
+    >>> from workbench.focus import vola
+    >>> sharp = np.random.default_rng(0).integers(0, 256, (32, 32), dtype=np.uint8)
+    >>> blurred = ndimage.uniform_filter(sharp, 5)
     >>> print(f"{vola(sharp):.4g}")
     0.008533
     >>> # on white noise F4 is near 0 (no correlation between neighbours); on textures
