@@ -21,9 +21,7 @@ from typing import Literal, overload
 
 import numpy as np
 
-from workbench.docstrings import fill
 from workbench.errors import ConfigError, UnknownMeasureError
-from workbench.focus.docparts import measure_doc  # the shared sections, before any measure
 from workbench.imaging import ImageLike, as_float_image, checked_image
 
 CoreMeasure = Callable[..., float]
@@ -154,9 +152,8 @@ def focus_measure(
         on [0, 1] and keyword-only options; the decorator registers it and returns
         ``public(image, **options) -> float``, which takes any 2-D uint8, uint16 or
         float image in [0, 1], converts it at entry and scores it. ``public`` carries
-        the core's docstring, its shared sections filled in
-        (:func:`workbench.focus.docparts.measure_doc`), and a signature whose first
-        parameter is ``image: ImageLike``; ``public.__wrapped__`` is the core.
+        the core's docstring and a signature whose first parameter is
+        ``image: ImageLike``; ``public.__wrapped__`` is the core.
 
     Examples
     --------
@@ -177,8 +174,6 @@ def focus_measure(
         signature = inspect.signature(core)
         params = signature.parameters
         options = tuple(p for p in params if params[p].kind is inspect.Parameter.KEYWORD_ONLY)
-        if core.__doc__:  # the shared sections filled in, for the core and (wrapped) the public function
-            core.__doc__ = measure_doc(core.__doc__, name=name, label=label)
         entry = FocusMeasure(name, label, family, source, core, options, paper_set)
         _REGISTRY[name] = entry
 
@@ -361,7 +356,6 @@ PAPER_MEASURES = (
 )
 
 
-@fill
 def paper_measures() -> list[str]:
     """The paper's eleven measures (Section 3.2), in the order of its Figures 5 and 6.
 
@@ -372,7 +366,9 @@ def paper_measures() -> list[str]:
 
     References
     ----------
-    {{ref_chang_1}}
+    .. [1] R.-J. Chang and Y.-C. Chien, "Polymer Microgripper with Autofocusing and
+       Visual Tracking Operations to Grip Particle Moving in Liquid", Actuators
+       7(2):27, 2018, Section 3.2.
 
     Examples
     --------
