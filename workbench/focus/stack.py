@@ -17,7 +17,6 @@ import pandas as pd
 from numpy.typing import ArrayLike
 
 from workbench.datatypes import FocusStack
-from workbench.docstrings import fill
 from workbench.errors import ConfigError, FlatStackError, InvalidStackError
 from workbench.focus.registry import get_measure, paper_measures
 from workbench.imaging import (
@@ -76,7 +75,6 @@ class StackScores:
         return rows["value"].to_numpy()
 
 
-@fill
 def normalise_curve(values: ArrayLike) -> np.ndarray:
     """Scale a curve to [0, 1] by its min and max; a constant curve maps to all zeros.
 
@@ -92,7 +90,8 @@ def normalise_curve(values: ArrayLike) -> np.ndarray:
 
     References
     ----------
-    {{ref_sun_1}}
+    .. [1] Y. Sun, S. Duthaler and B. J. Nelson, "Autofocusing in computer microscopy:
+       selecting the optimal focus algorithm", Microsc. Res. Tech. 65:139, 2004.
 
     Examples
     --------
@@ -347,7 +346,6 @@ class StackScorer:
         return StackScores(pd.concat(blocks, ignore_index=True)[CURVE_COLUMNS], timings)
 
 
-@fill
 def score_stack(
     stack: StackLike | Sequence[ImageLike],
     measures: Sequence[str],
@@ -391,7 +389,9 @@ def score_stack(
 
     References
     ----------
-    {{ref_chang_1}}
+    .. [1] R.-J. Chang and Y.-C. Chien, "Polymer Microgripper with Autofocusing and
+       Visual Tracking Operations to Grip Particle Moving in Liquid", Actuators
+       7(2):27, 2018, Section 3.2.
 
     Examples
     --------
@@ -417,7 +417,6 @@ def score_stack(
     return scorer.result(z_um)
 
 
-@fill
 def curve(
     stack: StackLike | FocusStack | Any,
     measures: str | Sequence[str] | None = None,
@@ -479,7 +478,10 @@ def curve(
 
     Examples
     --------
-    {{example_stack}}
+    >>> import numpy as np
+    >>> from scipy import ndimage
+    >>> import workbench as wb
+    >>> sharp = np.random.default_rng(0).random((32, 32))
     >>> stack = np.stack([ndimage.gaussian_filter(sharp, s) for s in (3.0, 1.5, 0.0, 1.5, 3.0)])
     >>> table = wb.focus.curve(stack, ["e_phf2", "tenenbaum"], z_um=np.arange(5) * 22.2)
     >>> table.shape
