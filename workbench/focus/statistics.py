@@ -26,21 +26,38 @@ def normalized_variance(g: FloatImage) -> float:
 
     Flat image: 0. A black image (mu = 0) is defined as 0.
 
-    {{parameters}}
+    Parameters
+    ----------
+    image : array_like, shape (H, W)
+        Grey image: uint8, uint16 or float in [0, 1]. ``g`` below is the image as float64 on
+        [0, 1] (integers divided by their range).
 
-    {{returns}}
+    Returns
+    -------
+    float
+        Normalized variance; larger is sharper.
 
     References
     ----------
     .. [1] F. C. A. Groen, I. T. Young and G. Ligthart, "A comparison of different focus
        functions for use in autofocus algorithms", Cytometry 6:81, 1985.
-    {{ref_sun_2}}
-    {{ref_chang_compared_3}}
+    .. [2] Y. Sun, S. Duthaler and B. J. Nelson, "Autofocusing in computer microscopy:
+       selecting the optimal focus algorithm", Microsc. Res. Tech. 65:139, 2004.
+    .. [3] R.-J. Chang and Y.-C. Chien, "Polymer Microgripper with Autofocusing and
+       Visual Tracking Operations to Grip Particle Moving in Liquid", Actuators 7(2):27,
+       2018, Section 3.2 (one of the measures compared).
 
-    {{examples}}
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from scipy import ndimage
+    >>> from workbench.focus import normalized_variance
+    >>> sharp = np.random.default_rng(0).integers(0, 256, (32, 32), dtype=np.uint8)
+    >>> blurred = ndimage.uniform_filter(sharp, 5)
     >>> print(f"{normalized_variance(sharp):.4g}")
     0.1798
-    {{example_sharper}}
+    >>> bool(normalized_variance(sharp) > normalized_variance(blurred))
+    True
     """
     mu = float(np.mean(g))
     if mu <= 0.0:
@@ -74,19 +91,34 @@ def glva(g: FloatImage) -> float:
     Departure from ``fmeasure.m``, which returns ``std2`` (the standard deviation, a
     monotone transform with another curve width): the published variance. Flat: 0.
 
-    {{parameters}}
+    Parameters
+    ----------
+    image : array_like, shape (H, W)
+        Grey image: uint8, uint16 or float in [0, 1]. ``g`` below is the image as float64 on
+        [0, 1] (integers divided by their range).
 
-    {{returns}}
+    Returns
+    -------
+    float
+        GLVA; larger is sharper.
 
     References
     ----------
-    {{ref_krotkov_1}}
-    {{ref_pertuz_2}}
+    .. [1] E. Krotkov, "Focusing", Int. J. Comput. Vis. 1:223, 1987.
+    .. [2] S. Pertuz, D. Puig and M. A. Garcia, "Analysis of focus measure operators for
+       shape-from-focus", Pattern Recognit. 46:1415, 2013.
 
-    {{examples}}
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from scipy import ndimage
+    >>> from workbench.focus import glva
+    >>> sharp = np.random.default_rng(0).integers(0, 256, (32, 32), dtype=np.uint8)
+    >>> blurred = ndimage.uniform_filter(sharp, 5)
     >>> print(f"{glva(sharp):.4g}")
     0.08795
-    {{example_sharper}}
+    >>> bool(glva(sharp) > glva(blurred))
+    True
     """
     return float(np.var(g))
 
@@ -99,20 +131,38 @@ def gllv(g: FloatImage, *, window_px: int = LOCAL_WINDOW_PX) -> float:
 
     Flat image: 0.
 
-    {{parameters}}
-    {{window_px}}
+    Parameters
+    ----------
+    image : array_like, shape (H, W)
+        Grey image: uint8, uint16 or float in [0, 1]. ``g`` below is the image as float64 on
+        [0, 1] (integers divided by their range).
+    window_px : int, optional
+        Side of the square local window (px); default 15, Pertuz's ``WSize``.
 
-    {{returns}}
+    Returns
+    -------
+    float
+        GLLV; larger is sharper.
 
     References
     ----------
-    {{ref_pech_pacheco_1}}
-    {{ref_pertuz_2}}
+    .. [1] J. L. Pech-Pacheco, G. Cristobal, J. Chamorro-Martinez and J. Fernandez-
+       Valdivia, "Diatom autofocusing in brightfield microscopy: a comparative study",
+       Proc. ICPR 2000, vol. 3, p. 314.
+    .. [2] S. Pertuz, D. Puig and M. A. Garcia, "Analysis of focus measure operators for
+       shape-from-focus", Pattern Recognit. 46:1415, 2013.
 
-    {{examples}}
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from scipy import ndimage
+    >>> from workbench.focus import gllv
+    >>> sharp = np.random.default_rng(0).integers(0, 256, (32, 32), dtype=np.uint8)
+    >>> blurred = ndimage.uniform_filter(sharp, 5)
     >>> print(f"{gllv(sharp):.4g}")
     2.799e-05
-    {{example_sharper}}
+    >>> bool(gllv(sharp) > gllv(blurred))
+    True
     """
     return float(np.var(local_variance(g, window_px)))
 
@@ -124,19 +174,35 @@ def glvn(g: FloatImage) -> float:
     The same definition as the paper's ``normalized_variance`` (Groen 1985): kept under
     Pertuz's name so the 28-operator library is complete.
 
-    {{parameters}}
+    Parameters
+    ----------
+    image : array_like, shape (H, W)
+        Grey image: uint8, uint16 or float in [0, 1]. ``g`` below is the image as float64 on
+        [0, 1] (integers divided by their range).
 
-    {{returns}}
+    Returns
+    -------
+    float
+        GLVN; larger is sharper.
 
     References
     ----------
-    {{ref_santos_1}}
-    {{ref_pertuz_2}}
+    .. [1] A. Santos et al., "Evaluation of autofocus functions in molecular cytogenetic
+       analysis", J. Microsc. 188:264, 1997.
+    .. [2] S. Pertuz, D. Puig and M. A. Garcia, "Analysis of focus measure operators for
+       shape-from-focus", Pattern Recognit. 46:1415, 2013.
 
-    {{examples}}
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from scipy import ndimage
+    >>> from workbench.focus import glvn
+    >>> sharp = np.random.default_rng(0).integers(0, 256, (32, 32), dtype=np.uint8)
+    >>> blurred = ndimage.uniform_filter(sharp, 5)
     >>> print(f"{glvn(sharp):.4g}")
     0.1798
-    {{example_sharper}}
+    >>> bool(glvn(sharp) > glvn(blurred))
+    True
     """
     mu = float(np.mean(g))
     return float(np.var(g)) / mu if mu > 0.0 else 0.0
