@@ -372,20 +372,43 @@ def e_thf1(g: FloatImage, *, wavelet: str = "haar", method: str = "auto") -> flo
     ``E(HL1) + E(LH1) + E(HH1)`` with ``E`` the additive entropy of Eq. 4; LL1 is dropped.
     Flat image: 0.
 
-    {{parameters}}
-    {{wavelet_options}}
+    Parameters
+    ----------
+    image : array_like, shape (H, W)
+        Grey image: uint8, uint16 or float in [0, 1]. ``g`` below is the image as float64 on
+        [0, 1] (integers divided by their range).
+    wavelet : str, optional
+        Mother wavelet, a PyWavelets discrete wavelet name. Default ``"haar"``, the paper's
+        "Haar function"; ``"db2"`` for a sensitivity run.
+    method : {"auto", "fast", "reference"}, optional
+        ``"auto"`` (default) takes the exact 8-bit path for a uint8 frame and the float Haar
+        path for Haar, else PyWavelets; ``"fast"`` always the float Haar path;
+        ``"reference"`` PyWavelets. All give the same value to rounding.
 
-    {{returns_entropy}}
+    Returns
+    -------
+    float
+        E_THF1, >= 0 (0 for a flat image).
 
     References
     ----------
-    {{ref_chang_eq6_1}}
+    .. [1] R.-J. Chang and Y.-C. Chien, "Polymer Microgripper with Autofocusing and
+       Visual Tracking Operations to Grip Particle Moving in Liquid", Actuators 7(2):27,
+       2018, Eq. 6.
 
-    {{examples}}
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from scipy import ndimage
+    >>> from workbench.focus import e_thf1
+    >>> sharp = np.random.default_rng(0).integers(0, 256, (32, 32), dtype=np.uint8)
+    >>> blurred = ndimage.uniform_filter(sharp, 5)
     >>> print(f"{e_thf1(sharp):.4g}")
     121.2
-    {{example_sharper}}
-    {{example_dtypes}}
+    >>> bool(e_thf1(sharp) > e_thf1(blurred))
+    True
+    >>> bool(np.isclose(e_thf1(sharp), e_thf1(sharp / 255.0)))
+    True
     """
     if _method(method, wavelet) == "fast":
         return blockwise_band_entropy(crop_to_levels(g, 1), haar_details, block=2, rows_at_640=48)
@@ -414,20 +437,43 @@ def e_phf2(g: FloatImage, *, wavelet: str = "haar", method: str = "auto") -> flo
     keeping the child of the same orientation (PyWavelets packet nodes ``hh``,
     ``vv``, ``dd``). Flat image: 0.
 
-    {{parameters}}
-    {{wavelet_options}}
+    Parameters
+    ----------
+    image : array_like, shape (H, W)
+        Grey image: uint8, uint16 or float in [0, 1]. ``g`` below is the image as float64 on
+        [0, 1] (integers divided by their range).
+    wavelet : str, optional
+        Mother wavelet, a PyWavelets discrete wavelet name. Default ``"haar"``, the paper's
+        "Haar function"; ``"db2"`` for a sensitivity run.
+    method : {"auto", "fast", "reference"}, optional
+        ``"auto"`` (default) takes the exact 8-bit path for a uint8 frame and the float Haar
+        path for Haar, else PyWavelets; ``"fast"`` always the float Haar path;
+        ``"reference"`` PyWavelets. All give the same value to rounding.
 
-    {{returns_entropy}}
+    Returns
+    -------
+    float
+        E_PHF2, >= 0 (0 for a flat image).
 
     References
     ----------
-    {{ref_chang_eq7_1}}
+    .. [1] R.-J. Chang and Y.-C. Chien, "Polymer Microgripper with Autofocusing and
+       Visual Tracking Operations to Grip Particle Moving in Liquid", Actuators 7(2):27,
+       2018, Eq. 7.
 
-    {{examples}}
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from scipy import ndimage
+    >>> from workbench.focus import e_phf2
+    >>> sharp = np.random.default_rng(0).integers(0, 256, (32, 32), dtype=np.uint8)
+    >>> blurred = ndimage.uniform_filter(sharp, 5)
     >>> print(f"{e_phf2(sharp):.4g}")
     29.62
-    {{example_sharper}}
-    {{example_dtypes}}
+    >>> bool(e_phf2(sharp) > e_phf2(blurred))
+    True
+    >>> bool(np.isclose(e_phf2(sharp), e_phf2(sharp / 255.0)))
+    True
     """
     if _method(method, wavelet) == "fast":
         return blockwise_band_entropy(
@@ -461,10 +507,23 @@ def thf1_energy(g: FloatImage, *, wavelet: str = "haar", method: str = "auto") -
     than as ``-c^2 ln c^2``. Scored beside E_THF1 (``focus=ablation``) it shows what the
     entropy does to the focus curve. Flat image: 0.
 
-    {{parameters}}
-    {{wavelet_options}}
+    Parameters
+    ----------
+    image : array_like, shape (H, W)
+        Grey image: uint8, uint16 or float in [0, 1]. ``g`` below is the image as float64 on
+        [0, 1] (integers divided by their range).
+    wavelet : str, optional
+        Mother wavelet, a PyWavelets discrete wavelet name. Default ``"haar"``, the paper's
+        "Haar function"; ``"db2"`` for a sensitivity run.
+    method : {"auto", "fast", "reference"}, optional
+        ``"auto"`` (default) takes the exact 8-bit path for a uint8 frame and the float Haar
+        path for Haar, else PyWavelets; ``"fast"`` always the float Haar path;
+        ``"reference"`` PyWavelets. All give the same value to rounding.
 
-    {{returns}}
+    Returns
+    -------
+    float
+        THF1 energy; larger is sharper.
 
     References
     ----------
@@ -472,10 +531,17 @@ def thf1_energy(g: FloatImage, *, wavelet: str = "haar", method: str = "auto") -
        Visual Tracking Operations to Grip Particle Moving in Liquid", Actuators 7(2):27,
        2018, Eq. 6 (the measure this ablates).
 
-    {{examples}}
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from scipy import ndimage
+    >>> from workbench.focus import thf1_energy
+    >>> sharp = np.random.default_rng(0).integers(0, 256, (32, 32), dtype=np.uint8)
+    >>> blurred = ndimage.uniform_filter(sharp, 5)
     >>> print(f"{thf1_energy(sharp):.4g}")
     68.46
-    {{example_sharper}}
+    >>> bool(thf1_energy(sharp) > thf1_energy(blurred))
+    True
     """
     return float(sum(np.vdot(b, b) for b in level1_details(g, wavelet=wavelet, method=method)))
 
@@ -491,10 +557,23 @@ def phf2_energy(g: FloatImage, *, wavelet: str = "haar", method: str = "auto") -
 
     E_PHF2 (Eq. 7) without the entropy's weight (see :func:`thf1_energy`). Flat image: 0.
 
-    {{parameters}}
-    {{wavelet_options}}
+    Parameters
+    ----------
+    image : array_like, shape (H, W)
+        Grey image: uint8, uint16 or float in [0, 1]. ``g`` below is the image as float64 on
+        [0, 1] (integers divided by their range).
+    wavelet : str, optional
+        Mother wavelet, a PyWavelets discrete wavelet name. Default ``"haar"``, the paper's
+        "Haar function"; ``"db2"`` for a sensitivity run.
+    method : {"auto", "fast", "reference"}, optional
+        ``"auto"`` (default) takes the exact 8-bit path for a uint8 frame and the float Haar
+        path for Haar, else PyWavelets; ``"fast"`` always the float Haar path;
+        ``"reference"`` PyWavelets. All give the same value to rounding.
 
-    {{returns}}
+    Returns
+    -------
+    float
+        PHF2 energy; larger is sharper.
 
     References
     ----------
@@ -502,10 +581,17 @@ def phf2_energy(g: FloatImage, *, wavelet: str = "haar", method: str = "auto") -
        Visual Tracking Operations to Grip Particle Moving in Liquid", Actuators 7(2):27,
        2018, Eq. 7 (the measure this ablates).
 
-    {{examples}}
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from scipy import ndimage
+    >>> from workbench.focus import phf2_energy
+    >>> sharp = np.random.default_rng(0).integers(0, 256, (32, 32), dtype=np.uint8)
+    >>> blurred = ndimage.uniform_filter(sharp, 5)
     >>> print(f"{phf2_energy(sharp):.4g}")
     18.23
-    {{example_sharper}}
+    >>> bool(phf2_energy(sharp) > phf2_energy(blurred))
+    True
     """
     bands = packet_level2_same_orientation(g, wavelet=wavelet, method=method)
     return float(sum(np.vdot(b, b) for b in bands))
@@ -531,22 +617,45 @@ def m_w(g: FloatImage, *, wavelet: str = "haar", method: str = "auto") -> float:
     and a Haar approximation reconstruction is a 2^k x 2^k block mean, so for
     ``g >= 0`` each ``mean|A_k|`` is the image mean. Black image: 0 (defined).
 
-    {{parameters}}
-    {{wavelet_options}}
+    Parameters
+    ----------
+    image : array_like, shape (H, W)
+        Grey image: uint8, uint16 or float in [0, 1]. ``g`` below is the image as float64 on
+        [0, 1] (integers divided by their range).
+    wavelet : str, optional
+        Mother wavelet, a PyWavelets discrete wavelet name. Default ``"haar"``, the paper's
+        "Haar function"; ``"db2"`` for a sensitivity run.
+    method : {"auto", "fast", "reference"}, optional
+        ``"auto"`` (default) takes the exact 8-bit path for a uint8 frame and the float Haar
+        path for Haar, else PyWavelets; ``"fast"`` always the float Haar path;
+        ``"reference"`` PyWavelets. All give the same value to rounding.
 
-    {{returns}}
+    Returns
+    -------
+    float
+        M_w; larger is sharper.
 
     References
     ----------
-    {{ref_xie_1}}
+    .. [1] H. Xie, W. Rong and L. Sun, "Construction and evaluation of a wavelet-based
+       focus measure for microscopy imaging", Microsc. Res. Tech. 70:987, 2007.
     .. [2] S. Pertuz, D. Puig and M. A. Garcia, "Analysis of focus measure operators for
        shape-from-focus", Pattern Recognit. 46:1415, 2013 (the WAVR form).
-    {{ref_chang_compared_3}}
+    .. [3] R.-J. Chang and Y.-C. Chien, "Polymer Microgripper with Autofocusing and
+       Visual Tracking Operations to Grip Particle Moving in Liquid", Actuators 7(2):27,
+       2018, Section 3.2 (one of the measures compared).
 
-    {{examples}}
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from scipy import ndimage
+    >>> from workbench.focus import m_w
+    >>> sharp = np.random.default_rng(0).integers(0, 256, (32, 32), dtype=np.uint8)
+    >>> blurred = ndimage.uniform_filter(sharp, 5)
     >>> print(f"{m_w(sharp):.4g}")
     0.04555
-    {{example_sharper}}
+    >>> bool(m_w(sharp) > m_w(blurred))
+    True
     """
     g = crop_to_levels(g, 3)
     if _method(method, wavelet) == "fast":
@@ -655,22 +764,45 @@ def _approximation_reconstruction(coeffs: list, wavelet: str, level: int) -> Flo
 def m1(g: FloatImage, *, wavelet: str = "haar", method: str = "auto") -> float:
     """Sum of absolute level-1 detail coefficients (HL1, LH1, HH1). Flat image: 0.
 
-    {{parameters}}
-    {{wavelet_options}}
+    Parameters
+    ----------
+    image : array_like, shape (H, W)
+        Grey image: uint8, uint16 or float in [0, 1]. ``g`` below is the image as float64 on
+        [0, 1] (integers divided by their range).
+    wavelet : str, optional
+        Mother wavelet, a PyWavelets discrete wavelet name. Default ``"haar"``, the paper's
+        "Haar function"; ``"db2"`` for a sensitivity run.
+    method : {"auto", "fast", "reference"}, optional
+        ``"auto"`` (default) takes the exact 8-bit path for a uint8 frame and the float Haar
+        path for Haar, else PyWavelets; ``"fast"`` always the float Haar path;
+        ``"reference"`` PyWavelets. All give the same value to rounding.
 
-    {{returns}}
+    Returns
+    -------
+    float
+        M1; larger is sharper.
 
     References
     ----------
-    {{ref_yang_1}}
+    .. [1] G. Yang and B. J. Nelson, "Wavelet-based autofocusing and unsupervised
+       segmentation of microscopic images", Proc. IEEE/RSJ IROS 2003, p. 2143.
     .. [2] Y. Sun, S. Duthaler and B. J. Nelson, "Autofocusing in computer microscopy:
        selecting the optimal focus algorithm", Microsc. Res. Tech. 65:139, 2004 (W1).
-    {{ref_chang_compared_3}}
+    .. [3] R.-J. Chang and Y.-C. Chien, "Polymer Microgripper with Autofocusing and
+       Visual Tracking Operations to Grip Particle Moving in Liquid", Actuators 7(2):27,
+       2018, Section 3.2 (one of the measures compared).
 
-    {{examples}}
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from scipy import ndimage
+    >>> from workbench.focus import m1
+    >>> sharp = np.random.default_rng(0).integers(0, 256, (32, 32), dtype=np.uint8)
+    >>> blurred = ndimage.uniform_filter(sharp, 5)
     >>> print(f"{m1(sharp):.4g}")
     186.8
-    {{example_sharper}}
+    >>> bool(m1(sharp) > m1(blurred))
+    True
     """
     return float(sum(np.sum(np.abs(b)) for b in level1_details(g, wavelet=wavelet, method=method)))
 
@@ -696,22 +828,45 @@ def m2(g: FloatImage, *, wavelet: str = "haar", method: str = "auto") -> float:
 
     ``H W`` is the size of the (even-cropped) image, not of the band. Flat image: 0.
 
-    {{parameters}}
-    {{wavelet_options}}
+    Parameters
+    ----------
+    image : array_like, shape (H, W)
+        Grey image: uint8, uint16 or float in [0, 1]. ``g`` below is the image as float64 on
+        [0, 1] (integers divided by their range).
+    wavelet : str, optional
+        Mother wavelet, a PyWavelets discrete wavelet name. Default ``"haar"``, the paper's
+        "Haar function"; ``"db2"`` for a sensitivity run.
+    method : {"auto", "fast", "reference"}, optional
+        ``"auto"`` (default) takes the exact 8-bit path for a uint8 frame and the float Haar
+        path for Haar, else PyWavelets; ``"fast"`` always the float Haar path;
+        ``"reference"`` PyWavelets. All give the same value to rounding.
 
-    {{returns}}
+    Returns
+    -------
+    float
+        M2; larger is sharper.
 
     References
     ----------
-    {{ref_yang_1}}
+    .. [1] G. Yang and B. J. Nelson, "Wavelet-based autofocusing and unsupervised
+       segmentation of microscopic images", Proc. IEEE/RSJ IROS 2003, p. 2143.
     .. [2] Y. Sun, S. Duthaler and B. J. Nelson, "Autofocusing in computer microscopy:
        selecting the optimal focus algorithm", Microsc. Res. Tech. 65:139, 2004 (W2).
-    {{ref_chang_compared_3}}
+    .. [3] R.-J. Chang and Y.-C. Chien, "Polymer Microgripper with Autofocusing and
+       Visual Tracking Operations to Grip Particle Moving in Liquid", Actuators 7(2):27,
+       2018, Section 3.2 (one of the measures compared).
 
-    {{examples}}
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from scipy import ndimage
+    >>> from workbench.focus import m2
+    >>> sharp = np.random.default_rng(0).integers(0, 256, (32, 32), dtype=np.uint8)
+    >>> blurred = ndimage.uniform_filter(sharp, 5)
     >>> print(f"{m2(sharp):.4g}")
     0.02242
-    {{example_sharper}}
+    >>> bool(m2(sharp) > m2(blurred))
+    True
     """
     g = crop_to_levels(g, 1)
     return _band_variance_sum(level1_details(g, wavelet=wavelet, method=method), g.size)
@@ -731,22 +886,45 @@ def m3(g: FloatImage, *, wavelet: str = "haar", method: str = "auto") -> float:
     65:139):
     the same normalisation ``1/(H W)`` by the image size as M2. Flat image: 0.
 
-    {{parameters}}
-    {{wavelet_options}}
+    Parameters
+    ----------
+    image : array_like, shape (H, W)
+        Grey image: uint8, uint16 or float in [0, 1]. ``g`` below is the image as float64 on
+        [0, 1] (integers divided by their range).
+    wavelet : str, optional
+        Mother wavelet, a PyWavelets discrete wavelet name. Default ``"haar"``, the paper's
+        "Haar function"; ``"db2"`` for a sensitivity run.
+    method : {"auto", "fast", "reference"}, optional
+        ``"auto"`` (default) takes the exact 8-bit path for a uint8 frame and the float Haar
+        path for Haar, else PyWavelets; ``"fast"`` always the float Haar path;
+        ``"reference"`` PyWavelets. All give the same value to rounding.
 
-    {{returns}}
+    Returns
+    -------
+    float
+        M3; larger is sharper.
 
     References
     ----------
-    {{ref_yang_1}}
+    .. [1] G. Yang and B. J. Nelson, "Wavelet-based autofocusing and unsupervised
+       segmentation of microscopic images", Proc. IEEE/RSJ IROS 2003, p. 2143.
     .. [2] Y. Sun, S. Duthaler and B. J. Nelson, "Autofocusing in computer microscopy:
        selecting the optimal focus algorithm", Microsc. Res. Tech. 65:139, 2004 (W3).
-    {{ref_chang_compared_3}}
+    .. [3] R.-J. Chang and Y.-C. Chien, "Polymer Microgripper with Autofocusing and
+       Visual Tracking Operations to Grip Particle Moving in Liquid", Actuators 7(2):27,
+       2018, Section 3.2 (one of the measures compared).
 
-    {{examples}}
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from scipy import ndimage
+    >>> from workbench.focus import m3
+    >>> sharp = np.random.default_rng(0).integers(0, 256, (32, 32), dtype=np.uint8)
+    >>> blurred = ndimage.uniform_filter(sharp, 5)
     >>> print(f"{m3(sharp):.4g}")
     0.005287
-    {{example_sharper}}
+    >>> bool(m3(sharp) > m3(blurred))
+    True
     """
     g = crop_to_levels(g, 2)
     return _band_variance_sum(level2_details(g, wavelet=wavelet, method=method), g.size)
@@ -774,20 +952,38 @@ def wavs(g: FloatImage, *, mother_wavelet: str = "db6") -> float:
     averages the absolute single-branch reconstructions (``wrcoef2``) at image size,
     which for a non-Haar wavelet is not the same sum. Flat image: 0.
 
-    {{parameters}}
-    {{mother_wavelet}}
+    Parameters
+    ----------
+    image : array_like, shape (H, W)
+        Grey image: uint8, uint16 or float in [0, 1]. ``g`` below is the image as float64 on
+        [0, 1] (integers divided by their range).
+    mother_wavelet : str, optional
+        Mother wavelet, a PyWavelets discrete wavelet name; default ``"db6"`` as Pertuz et
+        al.
 
-    {{returns}}
+    Returns
+    -------
+    float
+        WAVS; larger is sharper.
 
     References
     ----------
-    {{ref_yang_1}}
-    {{ref_pertuz_2}}
+    .. [1] G. Yang and B. J. Nelson, "Wavelet-based autofocusing and unsupervised
+       segmentation of microscopic images", Proc. IEEE/RSJ IROS 2003, p. 2143.
+    .. [2] S. Pertuz, D. Puig and M. A. Garcia, "Analysis of focus measure operators for
+       shape-from-focus", Pattern Recognit. 46:1415, 2013.
 
-    {{examples}}
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from scipy import ndimage
+    >>> from workbench.focus import wavs
+    >>> sharp = np.random.default_rng(0).integers(0, 256, (32, 32), dtype=np.uint8)
+    >>> blurred = ndimage.uniform_filter(sharp, 5)
     >>> print(f"{wavs(sharp):.4g}")
     0.1783
-    {{example_sharper}}
+    >>> bool(wavs(sharp) > wavs(blurred))
+    True
     """
     n = crop_to_levels(g, 1).size
     return float(sum(np.sum(np.abs(b)) for b in _level1_bands(g, mother_wavelet)) / n)
@@ -800,20 +996,38 @@ def wavv(g: FloatImage, *, mother_wavelet: str = "db6") -> float:
     Departure from ``fmeasure.m``: it adds ``std2(H)^2 + std2(V) + std2(D)``, a variance
     and two standard deviations; the published sum of three variances is used. Flat: 0.
 
-    {{parameters}}
-    {{mother_wavelet}}
+    Parameters
+    ----------
+    image : array_like, shape (H, W)
+        Grey image: uint8, uint16 or float in [0, 1]. ``g`` below is the image as float64 on
+        [0, 1] (integers divided by their range).
+    mother_wavelet : str, optional
+        Mother wavelet, a PyWavelets discrete wavelet name; default ``"db6"`` as Pertuz et
+        al.
 
-    {{returns}}
+    Returns
+    -------
+    float
+        WAVV; larger is sharper.
 
     References
     ----------
-    {{ref_yang_1}}
-    {{ref_pertuz_2}}
+    .. [1] G. Yang and B. J. Nelson, "Wavelet-based autofocusing and unsupervised
+       segmentation of microscopic images", Proc. IEEE/RSJ IROS 2003, p. 2143.
+    .. [2] S. Pertuz, D. Puig and M. A. Garcia, "Analysis of focus measure operators for
+       shape-from-focus", Pattern Recognit. 46:1415, 2013.
 
-    {{examples}}
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from scipy import ndimage
+    >>> from workbench.focus import wavv
+    >>> sharp = np.random.default_rng(0).integers(0, 256, (32, 32), dtype=np.uint8)
+    >>> blurred = ndimage.uniform_filter(sharp, 5)
     >>> print(f"{wavv(sharp):.4g}")
     0.08618
-    {{example_sharper}}
+    >>> bool(wavv(sharp) > wavv(blurred))
+    True
     """
     return float(sum(np.var(np.abs(b)) for b in _level1_bands(g, mother_wavelet)))
 
@@ -826,20 +1040,38 @@ def wavr(g: FloatImage, *, mother_wavelet: str = "db6") -> float:
     (single-branch reconstructions at image size): the paper's ``m_w`` computed with
     Pertuz's wavelet, through the same code (reference path). Black image: 0.
 
-    {{parameters}}
-    {{mother_wavelet}}
+    Parameters
+    ----------
+    image : array_like, shape (H, W)
+        Grey image: uint8, uint16 or float in [0, 1]. ``g`` below is the image as float64 on
+        [0, 1] (integers divided by their range).
+    mother_wavelet : str, optional
+        Mother wavelet, a PyWavelets discrete wavelet name; default ``"db6"`` as Pertuz et
+        al.
 
-    {{returns}}
+    Returns
+    -------
+    float
+        WAVR; larger is sharper.
 
     References
     ----------
-    {{ref_xie_1}}
-    {{ref_pertuz_2}}
+    .. [1] H. Xie, W. Rong and L. Sun, "Construction and evaluation of a wavelet-based
+       focus measure for microscopy imaging", Microsc. Res. Tech. 70:987, 2007.
+    .. [2] S. Pertuz, D. Puig and M. A. Garcia, "Analysis of focus measure operators for
+       shape-from-focus", Pattern Recognit. 46:1415, 2013.
 
-    {{examples}}
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from scipy import ndimage
+    >>> from workbench.focus import wavr
+    >>> sharp = np.random.default_rng(0).integers(0, 256, (32, 32), dtype=np.uint8)
+    >>> blurred = ndimage.uniform_filter(sharp, 5)
     >>> print(f"{wavr(sharp):.4g}")
     0.04365
-    {{example_sharper}}
+    >>> bool(wavr(sharp) > wavr(blurred))
+    True
     """
     method = "fast" if pywt.Wavelet(_wavelet_name(mother_wavelet)).name == "haar" else "reference"
     return float(m_w.__wrapped__(crop_to_levels(g, 3), wavelet=mother_wavelet, method=method))
