@@ -37,7 +37,6 @@ import tifffile
 from workbench.datatypes import HasFrames
 from workbench.errors import ConfigError, DataReadError, InvalidStackError
 from workbench.io.bit_depth import full_scale, scaled
-from workbench.io.docparts import fill
 from workbench.io.stacks import open_frames, write_stack_frames
 from workbench.io.tiff_axes import refuse_select
 
@@ -153,7 +152,6 @@ class Calibration:
 TRUTH_COLUMNS = ("frame", "particle", "x", "y")
 
 
-@fill
 class SequenceFrames:
     """The frames of a recorded sequence, read from its file when they are used.
 
@@ -179,7 +177,11 @@ class SequenceFrames:
 
     Examples
     --------
-    {{io_example_setup}}
+    >>> import tempfile
+    >>> from pathlib import Path
+    >>> import numpy as np
+    >>> import workbench as wb
+    >>> tmp = tempfile.TemporaryDirectory()
     >>> frames = np.random.default_rng(0).integers(0, 256, (4, 8, 8), dtype=np.uint8)
     >>> path = wb.io.write_sequence(Path(tmp.name) / "seq.tif", frames)
     >>> seq_frames = wb.io.open_sequence(path).frames
@@ -340,7 +342,6 @@ class ImageSequence(HasFrames):
         return Calibration(self.pixel_um, self.pixel_um_source, self.dt_s, self.dt_s_source)
 
 
-@fill
 def read_truth_csv(path: str | Path, *, n_frames: int | None = None) -> pd.DataFrame:
     """Read a truth table with columns ``frame, particle, x, y`` (px, frames from 1).
 
@@ -365,7 +366,11 @@ def read_truth_csv(path: str | Path, *, n_frames: int | None = None) -> pd.DataF
 
     Examples
     --------
-    {{io_example_setup}}
+    >>> import tempfile
+    >>> from pathlib import Path
+    >>> import numpy as np
+    >>> import workbench as wb
+    >>> tmp = tempfile.TemporaryDirectory()
     >>> path = Path(tmp.name) / "truth.csv"
     >>> import pandas as pd
     >>> pd.DataFrame({"frame": [2, 1], "particle": [0, 0], "x": [11.5, 10.0], "y": [3.0, 3.0]}).to_csv(
@@ -477,7 +482,6 @@ def _open_video(
     return open_pass, n, (int(first.shape[0]), int(first.shape[1])), dtype
 
 
-@fill
 def open_sequence(
     path: str | Path,
     *,
@@ -492,7 +496,41 @@ def open_sequence(
 ) -> ImageSequence:
     """Open a recorded sequence (multi-page TIFF, folder of images or video) to read a frame at a time.
 
-    {{io_sequence_parameters}}
+    Parameters
+    ----------
+    path : str or Path
+        ``.tif``/``.tiff`` (pages are frames), a folder of images (natural name
+        order) or a video file (``VIDEO_SUFFIXES``, decoded by OpenCV).
+    truth : str or Path, optional
+        CSV of true tracks (see :func:`read_truth_csv`).
+    name : str, optional
+        Sequence name; default the file or folder name without suffix.
+    dt_s : float, optional
+        Sampling interval (s). Default: the file's (the OME planes' ``DeltaT`` or
+        ``TimeIncrement``, ImageJ ``finterval``, Micro-Manager ``Interval_ms``, a video's
+        frame rate), else none: the sequence's ``dt_s`` is None and its motion stays in frames.
+    pixel_um : (float, float), optional
+        Calibration (x, y) in um per px. Default: the file's (OME ``PhysicalSizeX/Y``,
+        ImageJ resolution and unit, Micro-Manager ``PixelSize_um``), else none: the
+        sequence's ``pixel_um`` is None and its positions stay in px. A value given that
+        differs from the file's is used, and the difference noted. Where each value came
+        from is the sequence's ``pixel_um_source`` and ``dt_s_source``.
+    min_frames : int
+        Fewest frames accepted (one frame is a valid, if trivial, sequence).
+    select : mapping of str to int, optional
+        For a TIFF with more axes than the frames' (OME-TIFF, ImageJ hyperstack): the
+        plane to take of each other axis, by tifffile's axis letter, e.g. ``{"C": 1}``
+        (see :mod:`workbench.io.tiff_axes`).
+    bit_depth : int, optional
+        Bits per pixel the camera digitised when fewer than the file's type holds:
+        levels become ``level / (2**bit_depth - 1)``, as float32 (half the memory of
+        float64, twice that of uint16). Default: the file's OME
+        ``SignificantBits``, else the type's range (:mod:`workbench.io.bit_depth`).
+        The detectors see frames on this scale (their Canny thresholds are 8-bit
+        levels), so a 12-bit sequence read on the 16-bit range looks nearly blank.
+    series : int, optional
+        Which image series of a TIFF that holds several (one per stage position of a
+        multi-position acquisition); required for such a file.
 
     Returns
     -------
@@ -522,7 +560,11 @@ def open_sequence(
 
     Examples
     --------
-    {{io_example_setup}}
+    >>> import tempfile
+    >>> from pathlib import Path
+    >>> import numpy as np
+    >>> import workbench as wb
+    >>> tmp = tempfile.TemporaryDirectory()
     >>> frames = np.random.default_rng(0).integers(0, 256, (6, 8, 8), dtype=np.uint8)
     >>> path = wb.io.write_sequence(Path(tmp.name) / "seq.tif", frames)
     >>> seq = wb.io.open_sequence(path)  # the file records no calibration: none is made up
@@ -627,7 +669,6 @@ def _calibration(
     return Calibration(px, px_source, dt, dt_source)
 
 
-@fill
 def read_sequence(
     path: str | Path,
     *,
@@ -645,7 +686,41 @@ def read_sequence(
     The frames of :func:`open_sequence` (same conversions and errors), loaded into
     one (n, H, W) array.
 
-    {{io_sequence_parameters}}
+    Parameters
+    ----------
+    path : str or Path
+        ``.tif``/``.tiff`` (pages are frames), a folder of images (natural name
+        order) or a video file (``VIDEO_SUFFIXES``, decoded by OpenCV).
+    truth : str or Path, optional
+        CSV of true tracks (see :func:`read_truth_csv`).
+    name : str, optional
+        Sequence name; default the file or folder name without suffix.
+    dt_s : float, optional
+        Sampling interval (s). Default: the file's (the OME planes' ``DeltaT`` or
+        ``TimeIncrement``, ImageJ ``finterval``, Micro-Manager ``Interval_ms``, a video's
+        frame rate), else none: the sequence's ``dt_s`` is None and its motion stays in frames.
+    pixel_um : (float, float), optional
+        Calibration (x, y) in um per px. Default: the file's (OME ``PhysicalSizeX/Y``,
+        ImageJ resolution and unit, Micro-Manager ``PixelSize_um``), else none: the
+        sequence's ``pixel_um`` is None and its positions stay in px. A value given that
+        differs from the file's is used, and the difference noted. Where each value came
+        from is the sequence's ``pixel_um_source`` and ``dt_s_source``.
+    min_frames : int
+        Fewest frames accepted (one frame is a valid, if trivial, sequence).
+    select : mapping of str to int, optional
+        For a TIFF with more axes than the frames' (OME-TIFF, ImageJ hyperstack): the
+        plane to take of each other axis, by tifffile's axis letter, e.g. ``{"C": 1}``
+        (see :mod:`workbench.io.tiff_axes`).
+    bit_depth : int, optional
+        Bits per pixel the camera digitised when fewer than the file's type holds:
+        levels become ``level / (2**bit_depth - 1)``, as float32 (half the memory of
+        float64, twice that of uint16). Default: the file's OME
+        ``SignificantBits``, else the type's range (:mod:`workbench.io.bit_depth`).
+        The detectors see frames on this scale (their Canny thresholds are 8-bit
+        levels), so a 12-bit sequence read on the 16-bit range looks nearly blank.
+    series : int, optional
+        Which image series of a TIFF that holds several (one per stage position of a
+        multi-position acquisition); required for such a file.
 
     Returns
     -------
@@ -654,7 +729,11 @@ def read_sequence(
 
     Examples
     --------
-    {{io_example_setup}}
+    >>> import tempfile
+    >>> from pathlib import Path
+    >>> import numpy as np
+    >>> import workbench as wb
+    >>> tmp = tempfile.TemporaryDirectory()
     >>> frames = np.random.default_rng(0).integers(0, 256, (3, 8, 8), dtype=np.uint8)
     >>> seq = wb.io.read_sequence(wb.io.write_sequence(Path(tmp.name) / "seq.tif", frames))
     >>> type(seq.frames).__name__, bool(np.array_equal(seq.frames, frames))
@@ -675,7 +754,6 @@ def read_sequence(
     return replace(seq, frames=np.asarray(seq.frames))
 
 
-@fill
 def write_sequence(
     path: str | Path,
     sequence: ImageSequence | np.ndarray | SequenceFrames,
@@ -708,7 +786,11 @@ def write_sequence(
 
     Examples
     --------
-    {{io_example_setup}}
+    >>> import tempfile
+    >>> from pathlib import Path
+    >>> import numpy as np
+    >>> import workbench as wb
+    >>> tmp = tempfile.TemporaryDirectory()
     >>> path = wb.io.write_sequence(Path(tmp.name) / "seq.tif", np.zeros((2, 4, 4), np.uint8))
     >>> wb.io.read_sequence(path).frames.shape
     (2, 4, 4)
