@@ -35,7 +35,6 @@ from skimage.color import rgb2gray
 from workbench.datatypes import FocusStack
 from workbench.errors import ConfigError, DataReadError, InvalidStackError
 from workbench.io.bit_depth import full_scale, low_range_note, scaled, to_full_scale
-from workbench.io.docparts import fill
 from workbench.io.tiff_axes import (
     TiffLayout,
     iter_planes,
@@ -205,7 +204,6 @@ def _workbench_metadata(path: Path) -> tuple[list[float] | None, float | None]:
     return list(meta[0]["z_um"]), meta[0].get("true_frame")
 
 
-@fill
 def read_stack(
     path: str | Path,
     *,
@@ -219,7 +217,33 @@ def read_stack(
 ) -> FocusStack:
     """Read a focus stack from a multi-page TIFF or a folder of images.
 
-    {{io_stack_parameters}}
+    Parameters
+    ----------
+    path : str or Path
+        A ``.tif``/``.tiff`` file (pages are frames) or a folder of image files.
+    z_step_um : float, optional
+        Focus-drive step between frames (um). When not given: the z positions the
+        workbench wrote into the file, else the file's Z calibration (OME
+        ``PhysicalSizeZ`` or the planes' ``PositionZ``, ImageJ ``spacing``,
+        Micro-Manager ``z-step_um``; the note names it), else NaN.
+    true_frame : float, optional
+        Known best-focus frame (from 1), for scoring accuracy.
+    name : str, optional
+        Stack name; default the file or folder name without suffix.
+    min_frames : int
+        Fewest frames accepted.
+    select : mapping of str to int, optional
+        For a TIFF with more axes than the frames' (OME-TIFF, ImageJ hyperstack): the
+        plane to take of each other axis, by tifffile's axis letter, e.g. ``{"C": 1}``
+        (see :mod:`workbench.io.tiff_axes`).
+    bit_depth : int, optional
+        Bits per pixel the camera digitised, when fewer than the file's integer type
+        holds (12 for a 12-bit camera's 16-bit TIFF): levels are scored as
+        ``level / (2**bit_depth - 1)``, as float64. Default: the file's OME
+        ``SignificantBits``, else the type's own range (see :mod:`workbench.io.bit_depth`).
+    series : int, optional
+        Which image series of a TIFF that holds several (one per stage position of a
+        multi-position acquisition); required for such a file.
 
     Raises
     ------
@@ -247,7 +271,11 @@ def read_stack(
 
     Examples
     --------
-    {{io_example_setup}}
+    >>> import tempfile
+    >>> from pathlib import Path
+    >>> import numpy as np
+    >>> import workbench as wb
+    >>> tmp = tempfile.TemporaryDirectory()
     >>> frames = np.random.default_rng(0).integers(0, 256, (4, 16, 24), dtype=np.uint8)
     >>> path = wb.io.write_stack(Path(tmp.name) / "stack.tif", frames)
     >>> stack = wb.io.read_stack(path, z_step_um=22.2)
@@ -324,7 +352,6 @@ def stack_metadata(stack: FocusStack | StackReader) -> dict[str, object]:
     return meta
 
 
-@fill
 def write_stack(path: str | Path, stack: FocusStack | np.ndarray) -> Path:
     """Write frames as a multi-page TIFF (one page per frame, dtype kept), atomically.
 
@@ -350,7 +377,11 @@ def write_stack(path: str | Path, stack: FocusStack | np.ndarray) -> Path:
 
     Examples
     --------
-    {{io_example_setup}}
+    >>> import tempfile
+    >>> from pathlib import Path
+    >>> import numpy as np
+    >>> import workbench as wb
+    >>> tmp = tempfile.TemporaryDirectory()
     >>> frames = np.zeros((3, 8, 8), dtype=np.uint16)
     >>> path = wb.io.write_stack(Path(tmp.name) / "zeros.tif", frames)
     >>> path.name, wb.io.read_stack(path).frames.shape
@@ -372,7 +403,6 @@ def write_stack(path: str | Path, stack: FocusStack | np.ndarray) -> Path:
 # --- streaming ---------------------------------------------------------------------------
 
 
-@fill
 @dataclass(frozen=True)
 class StackReader:
     """A focus stack on disk, read one frame at a time by :meth:`iter_frames`.
@@ -383,7 +413,11 @@ class StackReader:
 
     Examples
     --------
-    {{io_example_setup}}
+    >>> import tempfile
+    >>> from pathlib import Path
+    >>> import numpy as np
+    >>> import workbench as wb
+    >>> tmp = tempfile.TemporaryDirectory()
     >>> frames = np.random.default_rng(0).integers(0, 256, (3, 8, 8), dtype=np.uint8)
     >>> reader = wb.io.open_stack(wb.io.write_stack(Path(tmp.name) / "s.tif", frames))
     >>> reader.n_frames, reader.frame_shape, reader.dtype
@@ -490,7 +524,6 @@ def _grey_frame(data: np.ndarray, source: str) -> np.ndarray:
     return data
 
 
-@fill
 def open_stack(
     path: str | Path,
     *,
@@ -510,7 +543,33 @@ def open_stack(
     a ``bit_depth``'s full scale is found when its frame is read; the note on a
     16-bit stack of low levels looks at frame 1 only.
 
-    {{io_stack_parameters}}
+    Parameters
+    ----------
+    path : str or Path
+        A ``.tif``/``.tiff`` file (pages are frames) or a folder of image files.
+    z_step_um : float, optional
+        Focus-drive step between frames (um). When not given: the z positions the
+        workbench wrote into the file, else the file's Z calibration (OME
+        ``PhysicalSizeZ`` or the planes' ``PositionZ``, ImageJ ``spacing``,
+        Micro-Manager ``z-step_um``; the note names it), else NaN.
+    true_frame : float, optional
+        Known best-focus frame (from 1), for scoring accuracy.
+    name : str, optional
+        Stack name; default the file or folder name without suffix.
+    min_frames : int
+        Fewest frames accepted.
+    select : mapping of str to int, optional
+        For a TIFF with more axes than the frames' (OME-TIFF, ImageJ hyperstack): the
+        plane to take of each other axis, by tifffile's axis letter, e.g. ``{"C": 1}``
+        (see :mod:`workbench.io.tiff_axes`).
+    bit_depth : int, optional
+        Bits per pixel the camera digitised, when fewer than the file's integer type
+        holds (12 for a 12-bit camera's 16-bit TIFF): levels are scored as
+        ``level / (2**bit_depth - 1)``, as float64. Default: the file's OME
+        ``SignificantBits``, else the type's own range (see :mod:`workbench.io.bit_depth`).
+    series : int, optional
+        Which image series of a TIFF that holds several (one per stage position of a
+        multi-position acquisition); required for such a file.
 
     Raises
     ------
@@ -528,7 +587,11 @@ def open_stack(
 
     Examples
     --------
-    {{io_example_setup}}
+    >>> import tempfile
+    >>> from pathlib import Path
+    >>> import numpy as np
+    >>> import workbench as wb
+    >>> tmp = tempfile.TemporaryDirectory()
     >>> frames = np.random.default_rng(0).integers(0, 256, (5, 16, 16), dtype=np.uint8)
     >>> reader = wb.io.open_stack(wb.io.write_stack(Path(tmp.name) / "s.tif", frames), z_step_um=22.2)
     >>> curves = wb.focus.curve(reader, ["e_phf2"])  # scored a frame at a time
@@ -642,7 +705,6 @@ def _float_range(reader: StackReader) -> tuple[float, float]:
     return lo, hi
 
 
-@fill
 def write_stack_frames(
     path: str | Path,
     frames: Iterable[np.ndarray],
@@ -684,7 +746,11 @@ def write_stack_frames(
 
     Examples
     --------
-    {{io_example_setup}}
+    >>> import tempfile
+    >>> from pathlib import Path
+    >>> import numpy as np
+    >>> import workbench as wb
+    >>> tmp = tempfile.TemporaryDirectory()
     >>> frames = (np.full((4, 6), k, dtype=np.uint8) for k in range(3))
     >>> path = wb.io.write_stack_frames(Path(tmp.name) / "s.tif", frames, n_frames=3,
     ...                                 frame_shape=(4, 6), dtype=np.uint8)
