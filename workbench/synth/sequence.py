@@ -29,7 +29,6 @@ from workbench.errors import ConfigError, require_range
 from workbench.io.sequences import ImageSequence
 from workbench.synth._seed import SeedLike, streams
 from workbench.synth.camera import Camera
-from workbench.synth.docparts import fill
 from workbench.synth.motion import (
     BeadLayout,
     MotionSpec,
@@ -195,7 +194,6 @@ def _visible(xy: np.ndarray, shape: tuple[int, int], jaws: list[np.ndarray]) -> 
     return inside
 
 
-@fill
 def synth_sequence(
     spec: SequenceSpec,
     *,
@@ -221,10 +219,13 @@ def synth_sequence(
         Camera noise (the paper's variance 0.0008 is ``NoiseSpec()``); none if omitted.
     noise_rng : numpy.random.Generator, optional
         Draws the noise; required when ``noise`` adds any.
-    {{synth_optics_camera}}
+    optics, camera : Optics, Camera, optional
+        The paper's 4x objective and 640 x 480 px, 8-bit camera (2.494 x 2.491 um/px)
+        by default.
     name : str
         Sequence name in result tables.
-    {{synth_scene_light}}
+    background, vignetting, floor_texture : float
+        Illumination and floor texture, see :class:`~workbench.synth.scene.Scene`.
 
     Returns
     -------
@@ -370,7 +371,6 @@ def synth_sequence(
     )
 
 
-@fill
 def sequence(
     spec: SequenceSpec | None = None,
     *,
@@ -395,7 +395,9 @@ def sequence(
     noise : NoiseSpec, optional
         Camera noise (``NoiseSpec()`` is the paper's variance 0.0008, 26 dB by
         Eq. 8); noise-free when omitted.
-    {{synth_optics_camera}}
+    optics, camera : Optics, Camera, optional
+        The paper's 4x objective and 640 x 480 px, 8-bit camera (2.494 x 2.491 um/px)
+        by default.
     name : str
         Sequence name in result tables.
     **fields_
