@@ -20,7 +20,6 @@ from workbench.datatypes import FocusStack
 from workbench.errors import ConfigError
 from workbench.synth._seed import SeedLike, streams
 from workbench.synth.camera import Camera
-from workbench.synth.docparts import fill
 from workbench.synth.noise import NoiseSpec, apply_noise
 from workbench.synth.optics import Optics
 from workbench.synth.render import render
@@ -133,7 +132,6 @@ def default_scene(
     )
 
 
-@fill
 def synth_focus_stack(
     scene: Scene,
     *,
@@ -151,8 +149,13 @@ def synth_focus_stack(
     ----------
     scene : Scene
         What lies under the objective (px of ``camera``; heights in um above the floor).
-    {{synth_optics_camera}}
-    {{synth_focus_steps}}
+    optics, camera : Optics, Camera, optional
+        The paper's 4x objective and 640 x 480 px, 8-bit camera (2.494 x 2.491 um/px)
+        by default.
+    n_frames : int
+        Frames in the stack (Figure 4: 29).
+    step_um : float
+        Focus travel between frames (um; one focus-drive revolution, 22.2 um).
     best_frame : int
         Frame (from 1) whose focal plane is ``focus_um`` (Figure 4: 12).
     focus_um : float
@@ -209,7 +212,6 @@ def synth_focus_stack(
     )
 
 
-@fill
 def focus_stack(
     *,
     seed: SeedLike = 0,
@@ -233,7 +235,10 @@ def focus_stack(
         The only source of randomness. An int ``s`` draws the scene from the
         stream ``default_rng([s, 0])`` and the noise from ``default_rng([s, 1])``
         (the experiments' streams); a Generator draws the scene, then the noise.
-    {{synth_focus_steps}}
+    n_frames : int
+        Frames in the stack (Figure 4: 29).
+    step_um : float
+        Focus travel between frames (um; one focus-drive revolution, 22.2 um).
     best_frame : int
         Frame (from 1) in focus (Figure 4: 12).
     focus_um : float
@@ -248,7 +253,9 @@ def focus_stack(
         Camera noise added to every frame (``NoiseSpec()`` is the paper's variance
         0.0008, 26 dB); noise-free when omitted. The SNR measured on the frames by
         Eq. 8 is recorded in ``notes``.
-    {{synth_optics_camera}}
+    optics, camera : Optics, Camera, optional
+        The paper's 4x objective and 640 x 480 px, 8-bit camera (2.494 x 2.491 um/px)
+        by default.
     name : str
         Stack name in result tables.
 
