@@ -28,14 +28,12 @@ from workbench import constants as K
 from workbench.datatypes import FocusStack
 from workbench.errors import ConfigError
 from workbench.synth.camera import Camera
-from workbench.synth.docparts import fill
 from workbench.synth.optics import Optics
 from workbench.synth.render import render
 from workbench.synth.scene import Scene, Tips
 from workbench.synth.stack import M_OBJECT_LEN_UM, default_scene
 
 
-@fill
 @dataclass(frozen=True)
 class TwoPlaneStack:
     """A two-plane stack with its ground truth and a clean tips template.
@@ -65,7 +63,10 @@ class TwoPlaneStack:
 
     Examples
     --------
-    {{synth_two_plane_example}}
+    >>> import numpy as np
+    >>> from workbench.synth import Camera, synth_two_plane_stack
+    >>> two = synth_two_plane_stack(np.random.default_rng(0), n_frames=6, tips_frame=2, beads_frame=5,
+    ...                             n_beads=2, camera=Camera(160, 120))
     >>> round(two.true_depth_um, 1)  # 3 frames of 22.2 um
     66.6
     """
@@ -112,7 +113,6 @@ def two_plane_focal_planes_um(
     return beads_focus_um + (beads_frame - np.arange(1, n_frames + 1)) * step_um
 
 
-@fill
 def synth_two_plane_stack(
     rng: np.random.Generator,
     *,
@@ -145,10 +145,13 @@ def synth_two_plane_stack(
         The particles' focal plane (um above the floor).
     n_beads : int
         Beads on the floor.
-    {{synth_optics_camera}}
+    optics, camera : Optics, Camera, optional
+        The paper's 4x objective and 640 x 480 px, 8-bit camera (2.494 x 2.491 um/px)
+        by default.
     diameter_um : (float, float)
         Uniform range of bead diameters (um).
-    {{synth_scene_light}}
+    background, vignetting, floor_texture : float
+        Illumination and floor texture, see :class:`~workbench.synth.scene.Scene`.
     name : str
         Stack name in result tables.
 
@@ -170,7 +173,10 @@ def synth_two_plane_stack(
 
     Examples
     --------
-    {{synth_two_plane_example}}
+    >>> import numpy as np
+    >>> from workbench.synth import Camera, synth_two_plane_stack
+    >>> two = synth_two_plane_stack(np.random.default_rng(0), n_frames=6, tips_frame=2, beads_frame=5,
+    ...                             n_beads=2, camera=Camera(160, 120))
     >>> two.stack.frames.shape, two.stack.true_frame, two.template.dtype
     ((6, 120, 160), 5.0, dtype('uint8'))
     """
