@@ -21,7 +21,6 @@ import numpy as np
 from workbench.errors import ConfigError
 from workbench.focus import score
 from workbench.focus.search import DriveSpec, FocusDrive, run_search
-from workbench.rig.docparts import fill_module
 from workbench.rig.errors import DeviceError
 
 __all__ = ["AutofocusResult", "autofocus"]
@@ -50,7 +49,10 @@ class AutofocusResult:
     frames : int
         Frames snapped.
 
-    {{rig_references_chang_chien_2018}}
+    References
+    ----------
+    R.-J. Chang and Y.-C. Chien, "Polymer Microgripper with Autofocusing and Visual
+    Tracking Operations to Grip Particle Moving in Liquid", Actuators 7(2):27, 2018,
     Section 3 (the focus curve and its peak).
     """
 
@@ -152,7 +154,10 @@ def autofocus(
     DeviceError
         The core refused a move or a snap (the stage is then where the fault left it).
 
-    {{rig_references_chang_chien_2018}}
+    References
+    ----------
+    R.-J. Chang and Y.-C. Chien, "Polymer Microgripper with Autofocusing and Visual
+    Tracking Operations to Grip Particle Moving in Liquid", Actuators 7(2):27, 2018,
     Section 3 (the focus measures and the global search of the focal plane).
 
     Examples
@@ -199,6 +204,3 @@ def autofocus(
         strategy=strategy,
         frames=result.frames,
     )
-
-
-fill_module(globals())
