@@ -9,7 +9,6 @@ was commanded and what the limit or expectation was.
 from __future__ import annotations
 
 from workbench.errors import WorkbenchError
-from workbench.rig.docparts import fill_module
 
 __all__ = [
     "Aborted",
@@ -30,9 +29,15 @@ class RigError(WorkbenchError):
     Catch it to handle any rig failure; the command line prints its message as one
     line and exits with status 2, as for every :class:`workbench.errors.WorkbenchError`.
 
-    {{rig_error_parameters}}
+    Parameters
+    ----------
+    message : str
+        What was commanded and what the limit or expectation was (one line).
 
-    {{rig_references_chang_chien_2018}}
+    References
+    ----------
+    R.-J. Chang and Y.-C. Chien, "Polymer Microgripper with Autofocusing and Visual
+    Tracking Operations to Grip Particle Moving in Liquid", Actuators 7(2):27, 2018,
     Section 2 (the rig's devices) and Section 5 (the grasp procedure).
 
     Examples
@@ -48,9 +53,15 @@ class DeviceTimeout(RigError, TimeoutError):
 
     Also a :class:`TimeoutError`; a trial that meets one is classed ``timeout``.
 
-    {{rig_error_parameters}}
+    Parameters
+    ----------
+    message : str
+        What was commanded and what the limit or expectation was (one line).
 
-    {{rig_references_chang_chien_2018}}
+    References
+    ----------
+    R.-J. Chang and Y.-C. Chien, "Polymer Microgripper with Autofocusing and Visual
+    Tracking Operations to Grip Particle Moving in Liquid", Actuators 7(2):27, 2018,
     Section 2 (the stages and the focus drive).
 
     Examples
@@ -67,9 +78,15 @@ class LimitReached(RigError, ValueError):
     mm/s, V, ms) against the device's limits. A trial that meets one is classed
     ``move_refused``.
 
-    {{rig_error_parameters}}
+    Parameters
+    ----------
+    message : str
+        What was commanded and what the limit or expectation was (one line).
 
-    {{rig_references_chang_chien_2018}}
+    References
+    ----------
+    R.-J. Chang and Y.-C. Chien, "Polymer Microgripper with Autofocusing and Visual
+    Tracking Operations to Grip Particle Moving in Liquid", Actuators 7(2):27, 2018,
     Section 2 (30 mm X-Y and 15 mm Z stroke, at most 3 mm/s).
 
     Examples
@@ -85,9 +102,15 @@ class LimitReached(RigError, ValueError):
 class NotHomed(RigError, RuntimeError):
     """A stage was commanded to move before it was homed (its position is not known).
 
-    {{rig_error_parameters}}
+    Parameters
+    ----------
+    message : str
+        What was commanded and what the limit or expectation was (one line).
 
-    {{rig_references_chang_chien_2018}}
+    References
+    ----------
+    R.-J. Chang and Y.-C. Chien, "Polymer Microgripper with Autofocusing and Visual
+    Tracking Operations to Grip Particle Moving in Liquid", Actuators 7(2):27, 2018,
     Section 5, step (1) (the gripper is moved in from a known position).
 
     Examples
@@ -107,9 +130,15 @@ class Aborted(RigError, RuntimeError):
     Raised by :meth:`workbench.rig.grasp.OperatorStop.check`; the procedure then
     leaves the rig safe and reports the trial as ``aborted``.
 
-    {{rig_error_parameters}}
+    Parameters
+    ----------
+    message : str
+        What was commanded and what the limit or expectation was (one line).
 
-    {{rig_references_chang_chien_2018}}
+    References
+    ----------
+    R.-J. Chang and Y.-C. Chien, "Polymer Microgripper with Autofocusing and Visual
+    Tracking Operations to Grip Particle Moving in Liquid", Actuators 7(2):27, 2018,
     Section 5 (the nine steps, any of which the operator may stop).
 
     Examples
@@ -129,9 +158,15 @@ class DeviceError(RigError, RuntimeError):
 
     A trial that meets one is classed ``device_error``.
 
-    {{rig_error_parameters}}
+    Parameters
+    ----------
+    message : str
+        What was commanded and what the limit or expectation was (one line).
 
-    {{rig_references_chang_chien_2018}}
+    References
+    ----------
+    R.-J. Chang and Y.-C. Chien, "Polymer Microgripper with Autofocusing and Visual
+    Tracking Operations to Grip Particle Moving in Liquid", Actuators 7(2):27, 2018,
     Section 2 (the rig's devices).
 
     Examples
@@ -150,9 +185,15 @@ class DeviceConfigError(RigError, ValueError):
     Raised before any trial, after what was loaded has been left safe; the command
     line prints it as one line and exits with status 2.
 
-    {{rig_error_parameters}}
+    Parameters
+    ----------
+    message : str
+        What was commanded and what the limit or expectation was (one line).
 
-    {{rig_references_chang_chien_2018}}
+    References
+    ----------
+    R.-J. Chang and Y.-C. Chien, "Polymer Microgripper with Autofocusing and Visual
+    Tracking Operations to Grip Particle Moving in Liquid", Actuators 7(2):27, 2018,
     Section 2 (the rig's devices: camera, focus drive, stages, amplifier).
 
     Examples
@@ -168,9 +209,15 @@ class FrameDropped(DeviceError):
     The procedure skips a dropped frame and takes the next, up to
     ``GraspSpec.max_dropped_frames`` in a row.
 
-    {{rig_error_parameters}}
+    Parameters
+    ----------
+    message : str
+        What was commanded and what the limit or expectation was (one line).
 
-    {{rig_references_chang_chien_2018}}
+    References
+    ----------
+    R.-J. Chang and Y.-C. Chien, "Polymer Microgripper with Autofocusing and Visual
+    Tracking Operations to Grip Particle Moving in Liquid", Actuators 7(2):27, 2018,
     Section 2 (the 640 x 480 px camera at 10 Hz).
 
     Examples
@@ -196,7 +243,10 @@ class GraspFailure(RigError, RuntimeError):
     reason : str
         The failure class given.
 
-    {{rig_references_chang_chien_2018}}
+    References
+    ----------
+    R.-J. Chang and Y.-C. Chien, "Polymer Microgripper with Autofocusing and Visual
+    Tracking Operations to Grip Particle Moving in Liquid", Actuators 7(2):27, 2018,
     Section 5 (the nine steps; the failures of the trials).
 
     Examples
@@ -209,6 +259,3 @@ class GraspFailure(RigError, RuntimeError):
     def __init__(self, reason: str, message: str) -> None:
         super().__init__(message)
         self.reason = reason
-
-
-fill_module(globals())
