@@ -49,7 +49,6 @@ import pandas as pd
 from workbench.errors import ConfigError, WorkbenchError, require_at_least, require_positive
 from workbench.focus import score
 from workbench.focus.depth import estimate_depth, frames_the_rule_reads, template_scores
-from workbench.rig.docparts import fill_module
 from workbench.rig.errors import Aborted, DeviceError, FrameDropped, GraspFailure, LimitReached
 from workbench.rig.protocols import MAX_SPEED_MM_S, Rig
 from workbench.tracking.detect import DetectorSpec, detect
@@ -163,7 +162,10 @@ class GraspSpec:
     stage_axes_sign : (float, float)
         Sign of the stage's x and y against the image's columns and rows.
 
-    {{rig_references_chang_chien_2018}}
+    References
+    ----------
+    R.-J. Chang and Y.-C. Chien, "Polymer Microgripper with Autofocusing and Visual
+    Tracking Operations to Grip Particle Moving in Liquid", Actuators 7(2):27, 2018,
     Section 5 (the nine steps, Figure 13), Eq. 14 (the target's window), Eq. 15 (the
     fine adjustment's stop) and Eq. 16 (the visual servo).
 
@@ -296,7 +298,10 @@ class GraspOutcome:
     status, reason, message, phases, time_to_grip_s, safe, depth_um
         As the attributes of the same names (s, um).
 
-    {{rig_references_chang_chien_2018}}
+    References
+    ----------
+    R.-J. Chang and Y.-C. Chien, "Polymer Microgripper with Autofocusing and Visual
+    Tracking Operations to Grip Particle Moving in Liquid", Actuators 7(2):27, 2018,
     Section 5 (the nine steps and the time to grip) and Eq. 9 (the depth).
 
     Examples
@@ -322,7 +327,10 @@ class OperatorStop:
     stop_file : Path, optional
         The procedure aborts as soon as this file exists.
 
-    {{rig_references_chang_chien_2018}}
+    References
+    ----------
+    R.-J. Chang and Y.-C. Chien, "Polymer Microgripper with Autofocusing and Visual
+    Tracking Operations to Grip Particle Moving in Liquid", Actuators 7(2):27, 2018,
     Section 5 (the procedure the stop aborts at any step).
 
     Examples
@@ -474,7 +482,10 @@ class GraspProcedure:
         From :meth:`run`: status, failure class, phase times (s), time to grip (s),
         depth (um) and whether the rig was left safe.
 
-    {{rig_references_chang_chien_2018}}
+    References
+    ----------
+    R.-J. Chang and Y.-C. Chien, "Polymer Microgripper with Autofocusing and Visual
+    Tracking Operations to Grip Particle Moving in Liquid", Actuators 7(2):27, 2018,
     Section 5 (the nine steps, Figure 13), Eq. 9 (the depth), Eqs. 14-15 (the fine
     adjustment) and Eq. 16 (the visual servo).
 
@@ -885,6 +896,3 @@ def classify_error(exc: BaseException) -> str:
     if isinstance(exc, NotHomed):
         return "move_refused"
     return "device_error"
-
-
-fill_module(globals())
