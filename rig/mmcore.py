@@ -71,7 +71,6 @@ import numpy as np
 
 from workbench import constants as K
 from workbench.errors import ConfigError
-from workbench.rig.docparts import fill_module
 from workbench.rig.errors import DeviceConfigError, DeviceError, DeviceTimeout, RigError
 from workbench.rig.protocols import (
     AxisRange,
@@ -564,7 +563,10 @@ def resolve_roles(core: Any, devices: MMDevices | None = None) -> RoleMap:
         A role named for a label that is not loaded or of the wrong type, a camera, focus
         or platform the core does not name, or a role that two or more devices could play.
 
-    {{rig_references_chang_chien_2018}}
+    References
+    ----------
+    R.-J. Chang and Y.-C. Chien, "Polymer Microgripper with Autofocusing and Visual
+    Tracking Operations to Grip Particle Moving in Liquid", Actuators 7(2):27, 2018,
     Section 2 (the rig's camera, focus drive, stages and amplifier).
 
     Examples
@@ -1020,7 +1022,10 @@ def core_record(core: Any, spec: MMCoreSpec, roles: RoleMap) -> dict[str, Any]:
         (``None`` for the demo devices), ``roles`` (role -> label) and ``adapters`` (role ->
         library, device and version; MMCore's version under ``core``).
 
-    {{rig_references_chang_chien_2018}}
+    References
+    ----------
+    R.-J. Chang and Y.-C. Chien, "Polymer Microgripper with Autofocusing and Visual
+    Tracking Operations to Grip Particle Moving in Liquid", Actuators 7(2):27, 2018,
     Section 5 (the grasp trials the log records).
     """
     path = config_path(spec)
@@ -1068,7 +1073,10 @@ def make_mmcore_rig(
         (every command but "at rest" refused as a :class:`DeviceError` naming the role).
     truth : None
 
-    {{rig_references_chang_chien_2018}}
+    References
+    ----------
+    R.-J. Chang and Y.-C. Chien, "Polymer Microgripper with Autofocusing and Visual
+    Tracking Operations to Grip Particle Moving in Liquid", Actuators 7(2):27, 2018,
     Section 2 (the rig's devices).
     """
     spec = spec or MMCoreSpec()
@@ -1101,6 +1109,3 @@ def make_mmcore_rig(
         safe_voltage_v=0.0,
     )
     return rig, None
-
-
-fill_module(globals())
