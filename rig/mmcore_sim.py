@@ -47,7 +47,6 @@ from typing import Any
 
 import numpy as np
 
-from workbench.rig.docparts import fill_module
 from workbench.rig.mmcore import DEMO_DEVICES, MMClock, MMCoreSpec, load_core
 from workbench.rig.protocols import MAX_SPEED_MM_S
 from workbench.rig.sim import World, WorldSpec, make_sim_rig
@@ -346,7 +345,10 @@ def make_world_core(
     spec : MMCoreSpec
         The backend's settings for :func:`workbench.rig.mmcore.make_mmcore_rig`.
 
-    {{rig_references_chang_chien_2018}}
+    References
+    ----------
+    R.-J. Chang and Y.-C. Chien, "Polymer Microgripper with Autofocusing and Visual
+    Tracking Operations to Grip Particle Moving in Liquid", Actuators 7(2):27, 2018,
     Section 2 (the rig) and Section 5 (the grasp procedure run on it).
 
     Examples
@@ -401,6 +403,3 @@ class WorldClock(MMClock):
         self.link.advance(duration_s)
         for tick in self.ticks:
             tick()
-
-
-fill_module(globals())
