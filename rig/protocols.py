@@ -23,7 +23,6 @@ from dataclasses import dataclass
 import numpy as np
 
 from workbench import constants as K
-from workbench.rig.docparts import fill_module
 from workbench.rig.errors import DeviceError, LimitReached, NotHomed
 
 __all__ = [
@@ -62,7 +61,10 @@ class AxisRange:
     low_um, high_um : float
         Ends of the travel (um, stage coordinates).
 
-    {{rig_references_chang_chien_2018}}
+    References
+    ----------
+    R.-J. Chang and Y.-C. Chien, "Polymer Microgripper with Autofocusing and Visual
+    Tracking Operations to Grip Particle Moving in Liquid", Actuators 7(2):27, 2018,
     Section 2 (30 mm X-Y and 15 mm Z stroke).
 
     Examples
@@ -93,7 +95,10 @@ class Clock(ABC):
     A backend fills in ``_do_now_s`` and ``_do_sleep_s``; :meth:`sleep_s` refuses a
     negative or non-finite duration (:class:`workbench.rig.errors.LimitReached`).
 
-    {{rig_references_chang_chien_2018}}
+    References
+    ----------
+    R.-J. Chang and Y.-C. Chien, "Polymer Microgripper with Autofocusing and Visual
+    Tracking Operations to Grip Particle Moving in Liquid", Actuators 7(2):27, 2018,
     Section 5 (the procedure samples every 0.1 s).
 
     Examples
@@ -138,7 +143,10 @@ class Camera(ABC):
     pixel_um : (float, float)
         Calibration in um per px along x (columns) and y (rows) at the sample.
 
-    {{rig_references_chang_chien_2018}}
+    References
+    ----------
+    R.-J. Chang and Y.-C. Chien, "Polymer Microgripper with Autofocusing and Visual
+    Tracking Operations to Grip Particle Moving in Liquid", Actuators 7(2):27, 2018,
     Section 2 (a 640 x 480 px, 8-bit grey camera, about 2.49 um per px).
 
     Examples
@@ -232,7 +240,10 @@ class XYZStage(_Moving):
     speed_mm_s : float
         Speed of the moves, per axis (mm/s, at most :data:`MAX_SPEED_MM_S` = 3 mm/s).
 
-    {{rig_references_chang_chien_2018}}
+    References
+    ----------
+    R.-J. Chang and Y.-C. Chien, "Polymer Microgripper with Autofocusing and Visual
+    Tracking Operations to Grip Particle Moving in Liquid", Actuators 7(2):27, 2018,
     Section 2 (0.1 um resolution, 30 mm X-Y and 15 mm Z stroke, at most 3 mm/s)
     and Section 2.1 (the flexible arms and their reference plane).
 
@@ -363,7 +374,10 @@ class Platform(ABC):
     x, y : AxisRange
         Travel of each axis (um, platform coordinates).
 
-    {{rig_references_chang_chien_2018}}
+    References
+    ----------
+    R.-J. Chang and Y.-C. Chien, "Polymer Microgripper with Autofocusing and Visual
+    Tracking Operations to Grip Particle Moving in Liquid", Actuators 7(2):27, 2018,
     Section 5 (the platform carries the particles at 0.6 mm/s).
 
     Examples
@@ -441,7 +455,10 @@ class FocusDrive(_Moving):
     z : AxisRange
         Travel of the focal plane (um, up-positive).
 
-    {{rig_references_chang_chien_2018}}
+    References
+    ----------
+    R.-J. Chang and Y.-C. Chien, "Polymer Microgripper with Autofocusing and Visual
+    Tracking Operations to Grip Particle Moving in Liquid", Actuators 7(2):27, 2018,
     Section 2 (1.8 deg per step, 22.20 um of focus travel per revolution) and Eq. 9.
 
     Examples
@@ -520,7 +537,10 @@ class JawModel:
     open_um : float
         Jaw opening at 100 V (um).
 
-    {{rig_references_chang_chien_2018}}
+    References
+    ----------
+    R.-J. Chang and Y.-C. Chien, "Polymer Microgripper with Autofocusing and Visual
+    Tracking Operations to Grip Particle Moving in Liquid", Actuators 7(2):27, 2018,
     Section 2.1 (the PU gripper holds 20-90 um objects at 0-100 V).
 
     Examples
@@ -554,7 +574,10 @@ class GripperAmplifier(ABC):
     jaws : JawModel, optional
         Jaw opening (um) against voltage (V); the linear 20-90 um over 0-100 V by default.
 
-    {{rig_references_chang_chien_2018}}
+    References
+    ----------
+    R.-J. Chang and Y.-C. Chien, "Polymer Microgripper with Autofocusing and Visual
+    Tracking Operations to Grip Particle Moving in Liquid", Actuators 7(2):27, 2018,
     Section 2.1 (0-100 V open the jaws for 20-90 um objects).
 
     Examples
@@ -630,7 +653,10 @@ class Rig:
     safe_raise_um, safe_z_um, safe_voltage_v : float
         As the attributes of the same names (um, um, V).
 
-    {{rig_references_chang_chien_2018}}
+    References
+    ----------
+    R.-J. Chang and Y.-C. Chien, "Polymer Microgripper with Autofocusing and Visual
+    Tracking Operations to Grip Particle Moving in Liquid", Actuators 7(2):27, 2018,
     Section 2 (the devices) and Section 5 (the procedure that drives them).
 
     Examples
@@ -698,6 +724,3 @@ class Rig:
             and z >= self.safe_z_um - 1e-6
             and abs(self.gripper.voltage_v() - self.safe_voltage_v) < 1e-9
         )
-
-
-fill_module(globals())
