@@ -13,7 +13,6 @@ import math
 
 import numpy as np
 
-from workbench.rig.docparts import fill_module
 from workbench.rig.errors import DeviceError, DeviceTimeout, FrameDropped
 from workbench.rig.protocols import (
     AxisRange,
@@ -226,7 +225,10 @@ def make_sim_rig(
     world : World
         Their shared world (the truth, for scoring trials).
 
-    {{rig_references_chang_chien_2018}}
+    References
+    ----------
+    R.-J. Chang and Y.-C. Chien, "Polymer Microgripper with Autofocusing and Visual
+    Tracking Operations to Grip Particle Moving in Liquid", Actuators 7(2):27, 2018,
     Section 2 (the rig) and Section 5 (the grasp procedure it runs).
 
     Examples
@@ -259,6 +261,3 @@ def make_sim_rig(
         safe_voltage_v=0.0,
     )
     return rig, world
-
-
-fill_module(globals())
