@@ -71,7 +71,6 @@ import numpy as np
 
 from workbench import constants as K
 from workbench.errors import ConfigError, require_at_least, require_positive, require_range
-from workbench.rig.docparts import fill_module
 from workbench.rig.protocols import JawModel
 from workbench.rig.sim.render import HALF_RES_KERNEL_PX, renderer_for
 from workbench.synth.motion import place_beads
@@ -106,7 +105,10 @@ class FaultSpec:
     uneven_illumination : float
         As the attribute (a fraction of the brightness, > -1).
 
-    {{rig_references_chang_chien_2018}}
+    References
+    ----------
+    R.-J. Chang and Y.-C. Chien, "Polymer Microgripper with Autofocusing and Visual
+    Tracking Operations to Grip Particle Moving in Liquid", Actuators 7(2):27, 2018,
     Section 2 (the devices whose faults these stand in for).
 
     Examples
@@ -206,7 +208,10 @@ class WorldSpec:
     faults : FaultSpec
         Injected device faults.
 
-    {{rig_references_chang_chien_2018}}
+    References
+    ----------
+    R.-J. Chang and Y.-C. Chien, "Polymer Microgripper with Autofocusing and Visual
+    Tracking Operations to Grip Particle Moving in Liquid", Actuators 7(2):27, 2018,
     Section 2 (the rig and its gripper), Section 3.2 (the noise of Eq. 8) and Section 5
     (the beads and the procedure).
 
@@ -292,7 +297,10 @@ class World:
         Longest trial the beads are laid out for (s): beads upstream of the field of view
         far enough to reach it at the platform's speed.
 
-    {{rig_references_chang_chien_2018}}
+    References
+    ----------
+    R.-J. Chang and Y.-C. Chien, "Polymer Microgripper with Autofocusing and Visual
+    Tracking Operations to Grip Particle Moving in Liquid", Actuators 7(2):27, 2018,
     Section 5 (the beads, the gripper and the procedure the world stands in for).
 
     Examples
@@ -789,6 +797,3 @@ def _noise_worker() -> ThreadPoolExecutor:
         worker = ThreadPoolExecutor(max_workers=1, thread_name_prefix="sim-camera-noise")
         _NOISE_WORKER = (os.getpid(), worker)
     return _NOISE_WORKER[1]
-
-
-fill_module(globals())
