@@ -39,8 +39,6 @@ from typing import Any
 
 import pandas as pd
 
-from workbench.rig.docparts import fill_module
-
 __all__ = ["CONDITION_COLUMNS", "RIG_COLUMNS", "TrialLog"]
 
 #: The columns that describe a Micro-Manager rig (null on the simulated rig).
@@ -145,7 +143,10 @@ class TrialLog:
     recovered : int
         Trials of this host's dead processes marked ``aborted`` on opening.
 
-    {{rig_references_chang_chien_2018}}
+    References
+    ----------
+    R.-J. Chang and Y.-C. Chien, "Polymer Microgripper with Autofocusing and Visual
+    Tracking Operations to Grip Particle Moving in Liquid", Actuators 7(2):27, 2018,
     Section 5 (the grasp trials the log records).
 
     Examples
@@ -341,6 +342,3 @@ def _json_default(value: Any) -> Any:
     if hasattr(value, "tolist"):
         return value.tolist()
     return str(value)
-
-
-fill_module(globals())
