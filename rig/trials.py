@@ -42,7 +42,6 @@ import pandas as pd
 
 from workbench.errors import ConfigError
 from workbench.progress import progress_bar
-from workbench.rig.docparts import fill_module
 from workbench.rig.errors import RigError
 from workbench.rig.grasp import GraspOutcome, GraspProcedure, GraspSpec, OperatorStop, classify_error
 from workbench.rig.protocols import Rig
@@ -116,7 +115,14 @@ def wilson_interval(successes: int, n: int, z: float = Z95) -> tuple[float, floa
     ValueError
         When ``successes`` lies outside [0, n].
 
-    {{rig_references_success_rate}}
+    References
+    ----------
+    E. B. Wilson, "Probable inference, the law of succession, and statistical
+    inference", Journal of the American Statistical Association 22(158):209-212, 1927.
+
+    R.-J. Chang and Y.-C. Chien, "Polymer Microgripper with Autofocusing and Visual
+    Tracking Operations to Grip Particle Moving in Liquid", Actuators 7(2):27, 2018,
+    Section 5 (8 grips in 10 trials at 0.6 mm/s).
 
     Examples
     --------
@@ -157,7 +163,10 @@ class Condition:
     seed : int
         Seeds the condition's trials (trial k draws from ``SeedSequence([seed, k])``).
 
-    {{rig_references_chang_chien_2018}}
+    References
+    ----------
+    R.-J. Chang and Y.-C. Chien, "Polymer Microgripper with Autofocusing and Visual
+    Tracking Operations to Grip Particle Moving in Liquid", Actuators 7(2):27, 2018,
     Section 5 (beads carried at 0.6 mm/s; the failures by adhesion).
 
     Examples
@@ -215,7 +224,10 @@ def conditions_grid(
     list of Condition
         The outer product, speeds outermost and seeds innermost.
 
-    {{rig_references_chang_chien_2018}}
+    References
+    ----------
+    R.-J. Chang and Y.-C. Chien, "Polymer Microgripper with Autofocusing and Visual
+    Tracking Operations to Grip Particle Moving in Liquid", Actuators 7(2):27, 2018,
     Section 5 (the grasp trials at the platform's speed).
 
     Examples
@@ -311,7 +323,10 @@ class TrialResult:
     wall_s : float
         Duration of the trial on the wall clock (s).
 
-    {{rig_references_chang_chien_2018}}
+    References
+    ----------
+    R.-J. Chang and Y.-C. Chien, "Polymer Microgripper with Autofocusing and Visual
+    Tracking Operations to Grip Particle Moving in Liquid", Actuators 7(2):27, 2018,
     Section 5 (the trials and their time to grip).
 
     Examples
@@ -384,7 +399,10 @@ def run_trials(
     list of TrialResult
         One per trial run, in order (fewer when a stop was requested).
 
-    {{rig_references_chang_chien_2018}}
+    References
+    ----------
+    R.-J. Chang and Y.-C. Chien, "Polymer Microgripper with Autofocusing and Visual
+    Tracking Operations to Grip Particle Moving in Liquid", Actuators 7(2):27, 2018,
     Section 5 (the grasp procedure and its trials).
 
     Examples
@@ -497,7 +515,14 @@ def summarise(trials: pd.DataFrame) -> pd.DataFrame:
         Wilson 95% interval ``ci_low``/``ci_high`` (fractions), the median time to grip of
         the successes (s) and a count per failure class ``n_<reason>``.
 
-    {{rig_references_success_rate}}
+    References
+    ----------
+    E. B. Wilson, "Probable inference, the law of succession, and statistical
+    inference", Journal of the American Statistical Association 22(158):209-212, 1927.
+
+    R.-J. Chang and Y.-C. Chien, "Polymer Microgripper with Autofocusing and Visual
+    Tracking Operations to Grip Particle Moving in Liquid", Actuators 7(2):27, 2018,
+    Section 5 (8 grips in 10 trials at 0.6 mm/s).
 
     Examples
     --------
@@ -541,6 +566,3 @@ def with_condition(spec: Any, cond: Condition) -> Any:
         adhesion=cond.adhesion,
         jitter_px=cond.jitter_px,
     )
-
-
-fill_module(globals())
