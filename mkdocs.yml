@@ -34,8 +34,8 @@ plugins:
           # workbench/ with rig/ and reports/ linked in, as installed (reports/docs_hooks.py makes it)
           paths: [reports/out/docs_api]
           options:
-            # The docstrings' shared sections ({{name}} lines) are filled at import time
-            # (workbench.docstrings): read the runtime docstrings, not the source.
+            # Read the packages as imported, not their source: workbench.rig exports its names
+            # lazily (a module __getattr__), which only an import finds.
             force_inspection: true
             docstring_style: numpy
             show_source: false

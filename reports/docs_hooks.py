@@ -4,7 +4,7 @@
 figure as files of the build; ``on_page_markdown`` replaces each ``<!-- study: NAME -->``
 line of a page with the table and figure drawn from its stored runs, and puts under each
 block of commands what they cost (:mod:`workbench.reports.costs`, from ``make costs``). No page can reach
-the site with an unfilled docstring section: ``on_post_page`` refuses a ``{{``.
+the site with an unfilled template placeholder: ``on_post_page`` refuses a ``{{``.
 
 MkDocs empties the site folder before a build: ``on_pre_build`` (before every other plugin)
 refuses one holding files the docs build did not write (:func:`~workbench.reports.docs.check_site`),
