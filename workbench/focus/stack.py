@@ -132,6 +132,7 @@ class FlatStackCheck:
     Examples
     --------
     >>> import numpy as np
+    >>> from workbench.errors import FlatStackError
     >>> check = FlatStackCheck("my_stack.tif")
     >>> for _ in range(3):
     ...     check.add(np.full((4, 4), 0.5))
