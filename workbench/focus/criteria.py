@@ -16,8 +16,6 @@ import math
 import numpy as np
 import pandas as pd
 from numpy.typing import ArrayLike
-from scipy.signal import find_peaks, savgol_filter
-from scipy.stats import spearmanr
 
 from workbench.errors import InvalidStackError
 from workbench.focus.stack import normalise_curve
@@ -142,6 +140,8 @@ def noise_level(values: ArrayLike) -> float:
     vn = normalise_curve(_curve(values))
     if vn.size < 5:
         return math.nan
+    from scipy.signal import savgol_filter  # imported on use: scipy.signal takes ~1.5 s to import
+
     return float(np.std(vn - savgol_filter(vn, 5, 2, mode="interp")))
 
 
@@ -153,6 +153,8 @@ def monotonicity(values: ArrayLike, true_frame: float) -> float:
     distance = -np.abs(np.arange(1, v.size + 1) - true_frame)
     if np.all(v == v[0]):
         return math.nan
+    from scipy.stats import spearmanr  # imported on use, as scipy.signal above
+
     return float(spearmanr(v, distance).statistic)
 
 
@@ -372,6 +374,8 @@ def false_maxima_prominent(values: ArrayLike, *, min_prominence: float = PROMINE
     al.'s definition), this ignores the noise wiggles of a curve's flat tails.
     """
     vn = normalise_curve(_curve(values))
+    from scipy.signal import find_peaks  # imported on use, as above
+
     peaks, _ = find_peaks(vn, prominence=min_prominence)
     return int(np.count_nonzero(peaks != int(np.argmax(vn))))
 

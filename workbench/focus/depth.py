@@ -33,7 +33,6 @@ from dataclasses import dataclass, field
 
 import numpy as np
 from numpy.typing import ArrayLike
-from scipy.signal import find_peaks
 
 from workbench import constants as K
 from workbench.errors import ConfigError, FocusPeakError, InvalidStackError, TemplateError
@@ -74,6 +73,8 @@ def curve_maxima(values: ArrayLike, *, n: int = 2, min_prominence: float = 0.05)
             f"the focus curve is flat (every frame scores {v[0]:.6g}): the measure sees no focus in the stack"
         )
     vn = normalise_curve(v)
+    from scipy.signal import find_peaks  # imported on use: scipy.signal takes ~1.5 s to import
+
     peaks, _ = find_peaks(vn, prominence=min_prominence)
     if peaks.size == 0:
         raise FocusPeakError(
