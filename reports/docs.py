@@ -390,7 +390,8 @@ def _seed_peaks(root: Path) -> tuple[str, dict[str, bytes]]:
     table = _seed_summaries(root)
     if table is None:
         return _missing("paper_seeds", root), {}
-    peaks = table.pivot(index="measure", columns="seed", values="peak_frame").astype(int)
+    # nullable integers: a measure whose curve is flat has no peak frame (NaN), shown as <NA>
+    peaks = table.pivot(index="measure", columns="seed", values="peak_frame").astype("Int64")
     peaks.columns = [f"seed {k}" for k in peaks.columns]
     peaks.insert(0, "true frame", table.groupby("measure")["true_frame"].first().astype(int))
     text = to_markdown(peaks.reset_index()) + "\n" + _stored_note("paper_seeds", root)
