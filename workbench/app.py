@@ -282,7 +282,7 @@ def launcher_problem(target: str, choice: str) -> str | None:
 
     Examples
     --------
-    >>> launcher_problem("hydra._internal.core_plugins.basic_launcher.BasicLauncher", "basic") is None
+    >>> launcher_problem("my_lab.launchers.LocalLauncher", "local") is None  # not a plugin it checks
     True
     """
     package = next((p for p in _LAUNCHER_PLUGINS if target.startswith(p + ".")), None)
