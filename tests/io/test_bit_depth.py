@@ -170,3 +170,38 @@ def test_a_12_bit_sequence_is_read_as_float32_on_its_full_scale(tmp_path):
     assert read_sequence(path).frames.dtype == np.uint16
     with pytest.raises(InvalidStackError, match="above the 10-bit full scale 1023"):
         read_sequence(path, bit_depth=10)
+
+
+@pytest.mark.parametrize("dtype", [np.int32, np.uint32, np.int64])
+def test_pixels_wider_than_16_bits_need_the_cameras_bit_depth(tmp_path, dtype):
+    """By their type's range an 8-bit image held as int32 is all but black: refused, naming the option."""
+    eight_bit = _twelve_bit(top=255).astype(np.uint8)
+    path = write_stack(tmp_path / "wide.tif", eight_bit.astype(dtype))
+    for reader in (read_stack, open_stack):
+        with pytest.raises(InvalidStackError, match=r"wider than any camera's levels.*dataset\.bit_depth"):
+            reader(path)
+    as_eight_bit = read_stack(write_stack(tmp_path / "u8.tif", eight_bit)).frames
+    assert np.array_equal(read_stack(path, bit_depth=8).frames, as_eight_bit / 255.0)
+
+
+def test_a_negative_level_of_a_wide_signed_type_is_refused_naming_its_frame(tmp_path):
+    data = _twelve_bit(top=255).astype(np.int32)
+    data[1, 0, 0] = -3
+    path = write_stack(tmp_path / "neg.tif", data)
+    with pytest.raises(InvalidStackError, match=r"frame 2 holds level -3; a camera's levels are >= 0"):
+        read_stack(path, bit_depth=8)
+
+
+def test_cli_an_int32_recording_is_one_line_naming_bit_depth(tmp_path):
+    data = _twelve_bit(n=3, shape=(48, 64), top=255).astype(np.int32)
+    path = write_stack(tmp_path / "rec32.tif", data)
+    run_dir = tmp_path / "run"
+    args = ["experiment=track", "dataset=tiff_sequence", f"dataset.path={path}", f"hydra.run.dir={run_dir}"]
+    result = _cli(*args)
+    assert result.returncode == 2, result.stderr
+    assert result.stderr.splitlines() == [
+        f"workbench: error: {path} holds int32 pixels, wider than any camera's levels; give the camera's "
+        "bits as dataset.bit_depth (e.g. 8, 12 or 16): scaled by the type's range its frames would be "
+        "all but black"
+    ]
+    assert not run_dir.exists()

@@ -15,6 +15,11 @@ Where the bit depth comes from, first found wins:
 3. the container's own bits: no rescaling. A 16-bit stack whose levels stay below
    4096 gets a note saying so, since it was probably digitised with fewer bits.
 
+Integer pixels wider than 16 bits (int32, uint32, int64: a TIFF written from numpy
+arithmetic, say) are no camera's range: scaled by their type's range an 8-bit image
+held as int32 becomes all but black, and a detector then finds nothing. Such a file
+needs ``bit_depth``, as :func:`workbench.imaging.camera_full_scale` asks of arrays.
+
 A level above the full scale is refused rather than clipped: the bit depth is wrong.
 """
 
@@ -56,6 +61,12 @@ def full_scale(
         ``bit_depth`` is not a whole number in 1..the container's bits, or is given
         for float or signed pixels.
     """
+    if bit_depth is None and np.issubdtype(dtype, np.integer) and np.iinfo(dtype).bits > 16:
+        raise InvalidStackError(
+            f"{source} holds {np.dtype(dtype)} pixels, wider than any camera's levels; give the "
+            "camera's bits as dataset.bit_depth (e.g. 8, 12 or 16): scaled by the type's range "
+            "its frames would be all but black"
+        )
     if bit_depth is not None:
         container = _container_bits(dtype, source, f"bit_depth {bit_depth!r}")
         if isinstance(bit_depth, bool) or not isinstance(bit_depth, int | np.integer):
@@ -69,8 +80,8 @@ def full_scale(
         bits, origin = file_bits, "the file's SignificantBits"
     else:
         return None
-    if not 1 <= bits < np.iinfo(dtype).bits:  # the type's own bits (or a file's nonsense): no rescaling
-        return None
+    if np.issubdtype(dtype, np.unsignedinteger) and not 1 <= bits < np.iinfo(dtype).bits:
+        return None  # the type's own bits (or a file's nonsense): no rescaling
     scale = 2**bits - 1
     notes.append(f"{bits}-bit levels ({origin}) scaled by {scale} to [0, 1]")
     return scale
@@ -100,6 +111,9 @@ def to_full_scale(
 
 
 def _container_bits(dtype: np.dtype, source: str, what: str) -> int:
+    """The bits a level may use in ``dtype``: all of an unsigned type's, one fewer for a wide signed one."""
+    if np.issubdtype(dtype, np.signedinteger) and np.iinfo(dtype).bits > 16:
+        return int(np.iinfo(dtype).bits) - 1
     if not np.issubdtype(dtype, np.unsignedinteger):
         raise ConfigError(f"{what} applies to unsigned integer pixels; {source} holds {dtype}")
     return int(np.iinfo(dtype).bits)
@@ -119,6 +133,14 @@ def scaled(
         A level above the full scale (the bit depth given is too small).
     """
     stack = frames if frames.ndim == 3 else frames[None]
+    if np.issubdtype(stack.dtype, np.signedinteger):  # a wide signed type: no camera level is negative
+        lows = stack.reshape(stack.shape[0], -1).min(axis=1)
+        below = np.flatnonzero(lows < 0)
+        if below.size:
+            k = int(below[0])
+            raise InvalidStackError(
+                f"{source} frame {first_frame + k} holds level {int(lows[k])}; a camera's levels are >= 0"
+            )
     peaks = stack.reshape(stack.shape[0], -1).max(axis=1)
     over = np.flatnonzero(peaks > scale)
     if over.size:
