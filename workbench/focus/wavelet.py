@@ -25,14 +25,13 @@ Conventions
 from __future__ import annotations
 
 from collections.abc import Callable, Iterable
-from functools import partial
 
 import numpy as np
 import pywt
 from numpy.typing import ArrayLike
 
 from workbench.focus.registry import MeasureT, focus_measure
-from workbench.focus.wavelet_entropy import additive_shannon_entropy, blockwise_band_entropy
+from workbench.focus.wavelet_entropy import additive_shannon_entropy, haar_detail_entropy, haar_packet_entropy
 from workbench.focus.wavelet_transforms import (
     METHODS,
     PACKET2_PATTERN,
@@ -69,15 +68,16 @@ __all__ = [
     "additive_shannon_entropy",
     "approximation_reconstruction",
     "block_bands",
-    "blockwise_band_entropy",
     "boundary_notes",
     "checked_wavelet",
     "coefficient_counts",
     "crop_to_levels",
     "e_phf2",
     "e_thf1",
+    "haar_detail_entropy",
     "haar_details",
     "haar_dwt2",
+    "haar_packet_entropy",
     "integer_haar_details",
     "integer_packet_level2",
     "level1_detail_reconstructions",
@@ -153,7 +153,7 @@ def e_thf1(image: ArrayLike, *, wavelet: str = "haar", method: str = "auto") -> 
         return uint8_band_entropy(integer_haar_details(crop_to_levels(frame, 1)), level=1)
     g = as_float_image(frame)
     if resolve_method(method, wavelet) == "fast":
-        return blockwise_band_entropy(crop_to_levels(g, 1), haar_details, block=2, rows_at_640=48)
+        return haar_detail_entropy(crop_to_levels(g, 1))
     return sum(additive_shannon_entropy(b) for b in level1_details(g, wavelet=wavelet, method=method))
 
 
@@ -208,9 +208,7 @@ def e_phf2(image: ArrayLike, *, wavelet: str = "haar", method: str = "auto") -> 
         return uint8_band_entropy(integer_packet_level2(crop_to_levels(frame, 2)), level=2)
     g = as_float_image(frame)
     if resolve_method(method, wavelet) == "fast":
-        return blockwise_band_entropy(
-            crop_to_levels(g, 2), partial(block_bands, pattern=PACKET2_PATTERN), block=4, rows_at_640=96
-        )
+        return haar_packet_entropy(crop_to_levels(g, 2))
     bands = packet_level2_same_orientation(g, wavelet=wavelet, method=method)
     return sum(additive_shannon_entropy(b) for b in bands)
 

@@ -1,15 +1,15 @@
 """The additive Shannon entropy of wavelet coefficients (Chang & Chien 2018, Eqs. 3-4).
 
 ``E(S) = -sum c^2 ln c^2`` over the coefficients ``c`` of a subband, the entropy the
-paper's E_THF1 and E_PHF2 add up over three subbands; whole bands
-(:func:`additive_shannon_entropy`) or a transform and its entropy a block of image rows
-at a time (:func:`blockwise_band_entropy`).
+paper's E_THF1 and E_PHF2 add up over three subbands: of whole bands
+(:func:`additive_shannon_entropy`, the reference), and the fast Haar paths that compute
+the coefficients and their entropy a block of image rows at a time
+(:func:`haar_detail_entropy`, :func:`haar_packet_entropy`).
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable
-
+import cv2
 import numpy as np
 
 from workbench.imaging import FloatImage
@@ -50,35 +50,168 @@ def additive_shannon_entropy(coefficients: FloatImage) -> float:
     return -total
 
 
-def blockwise_band_entropy(
-    g: FloatImage,
-    bands_of: Callable[[FloatImage], tuple[FloatImage, ...]],
-    *,
-    block: int,
-    rows_at_640: int,
-) -> float:
-    """``E(h) + E(v) + E(d)`` of Haar detail bands, computed over blocks of image rows.
+def haar_detail_entropy(g: FloatImage) -> float:
+    """E_THF1's sum ``E(h) + E(v) + E(d)`` over the level-1 Haar details of a float image.
 
-    The fast path of E_THF1 and E_PHF2: the same sum as :func:`additive_shannon_entropy`
-    of each band ``bands_of(g)`` returns, but the transform and the entropy run on a
-    block of rows at a time, so no full-size temporary is made. ``block`` is the pixel
-    block of the transform (2 at level 1, 4 at level 2); ``rows_at_640`` the rows per
-    block on a 640-px row (scaled for other widths). Block heights were measured: 48
-    rows at level 1 keeps each temporary under glibc's 128 KB mmap threshold (at 64
-    rows every call faulted in fresh pages and ran 2.5x slower); 96 rows at level 2,
-    where the temporaries are a quarter the size. ``g``'s sides must be multiples of
-    ``block``.
+    The fast path of E_THF1: the same coefficients as
+    :func:`workbench.focus.wavelet_transforms.haar_details` (the same sums in the same
+    order), never held whole. A block of rows at a time, each pair of neighbouring pixels
+    ``(a, b)`` is read as one complex number ``a + ib``; one complex product by
+    ``(1 + i) / 2`` gives ``(a - b) / 2`` and ``(a + b) / 2`` side by side, so the column
+    pairs come out of one contiguous operation instead of two stride-2 ones. Row pairs of
+    that are then plain contiguous sums and differences. The entropy terms take OpenCV's
+    logarithm (within an ulp of numpy's, several times faster); the score agrees with
+    :func:`additive_shannon_entropy` of each band to rounding (1e-15 relative measured,
+    1e-12 tested).
+
+    Parameters
+    ----------
+    g : ndarray of float64, shape (H, W), H and W even
+        Image on [0, 1].
+
+    Returns
+    -------
+    float
+        ``-sum c^2 ln c^2`` over the three level-1 detail bands (nats).
+
+    Examples
+    --------
+    The same sum as the entropy of each band PyWavelets gives:
+
+    >>> import numpy as np
+    >>> import pywt
+    >>> g = np.random.default_rng(0).random((32, 48))
+    >>> bands = pywt.dwt2(g, "haar", mode="periodization")[1]
+    >>> reference = sum(additive_shannon_entropy(b) for b in bands)
+    >>> print(f"{haar_detail_entropy(g):.6f} {reference:.6f}")
+    174.654191 174.654191
     """
-    rows = block * max(1, (rows_at_640 * 640 // max(g.shape[1], 1)) // block)
-    square: np.ndarray = np.empty(0)  # allocated at the first band's shape
-    log: np.ndarray = square
+    g = _pairs_readable(g)
+    h, w = g.shape
+    rows = _block_rows(h, w, pixels=_LEVEL1_BLOCK_PX, multiple=2)
+    half = w // 2
+    pairs = np.empty((rows, half), dtype=np.complex128)
+    # One row of coefficients per row pair: (d, h) interleaved as complex, then v.
+    coeffs = np.empty((rows // 2, 3 * half))
+    diag_horizontal = coeffs[:, : 2 * half].view(np.complex128)
+    vertical = coeffs[:, 2 * half :]
+    scratch = np.empty_like(coeffs)
     total = 0.0
-    for start in range(0, g.shape[0], rows):
-        for band in bands_of(g[start : start + rows]):
-            if square.shape != band.shape:
-                square, log = np.empty(band.shape), np.empty(band.shape)
-            np.square(band, out=square)
-            np.maximum(square, _TINY, out=log)
-            np.log(log, out=log)
-            total += float(np.vdot(square, log))
+    for start in range(0, h, rows):
+        block = g[start : start + rows]
+        n = block.shape[0]
+        k = n // 2
+        y = pairs[:n]
+        np.multiply(block.view(np.complex128), _HALF_SUM_DIFF, out=y)  # (a - b)/2 + i (a + b)/2
+        np.subtract(y[0::2], y[1::2], out=diag_horizontal[:k])  # d + i h
+        np.add(y[0::2].real, y[1::2].real, out=vertical[:k])  # v
+        total += _term_sum(coeffs[:k], scratch[:k])
     return -total
+
+
+def haar_packet_entropy(g: FloatImage) -> float:
+    """E_PHF2's sum ``E(hh) + E(vv) + E(dd)`` over the level-2 Haar packet nodes of a float image.
+
+    The fast path of E_PHF2. Each node is a +-1 pattern over 4 x 4 pixel blocks, scaled by
+    1/4: ``hh`` high-pass twice down the rows and low-pass twice along them, ``vv`` the
+    transpose, ``dd`` high-pass twice both ways. A block of rows at a time, the pixel pairs
+    are read as complex numbers as in :func:`haar_detail_entropy` (one product gives the
+    pair sums and differences), the pairs of pairs along a row come from one complex
+    difference with a conjugate, and the four rows of each block are combined with
+    contiguous row operations. The coefficients equal
+    ``pywt.WaveletPacket2D(g, "haar", mode="periodization")`` nodes ``hh``, ``vv``,
+    ``dd`` to rounding, and the score agrees with :func:`additive_shannon_entropy` of
+    them to 1e-15 relative (1e-12 tested).
+
+    Parameters
+    ----------
+    g : ndarray of float64, shape (H, W), H and W multiples of 4
+        Image on [0, 1].
+
+    Returns
+    -------
+    float
+        ``-sum c^2 ln c^2`` over the three level-2 packet nodes (nats).
+
+    Examples
+    --------
+    The same sum as the entropy of the three PyWavelets packet nodes:
+
+    >>> import numpy as np
+    >>> import pywt
+    >>> g = np.random.default_rng(0).random((32, 48))
+    >>> packet = pywt.WaveletPacket2D(g, "haar", mode="periodization", maxlevel=2)
+    >>> reference = sum(additive_shannon_entropy(packet[node].data) for node in ("hh", "vv", "dd"))
+    >>> print(f"{haar_packet_entropy(g):.6f} {reference:.6f}")
+    46.199369 46.199369
+    """
+    g = _pairs_readable(g)
+    h, w = g.shape
+    rows = _block_rows(h, w, pixels=_LEVEL2_BLOCK_PX, multiple=4)
+    quarter = w // 4
+    pairs = np.empty((rows, w // 2), dtype=np.complex128)
+    quads = np.empty((rows, quarter), dtype=np.complex128)  # (row pattern of) P + i S along the row
+    # One row of coefficients per 4 rows: (dd, hh) interleaved as complex, then vv.
+    coeffs = np.empty((rows // 4, 3 * quarter))
+    diag_horizontal = coeffs[:, : 2 * quarter].view(np.complex128)
+    vertical = coeffs[:, 2 * quarter :]
+    lower = np.empty((rows // 4, quarter), dtype=np.complex128)
+    lower_sum = np.empty((rows // 4, quarter))
+    scratch = np.empty_like(coeffs)
+    total = 0.0
+    for start in range(0, h, rows):
+        block = g[start : start + rows]
+        n = block.shape[0]
+        k = n // 4
+        y = pairs[:n]
+        np.multiply(block.view(np.complex128), _QUARTER_SUM_DIFF, out=y)  # pair (a - b)/4 + i (a + b)/4
+        q = quads[:n]
+        np.conjugate(y[:, 1::2], out=q)
+        np.subtract(y[:, 0::2], q, out=q)  # per 4 pixels a..d: (a - b - c + d) / 4 + i (a + b + c + d) / 4
+        dh, low = diag_horizontal[:k], lower[:k]
+        np.subtract(q[0::4], q[1::4], out=dh)
+        np.subtract(q[2::4], q[3::4], out=low)
+        dh -= low  # the same pattern down the rows: dd + i hh
+        v, v_low = vertical[:k], lower_sum[:k]
+        np.add(q[0::4].real, q[1::4].real, out=v)
+        np.add(q[2::4].real, q[3::4].real, out=v_low)
+        v += v_low  # low-pass down the rows of the row-high-pass: vv
+        total += _term_sum(coeffs[:k], scratch[:k])
+    return -total
+
+
+# Each pixel pair (a, b) read as a + ib, times these: the pair's difference and sum at once,
+# with the orthonormal scale of the transform (1/2 per 2-D level), exact as a power of two.
+_HALF_SUM_DIFF = 0.5 + 0.5j
+_QUARTER_SUM_DIFF = 0.25 + 0.25j
+# Pixels per block of rows of the fast paths. Fewer, larger blocks cost fewer numpy calls
+# (several microseconds each); these keep a block's temporaries within the 512 KB L2 cache
+# of a small core (measured on a 640 x 480 frame: 3 to 5 blocks ran fastest).
+_LEVEL1_BLOCK_PX = 65536
+_LEVEL2_BLOCK_PX = 131072
+
+
+def _pairs_readable(g: FloatImage) -> FloatImage:
+    """Return ``g`` as float64 whose rows can be read as complex pixel pairs (a copy only if they cannot)."""
+    if g.dtype != np.float64 or g.strides[1] != g.itemsize:
+        return np.ascontiguousarray(g, dtype=np.float64)
+    return g
+
+
+def _block_rows(h: int, w: int, *, pixels: int, multiple: int) -> int:
+    """Rows per block: about ``pixels`` pixels of a ``w``-wide image, a multiple of ``multiple``, <= ``h``."""
+    rows = max(multiple, (pixels // max(w, 1)) // multiple * multiple)
+    return min(rows, h)
+
+
+def _term_sum(c: np.ndarray, scratch: np.ndarray) -> float:
+    """``sum c^2 ln c^2`` over a contiguous block of coefficients; ``scratch`` is as large and is overwritten.
+
+    ``c`` is overwritten with ``c^2``. ``c^2`` is floored at the smallest normal float64
+    inside the logarithm, as in :func:`additive_shannon_entropy`.
+    """
+    np.square(c, out=c)
+    np.maximum(c, _TINY, out=scratch)
+    cv2.log(scratch, scratch)
+    np.multiply(c, scratch, out=scratch)
+    return float(scratch.sum())
