@@ -48,12 +48,14 @@ from workbench.focus.wavelet_transforms import (
     level2_details,
     packet_level2_same_orientation,
     resolve_method,
+    unit_float_image,
     wavedec2,
 )
 from workbench.focus.wavelet_uint8 import (
     coefficient_counts,
     integer_haar_details,
     integer_packet_level2,
+    integer_packet_nodes,
     takes_integer_path,
     uint8_band_entropy,
 )
@@ -80,6 +82,7 @@ __all__ = [
     "haar_packet_entropy",
     "integer_haar_details",
     "integer_packet_level2",
+    "integer_packet_nodes",
     "level1_detail_reconstructions",
     "level1_details",
     "level2_details",
@@ -151,7 +154,7 @@ def e_thf1(image: ArrayLike, *, wavelet: str = "haar", method: str = "auto") -> 
     frame = checked_image(image)
     if takes_integer_path(frame, wavelet, method):  # integer level-1 sums and a table of terms
         return uint8_band_entropy(integer_haar_details(crop_to_levels(frame, 1)), level=1)
-    g = as_float_image(frame)
+    g = unit_float_image(frame)  # the entry check, one pass for a float64 frame
     if resolve_method(method, wavelet) == "fast":
         return haar_detail_entropy(crop_to_levels(g, 1))
     return sum(additive_shannon_entropy(b) for b in level1_details(g, wavelet=wavelet, method=method))
@@ -205,8 +208,9 @@ def e_phf2(image: ArrayLike, *, wavelet: str = "haar", method: str = "auto") -> 
     """
     frame = checked_image(image)
     if takes_integer_path(frame, wavelet, method):  # integer packet sums and a table of terms
-        return uint8_band_entropy(integer_packet_level2(crop_to_levels(frame, 2)), level=2)
-    g = as_float_image(frame)
+        nodes = integer_packet_nodes(crop_to_levels(frame, 2))
+        return uint8_band_entropy((nodes.reshape(-1, nodes.shape[2]),), level=2)  # one histogram of the three
+    g = unit_float_image(frame)  # the entry check, one pass for a float64 frame
     if resolve_method(method, wavelet) == "fast":
         return haar_packet_entropy(crop_to_levels(g, 2))
     bands = packet_level2_same_orientation(g, wavelet=wavelet, method=method)

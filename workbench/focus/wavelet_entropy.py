@@ -9,8 +9,11 @@ the coefficients and their entropy a block of image rows at a time
 
 from __future__ import annotations
 
+import threading
+
 import cv2
 import numpy as np
+from numpy.typing import DTypeLike
 
 from workbench.imaging import FloatImage
 
@@ -90,12 +93,11 @@ def haar_detail_entropy(g: FloatImage) -> float:
     h, w = g.shape
     rows = _block_rows(h, w, pixels=_LEVEL1_BLOCK_PX, multiple=2)
     half = w // 2
-    pairs = np.empty((rows, half), dtype=np.complex128)
-    # One row of coefficients per row pair: (d, h) interleaved as complex, then v.
-    coeffs = np.empty((rows // 2, 3 * half))
-    diag_horizontal = coeffs[:, : 2 * half].view(np.complex128)
+    pairs = workspace("level1 pairs", (rows, half), np.complex128)
+    # One row of coefficients per row pair: (d, h) interleaved, then v.
+    coeffs = workspace("level1 coefficients", (rows // 2, 3 * half))
     vertical = coeffs[:, 2 * half :]
-    scratch = np.empty_like(coeffs)
+    scratch = workspace("level1 scratch", coeffs.shape)
     total = 0.0
     for start in range(0, h, rows):
         block = g[start : start + rows]
@@ -103,7 +105,8 @@ def haar_detail_entropy(g: FloatImage) -> float:
         k = n // 2
         y = pairs[:n]
         np.multiply(block.view(np.complex128), _HALF_SUM_DIFF, out=y)  # (a - b)/2 + i (a + b)/2
-        np.subtract(y[0::2], y[1::2], out=diag_horizontal[:k])  # d + i h
+        rows_f = y.view(np.float64)  # OpenCV's row operations: twice numpy's speed on these views
+        cv2.subtract(rows_f[0::2], rows_f[1::2], dst=coeffs[:k, : 2 * half])  # d + i h
         np.add(y[0::2].real, y[1::2].real, out=vertical[:k])  # v
         total += _term_sum(coeffs[:k], scratch[:k])
     return -total
@@ -149,15 +152,14 @@ def haar_packet_entropy(g: FloatImage) -> float:
     h, w = g.shape
     rows = _block_rows(h, w, pixels=_LEVEL2_BLOCK_PX, multiple=4)
     quarter = w // 4
-    pairs = np.empty((rows, w // 2), dtype=np.complex128)
-    quads = np.empty((rows, quarter), dtype=np.complex128)  # (row pattern of) P + i S along the row
-    # One row of coefficients per 4 rows: (dd, hh) interleaved as complex, then vv.
-    coeffs = np.empty((rows // 4, 3 * quarter))
-    diag_horizontal = coeffs[:, : 2 * quarter].view(np.complex128)
+    pairs = workspace("level2 pairs", (rows, w // 2), np.complex128)
+    quads = workspace("level2 quads", (rows, quarter), np.complex128)  # per 4 pixels along the row
+    # One row of coefficients per 4 rows: (dd, hh) interleaved, then vv.
+    coeffs = workspace("level2 coefficients", (rows // 4, 3 * quarter))
     vertical = coeffs[:, 2 * quarter :]
-    lower = np.empty((rows // 4, quarter), dtype=np.complex128)
-    lower_sum = np.empty((rows // 4, quarter))
-    scratch = np.empty_like(coeffs)
+    lower = workspace("level2 lower", (rows // 4, 2 * quarter))
+    lower_sum = workspace("level2 lower sum", (rows // 4, quarter))
+    scratch = workspace("level2 scratch", coeffs.shape)
     total = 0.0
     for start in range(0, h, rows):
         block = g[start : start + rows]
@@ -168,10 +170,10 @@ def haar_packet_entropy(g: FloatImage) -> float:
         q = quads[:n]
         np.conjugate(y[:, 1::2], out=q)
         np.subtract(y[:, 0::2], q, out=q)  # per 4 pixels a..d: (a - b - c + d) / 4 + i (a + b + c + d) / 4
-        dh, low = diag_horizontal[:k], lower[:k]
-        np.subtract(q[0::4], q[1::4], out=dh)
-        np.subtract(q[2::4], q[3::4], out=low)
-        dh -= low  # the same pattern down the rows: dd + i hh
+        qf, dh, low = q.view(np.float64), coeffs[:k, : 2 * quarter], lower[:k]
+        cv2.subtract(qf[0::4], qf[1::4], dst=dh)
+        cv2.subtract(qf[2::4], qf[3::4], dst=low)
+        cv2.subtract(dh, low, dst=dh)  # the same pattern down the rows: dd + i hh
         v, v_low = vertical[:k], lower_sum[:k]
         np.add(q[0::4].real, q[1::4].real, out=v)
         np.add(q[2::4].real, q[3::4].real, out=v_low)
@@ -189,6 +191,32 @@ _QUARTER_SUM_DIFF = 0.25 + 0.25j
 # of a small core (measured on a 640 x 480 frame: 3 to 5 blocks ran fastest).
 _LEVEL1_BLOCK_PX = 65536
 _LEVEL2_BLOCK_PX = 131072
+
+
+_WORKSPACE = threading.local()
+
+
+def workspace(name: str, shape: tuple[int, ...], dtype: DTypeLike = np.float64) -> np.ndarray:
+    """Return this thread's scratch array ``name`` of ``shape`` and ``dtype``, kept from call to call.
+
+    The fast paths fill scratch arrays a block of rows at a time, so their size is bounded
+    (a block is a fixed number of pixels, whatever the frame). Kept between calls, they are
+    pages already mapped: a fresh array of more than 128 KB is new pages on every call
+    (glibc maps them), and faulting those in cost more than the whole transform (measured
+    3.9 against 1.8 ms for E_THF1 of a 640 x 480 frame scored between other work). One
+    array per name and thread: the contents do not outlive the call that fills them.
+
+    Examples
+    --------
+    >>> a = workspace("example", (2, 3))
+    >>> a is workspace("example", (2, 3)), a.shape
+    (True, (2, 3))
+    """
+    arrays: dict[str, np.ndarray] = _WORKSPACE.__dict__.setdefault("arrays", {})
+    array = arrays.get(name)
+    if array is None or array.shape != shape or array.dtype != dtype:
+        array = arrays[name] = np.empty(shape, dtype=dtype)
+    return array
 
 
 def _pairs_readable(g: FloatImage) -> FloatImage:

@@ -27,10 +27,37 @@ import numpy as np
 import pywt
 
 from workbench.errors import ConfigError
-from workbench.imaging import FloatImage
+from workbench.imaging import FloatImage, as_float_image
 
 PYWT_MODE = "periodization"
 METHODS = ("auto", "fast", "reference")
+
+
+_ONE_BITS = int(np.float64(1.0).view(np.uint64))
+
+
+def unit_float_image(frame: np.ndarray) -> FloatImage:
+    """Return :func:`workbench.imaging.as_float_image` of ``frame``, checked in one pass when it is float64.
+
+    Read as unsigned 64-bit integers, the float64 values in [+0, 1] are exactly the bit
+    patterns from 0 to that of 1.0, and every other value (negative, -0.0, above 1,
+    infinite, NaN) lies above it; so one integer maximum accepts a float64 frame that
+    the minimum and maximum of :func:`~workbench.imaging.as_float_image` would accept,
+    in one pass instead of two. Any other frame, and one this does not accept, goes
+    through ``as_float_image`` itself (its errors, its conversions, -0.0 accepted).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> frame = np.array([[0.0, 0.25], [1.0, 0.5]])
+    >>> unit_float_image(frame) is frame
+    True
+    >>> unit_float_image(np.array([[0, 255]], dtype=np.uint8)).tolist()
+    [[0.0, 1.0]]
+    """
+    if frame.dtype == np.float64 and frame.size and int(frame.view(np.uint64).max()) <= _ONE_BITS:
+        return frame
+    return as_float_image(frame)
 
 
 def crop_to_levels(g: FloatImage, levels: int) -> FloatImage:

@@ -75,9 +75,51 @@ def _uint8_column_pairs(x: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
 
 
 def integer_packet_level2(x: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Unscaled wavelet-packet nodes hh, vv, dd of a uint8 image (``4 * 255`` times the coefficients)."""
-    h1, v1, d1 = integer_haar_details(x)
-    return integer_haar_details(h1)[0], integer_haar_details(v1)[1], integer_haar_details(d1)[2]
+    """Unscaled wavelet-packet nodes hh, vv, dd of a uint8 image (``4 * 255`` times the coefficients).
+
+    The three planes of :func:`integer_packet_nodes`, as int16 arrays of shape (H / 4, W / 4).
+    """
+    nodes = integer_packet_nodes(x)
+    return nodes[0], nodes[1], nodes[2]
+
+
+def integer_packet_nodes(x: np.ndarray) -> np.ndarray:
+    """Return the nodes hh, vv, dd of :func:`integer_packet_level2` stacked: int16, (3, H / 4, W / 4).
+
+    Each node is a +-1 pattern over the 4 x 4 pixel blocks: ``hh`` the pattern
+    ``+ - - +`` down the rows and ``+ + + +`` along them, ``vv`` the transpose, ``dd``
+    ``+ - - +`` both ways (the level-1 sums of :func:`integer_haar_details` taken once
+    more, in another order: integers, so the same numbers). Down the rows first, on whole
+    contiguous rows (the outer two rows of each block and the inner two added in int16),
+    then along the rows on arrays a quarter the size of the frame. ``x``'s sides are
+    multiples of 4.
+
+    Examples
+    --------
+    One bright pixel at the corner of a 4 x 4 block is in every node once, with its level:
+
+    >>> import numpy as np
+    >>> frame = np.zeros((4, 4), dtype=np.uint8)
+    >>> frame[0, 0] = 255
+    >>> integer_packet_nodes(frame).ravel().tolist()
+    [255, 255, 255]
+    """
+    h, w = x.shape
+    rows = x.reshape(h // 4, 4, w)
+    outer = np.add(rows[:, 0], rows[:, 3], dtype=np.int16)
+    inner = np.add(rows[:, 1], rows[:, 2], dtype=np.int16)
+    row_low = outer + inner  # + + + + down the rows
+    np.subtract(outer, inner, out=outer)  # + - - + down the rows
+    row_high = outer
+    nodes = np.empty((3, h // 4, w // 4), dtype=np.int16)
+    outer_cols = row_high[:, 0::4] + row_high[:, 3::4]
+    inner_cols = row_high[:, 1::4] + row_high[:, 2::4]
+    np.add(outer_cols, inner_cols, out=nodes[0])  # hh
+    np.subtract(outer_cols, inner_cols, out=nodes[2])  # dd
+    np.add(row_low[:, 0::4], row_low[:, 3::4], out=outer_cols)
+    np.add(row_low[:, 1::4], row_low[:, 2::4], out=inner_cols)
+    np.subtract(outer_cols, inner_cols, out=nodes[1])  # vv
+    return nodes
 
 
 def coefficient_counts(bands: tuple[np.ndarray, ...], level: int) -> np.ndarray:
