@@ -8,11 +8,16 @@
   (``WaveletPacket2D`` nodes ``hh``, ``vv``, ``dd`` for E_PHF2,
   ``dwt2`` for E_THF1, each followed by the same additive entropy), after checking that
   both give the same value to 1e-9 relative; target 10x. The ``... vs one pass``
-  entries compare the same call with one numpy pass over the frame (``frame.sum()``),
-  the memory floor: ``ratio`` is then the fraction of a pass (below 1: slower than it).
+  entries compare the same call with one numpy pass over the frame (``frame.sum()``,
+  one elementwise numpy operation), the memory floor: ``ratio`` is then the fraction of
+  a pass (below 1: slower than it) and ``extra.passes`` its inverse, how many passes the
+  call costs; E_PHF2's target is at most 4 (``ratio >= 0.25``).
 * ``e_phf2 8-bit frame`` / ``e_thf1 8-bit frame``: the same frame quantised to 8 bits as
   the camera delivers it, scored by the exact integer path (``method="auto"``) against
-  PyWavelets on the frame divided by 255 (conversion included); target 10x.
+  PyWavelets on the frame divided by 255 (conversion included); target 10x. Their
+  ``... vs one pass`` entries take one numpy pass over that 8-bit frame
+  (``frame8.sum()``) as the floor, E_PHF2's target again at most 4 passes;
+  ``extra.passes_of_float_sum`` counts them in passes over the float64 frame instead.
 * ``paper measures, 29-frame stack``: the eleven of the paper scored over the default
   stack (:func:`workbench.focus.score_stack`), and ``stack: NAME`` for every registry
   measure alone.
@@ -46,9 +51,11 @@ from workbench.synth import Camera, Optics, default_scene, synth_focus_stack
 from workbench.synth.rendering import render
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from harness import Entry, entry, time_call, time_streams
+from harness import Entry, Timing, entry, time_call, time_streams
 
 ROOT = Path(__file__).resolve().parents[1]
+#: "Within 4 numpy passes": one pass over the frame takes at least a quarter of the call's time.
+PASS_TARGET_RATIO = 0.25
 
 
 def default_frame() -> np.ndarray:
@@ -90,24 +97,34 @@ def wavelet_entries(frame: np.ndarray, repeats: int, number: int) -> list[Entry]
         ours = time_call(ours_fn, repeats=repeats, number=number)
         ref = time_call(ref_fn, repeats=repeats, number=number)
         entries.append(entry(f"{name} frame 640x480", ours, ref_name, ref, target_ratio=10.0))
-        entries.append(
-            entry(
-                f"{name} frame 640x480 vs one pass",
-                ours,
-                "numpy frame.sum()",
-                floor,
-                note="ratio = one pass / ours: the fraction of a memory pass",
-            )
-        )
+        title = f"{name} frame 640x480 vs one pass"
+        entries.append(_pass_entry(title, name, ours, "numpy frame.sum()", floor))
     return entries
 
 
-def uint8_entries(frame8: np.ndarray, repeats: int, number: int) -> list[Entry]:
-    """E_PHF2 and E_THF1 of one 8-bit camera frame: the integer path against PyWavelets.
+def _pass_entry(title: str, name: str, ours: Timing, floor_name: str, floor: Timing, **extra: float) -> Entry:
+    """``ours`` against one numpy pass ``floor``; E_PHF2's target is at most 4 passes (ratio >= 0.25)."""
+    return entry(
+        title,
+        ours,
+        floor_name,
+        floor,
+        target_ratio=PASS_TARGET_RATIO if name == "e_phf2" else None,
+        note="ratio = one pass / ours: the fraction of a memory pass",
+        passes=round(ours.median_s / floor.median_s, 2),
+        **extra,
+    )
+
+
+def uint8_entries(frame8: np.ndarray, frame: np.ndarray, repeats: int, number: int) -> list[Entry]:
+    """E_PHF2 and E_THF1 of one 8-bit camera frame: the integer path against PyWavelets and one pass.
 
     Both start from the uint8 frame, so the reference includes its conversion to float
-    (as the float path's caller would pay it).
+    (as the float path's caller would pay it). The pass is ``frame8.sum()``; ``frame`` is
+    the float64 frame whose ``sum()`` gives the passes counted the float entries' way.
     """
+    floor8 = time_call(frame8.sum, repeats=repeats, number=number * 10)
+    floor = time_call(frame.sum, repeats=repeats, number=number * 10)
     cases = [
         ("e_phf2", lambda: e_phf2(frame8), "pywt WaveletPacket2D", phf2_wavelet_packet),
         ("e_thf1", lambda: e_thf1(frame8), "pywt dwt2", thf1_dwt2),
@@ -123,6 +140,16 @@ def uint8_entries(frame8: np.ndarray, repeats: int, number: int) -> list[Entry]:
         ref = time_call(ref_fn, repeats=repeats, number=number)
         entries.append(
             entry(f"{name} 8-bit frame 640x480", ours, f"{ref_name} on frame/255", ref, target_ratio=10.0)
+        )
+        entries.append(
+            _pass_entry(
+                f"{name} 8-bit frame 640x480 vs one pass",
+                name,
+                ours,
+                "numpy frame8.sum()",
+                floor8,
+                passes_of_float_sum=round(ours.median_s / floor.median_s, 2),
+            )
         )
     return entries
 
@@ -176,7 +203,7 @@ def run(quick: bool = False) -> list[Entry]:
     frame8 = Camera().quantise(frame)
     return [
         *wavelet_entries(frame, repeats, number),
-        *uint8_entries(frame8, repeats, number),
+        *uint8_entries(frame8, frame, repeats, number),
         *stack_entries(quick),
         *stream_entries(quick),
     ]
