@@ -15,11 +15,13 @@ import pytest
 from workbench.errors import ConfigError, InvalidImageError
 from workbench.focus import e_phf2, e_thf1
 from workbench.focus.wavelet import crop_to_levels, integer_haar_details, integer_packet_nodes
-from workbench.focus.wavelet_entropy import workspace
+from workbench.focus.wavelet_entropy import haar_entropy, workspace
 from workbench.focus.wavelet_transforms import unit_float_image
 
 MEASURES = {"e_thf1": e_thf1, "e_phf2": e_phf2}
-SHAPES = [(2, 2), (3, 3), (4, 4), (5, 9), (8, 8), (33, 47), (64, 48), (4, 1002), (1001, 6), (301, 487), (8, 70002)]
+# Tiny, odd and even; one row block and many; wider than a block's pixels (8 x 70002).
+SHAPES = [(2, 2), (3, 3), (4, 4), (5, 9), (8, 8), (33, 47), (64, 48), (4, 1002), (1001, 6), (301, 487)]
+SHAPES += [(8, 70002)]
 
 
 def _reference(name: str, frame: np.ndarray) -> float:
@@ -155,3 +157,8 @@ def test_threads_scoring_at_once_get_each_their_own_score():
     for t in threads:
         t.join()
     assert all(got[k] == expected for k in range(3))
+
+
+def test_the_fast_entropy_has_levels_1_and_2_only():
+    with pytest.raises(ConfigError, match="level"):
+        haar_entropy(np.zeros((8, 8)), level=3)

@@ -31,7 +31,7 @@ import pywt
 from numpy.typing import ArrayLike
 
 from workbench.focus.registry import MeasureT, focus_measure
-from workbench.focus.wavelet_entropy import additive_shannon_entropy, haar_detail_entropy, haar_packet_entropy
+from workbench.focus.wavelet_entropy import additive_shannon_entropy, haar_entropy
 from workbench.focus.wavelet_transforms import (
     METHODS,
     PACKET2_PATTERN,
@@ -76,10 +76,9 @@ __all__ = [
     "crop_to_levels",
     "e_phf2",
     "e_thf1",
-    "haar_detail_entropy",
     "haar_details",
     "haar_dwt2",
-    "haar_packet_entropy",
+    "haar_entropy",
     "integer_haar_details",
     "integer_packet_level2",
     "integer_packet_nodes",
@@ -156,7 +155,7 @@ def e_thf1(image: ArrayLike, *, wavelet: str = "haar", method: str = "auto") -> 
         return uint8_band_entropy(integer_haar_details(crop_to_levels(frame, 1)), level=1)
     g = unit_float_image(frame)  # the entry check, one pass for a float64 frame
     if resolve_method(method, wavelet) == "fast":
-        return haar_detail_entropy(crop_to_levels(g, 1))
+        return haar_entropy(crop_to_levels(g, 1), level=1)
     return sum(additive_shannon_entropy(b) for b in level1_details(g, wavelet=wavelet, method=method))
 
 
@@ -212,7 +211,7 @@ def e_phf2(image: ArrayLike, *, wavelet: str = "haar", method: str = "auto") -> 
         return uint8_band_entropy((nodes.reshape(-1, nodes.shape[2]),), level=2)  # one histogram of the three
     g = unit_float_image(frame)  # the entry check, one pass for a float64 frame
     if resolve_method(method, wavelet) == "fast":
-        return haar_packet_entropy(crop_to_levels(g, 2))
+        return haar_entropy(crop_to_levels(g, 2), level=2)
     bands = packet_level2_same_orientation(g, wavelet=wavelet, method=method)
     return sum(additive_shannon_entropy(b) for b in bands)
 

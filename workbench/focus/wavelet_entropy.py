@@ -4,7 +4,7 @@
 paper's E_THF1 and E_PHF2 add up over three subbands: of whole bands
 (:func:`additive_shannon_entropy`, the reference), and the fast Haar paths that compute
 the coefficients and their entropy a block of image rows at a time
-(:func:`haar_detail_entropy`, :func:`haar_packet_entropy`).
+(:func:`haar_entropy`).
 """
 
 from __future__ import annotations
@@ -15,6 +15,7 @@ import cv2
 import numpy as np
 from numpy.typing import DTypeLike
 
+from workbench.errors import ConfigError
 from workbench.imaging import FloatImage
 
 _TINY = np.finfo(np.float64).tiny
@@ -53,144 +54,116 @@ def additive_shannon_entropy(coefficients: FloatImage) -> float:
     return -total
 
 
-def haar_detail_entropy(g: FloatImage) -> float:
-    """E_THF1's sum ``E(h) + E(v) + E(d)`` over the level-1 Haar details of a float image.
+def haar_entropy(g: FloatImage, *, level: int) -> float:
+    """Return the entropy of E_THF1's (``level=1``) or E_PHF2's (``level=2``) bands, the fast Haar way.
 
-    The fast path of E_THF1: the same coefficients as
-    :func:`workbench.focus.wavelet_transforms.haar_details` (the same sums in the same
-    order), never held whole. A block of rows at a time, each pair of neighbouring pixels
-    ``(a, b)`` is read as one complex number ``a + ib``; one complex product by
-    ``(1 + i) / 2`` gives ``(a - b) / 2`` and ``(a + b) / 2`` side by side, so the column
-    pairs come out of one contiguous operation instead of two stride-2 ones. Row pairs of
-    that are then plain contiguous sums and differences. The entropy terms take OpenCV's
-    logarithm (within an ulp of numpy's, several times faster); the score agrees with
-    :func:`additive_shannon_entropy` of each band to rounding (1e-15 relative measured,
-    1e-12 tested).
+    Level 1: ``E(h) + E(v) + E(d)`` over the level-1 detail bands, the same coefficients
+    as :func:`workbench.focus.wavelet_transforms.haar_details` (the same sums in the same
+    order). Level 2: ``E(hh) + E(vv) + E(dd)`` over the level-2 packet nodes of the
+    parent's orientation, each a +-1 pattern over 4 x 4 pixel blocks scaled by 1/4
+    (``hh`` high-pass twice down the rows and low-pass twice along them, ``vv`` the
+    transpose, ``dd`` high-pass twice both ways), PyWavelets' ``WaveletPacket2D`` nodes
+    to rounding.
+
+    Neither is ever held whole. A block of rows at a time, each pair of neighbouring
+    pixels ``(a, b)`` is read as one complex number ``a + ib``: one complex product by
+    ``(1 + i) s`` (``s`` the orthonormal scale, 1/2 per level) gives ``s (a - b)`` and
+    ``s (a + b)`` side by side, so the pairs along a row come out of one contiguous
+    operation instead of two stride-2 ones; at level 2 one complex difference with a
+    conjugate takes the pairs of pairs. Rows are then combined with contiguous
+    operations, and the terms take OpenCV's logarithm (within an ulp of numpy's, several
+    times faster). The score agrees with :func:`additive_shannon_entropy` of the bands
+    to rounding (1.2e-15 relative measured, 1e-12 tested).
 
     Parameters
     ----------
-    g : ndarray of float64, shape (H, W), H and W even
-        Image on [0, 1].
+    g : ndarray of float64, shape (H, W)
+        Image on [0, 1], its sides multiples of ``2**level``.
+    level : {1, 2}
+        1 for E_THF1's detail bands, 2 for E_PHF2's packet nodes.
 
     Returns
     -------
     float
-        ``-sum c^2 ln c^2`` over the three level-1 detail bands (nats).
+        ``-sum c^2 ln c^2`` over the three bands (nats).
+
+    Raises
+    ------
+    ConfigError
+        A level other than 1 or 2.
 
     Examples
     --------
-    The same sum as the entropy of each band PyWavelets gives:
+    The same sums as the entropy of the bands PyWavelets gives:
 
     >>> import numpy as np
     >>> import pywt
     >>> g = np.random.default_rng(0).random((32, 48))
-    >>> bands = pywt.dwt2(g, "haar", mode="periodization")[1]
-    >>> reference = sum(additive_shannon_entropy(b) for b in bands)
-    >>> print(f"{haar_detail_entropy(g):.6f} {reference:.6f}")
-    174.654191 174.654191
-    """
-    g = _pairs_readable(g)
-    h, w = g.shape
-    rows = _block_rows(h, w, pixels=_LEVEL1_BLOCK_PX, multiple=2)
-    half = w // 2
-    pairs = workspace("level1 pairs", (rows, half), np.complex128)
-    # One row of coefficients per row pair: (d, h) interleaved, then v.
-    coeffs = workspace("level1 coefficients", (rows // 2, 3 * half))
-    vertical = coeffs[:, 2 * half :]
-    scratch = workspace("level1 scratch", coeffs.shape)
-    total = 0.0
-    for start in range(0, h, rows):
-        block = g[start : start + rows]
-        n = block.shape[0]
-        k = n // 2
-        y = pairs[:n]
-        np.multiply(block.view(np.complex128), _HALF_SUM_DIFF, out=y)  # (a - b)/2 + i (a + b)/2
-        rows_f = y.view(np.float64)  # OpenCV's row operations: twice numpy's speed on these views
-        cv2.subtract(rows_f[0::2], rows_f[1::2], dst=coeffs[:k, : 2 * half])  # d + i h
-        np.add(y[0::2].real, y[1::2].real, out=vertical[:k])  # v
-        total += _term_sum(coeffs[:k], scratch[:k])
-    return -total
-
-
-def haar_packet_entropy(g: FloatImage) -> float:
-    """E_PHF2's sum ``E(hh) + E(vv) + E(dd)`` over the level-2 Haar packet nodes of a float image.
-
-    The fast path of E_PHF2. Each node is a +-1 pattern over 4 x 4 pixel blocks, scaled by
-    1/4: ``hh`` high-pass twice down the rows and low-pass twice along them, ``vv`` the
-    transpose, ``dd`` high-pass twice both ways. A block of rows at a time, the pixel pairs
-    are read as complex numbers as in :func:`haar_detail_entropy` (one product gives the
-    pair sums and differences), the pairs of pairs along a row come from one complex
-    difference with a conjugate, and the four rows of each block are combined with
-    contiguous row operations. The coefficients equal
-    ``pywt.WaveletPacket2D(g, "haar", mode="periodization")`` nodes ``hh``, ``vv``,
-    ``dd`` to rounding, and the score agrees with :func:`additive_shannon_entropy` of
-    them to 1e-15 relative (1e-12 tested).
-
-    Parameters
-    ----------
-    g : ndarray of float64, shape (H, W), H and W multiples of 4
-        Image on [0, 1].
-
-    Returns
-    -------
-    float
-        ``-sum c^2 ln c^2`` over the three level-2 packet nodes (nats).
-
-    Examples
-    --------
-    The same sum as the entropy of the three PyWavelets packet nodes:
-
-    >>> import numpy as np
-    >>> import pywt
-    >>> g = np.random.default_rng(0).random((32, 48))
+    >>> details = pywt.dwt2(g, "haar", mode="periodization")[1]
     >>> packet = pywt.WaveletPacket2D(g, "haar", mode="periodization", maxlevel=2)
-    >>> reference = sum(additive_shannon_entropy(packet[node].data) for node in ("hh", "vv", "dd"))
-    >>> print(f"{haar_packet_entropy(g):.6f} {reference:.6f}")
-    46.199369 46.199369
+    >>> nodes = [packet[node].data for node in ("hh", "vv", "dd")]
+    >>> print([round(haar_entropy(g, level=k), 6) for k in (1, 2)])
+    [174.654191, 46.199369]
+    >>> print([round(sum(additive_shannon_entropy(b) for b in bands), 6) for bands in (details, nodes)])
+    [174.654191, 46.199369]
     """
+    if level not in _SUM_DIFF:
+        raise ConfigError(f"the fast Haar entropy has levels 1 and 2, not level={level!r}")
     g = _pairs_readable(g)
     h, w = g.shape
-    rows = _block_rows(h, w, pixels=_LEVEL2_BLOCK_PX, multiple=4)
-    quarter = w // 4
-    pairs = workspace("level2 pairs", (rows, w // 2), np.complex128)
-    quads = workspace("level2 quads", (rows, quarter), np.complex128)  # per 4 pixels along the row
-    # One row of coefficients per 4 rows: (dd, hh) interleaved, then vv.
-    coeffs = workspace("level2 coefficients", (rows // 4, 3 * quarter))
-    vertical = coeffs[:, 2 * quarter :]
-    lower = workspace("level2 lower", (rows // 4, 2 * quarter))
-    lower_sum = workspace("level2 lower sum", (rows // 4, quarter))
-    scratch = workspace("level2 scratch", coeffs.shape)
+    block = 2**level
+    rows = min(h, max(block, (_BLOCK_PX[level] // max(w, 1)) // block * block))
+    pairs = workspace(f"level{level} pairs", (rows, w // 2), np.complex128)
+    # One row of coefficients per ``block`` rows: two bands interleaved, then the third.
+    coeffs = workspace(f"level{level} coefficients", (rows // block, 3 * w // block))
+    scratch = workspace(f"level{level} scratch", coeffs.shape)
+    fill = _level1_coefficients if level == 1 else _level2_coefficients
     total = 0.0
     for start in range(0, h, rows):
-        block = g[start : start + rows]
-        n = block.shape[0]
-        k = n // 4
-        y = pairs[:n]
-        np.multiply(block.view(np.complex128), _QUARTER_SUM_DIFF, out=y)  # pair (a - b)/4 + i (a + b)/4
-        q = quads[:n]
-        np.conjugate(y[:, 1::2], out=q)
-        np.subtract(y[:, 0::2], q, out=q)  # per 4 pixels a..d: (a - b - c + d) / 4 + i (a + b + c + d) / 4
-        qf, dh, low = q.view(np.float64), coeffs[:k, : 2 * quarter], lower[:k]
-        cv2.subtract(qf[0::4], qf[1::4], dst=dh)
-        cv2.subtract(qf[2::4], qf[3::4], dst=low)
-        cv2.subtract(dh, low, dst=dh)  # the same pattern down the rows: dd + i hh
-        v, v_low = vertical[:k], lower_sum[:k]
-        np.add(q[0::4].real, q[1::4].real, out=v)
-        np.add(q[2::4].real, q[3::4].real, out=v_low)
-        v += v_low  # low-pass down the rows of the row-high-pass: vv
-        total += _term_sum(coeffs[:k], scratch[:k])
+        rows_in = g[start : start + rows]
+        y = pairs[: rows_in.shape[0]]
+        np.multiply(rows_in.view(np.complex128), _SUM_DIFF[level], out=y)  # s (a - b) + i s (a + b)
+        c = coeffs[: rows_in.shape[0] // block]
+        fill(y, c)
+        total += _term_sum(c, scratch[: c.shape[0]])
     return -total
+
+
+def _level1_coefficients(y: np.ndarray, c: np.ndarray) -> None:
+    """Fill ``c`` with (d, h) interleaved, then v, from the scaled pair differences and sums ``y``."""
+    half = y.shape[1]
+    pairs_f = y.view(np.float64)  # OpenCV's row operations: twice numpy's speed on these views
+    cv2.subtract(pairs_f[0::2], pairs_f[1::2], dst=c[:, : 2 * half])  # d + i h
+    np.add(y[0::2].real, y[1::2].real, out=c[:, 2 * half :])  # v
+
+
+def _level2_coefficients(y: np.ndarray, c: np.ndarray) -> None:
+    """Fill ``c`` with (dd, hh) interleaved, then vv, from the scaled pair differences and sums ``y``."""
+    n, quarter = y.shape[0], y.shape[1] // 2
+    quads = workspace("level2 quads", (n, quarter), np.complex128)
+    np.conjugate(y[:, 1::2], out=quads)
+    np.subtract(
+        y[:, 0::2], quads, out=quads
+    )  # per 4 pixels a..d: (a - b - c + d) / 4 + i (a + b + c + d) / 4
+    quads_f = quads.view(np.float64)
+    lower = workspace("level2 lower", (n // 4, 2 * quarter))
+    dh = c[:, : 2 * quarter]
+    cv2.subtract(quads_f[0::4], quads_f[1::4], dst=dh)
+    cv2.subtract(quads_f[2::4], quads_f[3::4], dst=lower)
+    cv2.subtract(dh, lower, dst=dh)  # the same + - - + pattern down the rows: dd + i hh
+    vv, lower_sum = c[:, 2 * quarter :], lower[:, :quarter]
+    np.add(quads[0::4].real, quads[1::4].real, out=vv)
+    np.add(quads[2::4].real, quads[3::4].real, out=lower_sum)
+    vv += lower_sum  # + + + + down the rows of the + - - + along them: vv
 
 
 # Each pixel pair (a, b) read as a + ib, times these: the pair's difference and sum at once,
 # with the orthonormal scale of the transform (1/2 per 2-D level), exact as a power of two.
-_HALF_SUM_DIFF = 0.5 + 0.5j
-_QUARTER_SUM_DIFF = 0.25 + 0.25j
-# Pixels per block of rows of the fast paths. Fewer, larger blocks cost fewer numpy calls
-# (several microseconds each); these keep a block's temporaries within the 512 KB L2 cache
-# of a small core (measured on a 640 x 480 frame: 3 to 5 blocks ran fastest).
-_LEVEL1_BLOCK_PX = 65536
-_LEVEL2_BLOCK_PX = 131072
+_SUM_DIFF = {1: 0.5 + 0.5j, 2: 0.25 + 0.25j}
+# Pixels per block of rows of the fast paths, by level. Fewer, larger blocks cost fewer
+# numpy calls (several microseconds each); these keep a block's temporaries within the
+# 512 KB L2 cache of a small core (measured on a 640 x 480 frame: 3 to 5 blocks ran fastest).
+_BLOCK_PX = {1: 65536, 2: 131072}
 
 
 _WORKSPACE = threading.local()
@@ -205,6 +178,20 @@ def workspace(name: str, shape: tuple[int, ...], dtype: DTypeLike = np.float64) 
     (glibc maps them), and faulting those in cost more than the whole transform (measured
     3.9 against 1.8 ms for E_THF1 of a 640 x 480 frame scored between other work). One
     array per name and thread: the contents do not outlive the call that fills them.
+
+    Parameters
+    ----------
+    name : str
+        Which scratch array (one per use in the fast paths).
+    shape : tuple of int
+        Its shape; a different shape replaces the kept array.
+    dtype : dtype, optional
+        Its dtype; default float64.
+
+    Returns
+    -------
+    ndarray
+        Uninitialised contents (whatever the last call left).
 
     Examples
     --------
@@ -224,12 +211,6 @@ def _pairs_readable(g: FloatImage) -> FloatImage:
     if g.dtype != np.float64 or g.strides[1] != g.itemsize:
         return np.ascontiguousarray(g, dtype=np.float64)
     return g
-
-
-def _block_rows(h: int, w: int, *, pixels: int, multiple: int) -> int:
-    """Rows per block: about ``pixels`` pixels of a ``w``-wide image, a multiple of ``multiple``, <= ``h``."""
-    rows = max(multiple, (pixels // max(w, 1)) // multiple * multiple)
-    return min(rows, h)
 
 
 def _term_sum(c: np.ndarray, scratch: np.ndarray) -> float:

@@ -46,6 +46,21 @@ def unit_float_image(frame: np.ndarray) -> FloatImage:
     in one pass instead of two. Any other frame, and one this does not accept, goes
     through ``as_float_image`` itself (its errors, its conversions, -0.0 accepted).
 
+    Parameters
+    ----------
+    frame : ndarray, shape (H, W)
+        A 2-D grey frame of any dtype :func:`~workbench.imaging.as_float_image` takes.
+
+    Returns
+    -------
+    ndarray of float64, shape (H, W)
+        The frame on [0, 1]: ``frame`` itself when it is float64 (no copy).
+
+    Raises
+    ------
+    InvalidImageError
+        As :func:`~workbench.imaging.as_float_image`: NaN or infinite pixels, floats outside [0, 1].
+
     Examples
     --------
     >>> import numpy as np

@@ -91,8 +91,19 @@ def integer_packet_nodes(x: np.ndarray) -> np.ndarray:
     ``+ - - +`` both ways (the level-1 sums of :func:`integer_haar_details` taken once
     more, in another order: integers, so the same numbers). Down the rows first, on whole
     contiguous rows (the outer two rows of each block and the inner two added in int16),
-    then along the rows on arrays a quarter the size of the frame. ``x``'s sides are
-    multiples of 4.
+    then along the rows on arrays a quarter the size of the frame.
+
+    Parameters
+    ----------
+    x : ndarray of uint8, shape (H, W)
+        An 8-bit frame whose sides are multiples of 4
+        (:func:`~workbench.focus.wavelet_transforms.crop_to_levels` at 2 levels).
+
+    Returns
+    -------
+    ndarray of int16, shape (3, H / 4, W / 4)
+        hh, vv and dd, each ``4 * 255`` times the packet coefficients of ``x / 255``
+        (``|k| <= 8 * 255``).
 
     Examples
     --------
