@@ -54,6 +54,8 @@ SCALES_PX = tuple(float(0.7 * 1.1**k) for k in range(25))
 #: Centroid disk of the spot locator, as a multiple of the spot's radius (2 sigma): 2.5 sigma,
 #: which holds 96% of a Gaussian spot's mass.
 DISK_PER_RADIUS = 1.25
+#: The band pass's Gaussian of 1 px as OpenCV's ``GaussianBlur`` takes it for float frames (9 taps).
+_GAUSS_1PX = cv2.getGaussianKernel(9, 1.0, cv2.CV_32F)
 
 
 def _float32(image: ArrayLike) -> np.ndarray:
@@ -67,6 +69,49 @@ def _float32(image: ArrayLike) -> np.ndarray:
 def _disk(radius: int) -> np.ndarray:
     offs = np.arange(-radius, radius + 1)
     return (offs[:, None] ** 2 + offs[None, :] ** 2 <= radius * radius + 0.5).astype(np.uint8)
+
+
+def _median(a: np.ndarray) -> float:
+    """Return the median of a finite array, equal to ``np.median``'s, by one partition.
+
+    ``np.median`` partitions at three places (the two middle ranks and the end, for its NaN
+    check); one partition at the upper middle rank and the largest value below it give the
+    same value in a fraction of the time. The frames this is used on are finite (checked
+    on entry).
+    """
+    flat = np.ravel(a)
+    half = flat.size // 2
+    part = np.partition(flat, half)
+    if flat.size % 2:
+        return float(part[half])
+    return float(np.mean(np.stack([part[:half].max(), part[half]])))
+
+
+def _above(values: np.ndarray, level: float) -> np.ndarray:
+    """Return ``values`` less ``level``, negative differences as zero (float32)."""
+    return np.maximum(values - np.float32(level), np.float32(0.0))
+
+
+def _band_pass(image: ArrayLike, size: int, polarity: str) -> np.ndarray:
+    """Return the Crocker-Grier band pass of a frame, the spots positive: Gaussian of 1 px minus a boxcar.
+
+    Float32 in [0, 1] levels. The boxcar is ``size`` px wide (border reflected), the Gaussian
+    OpenCV's of sigma 1 px; both have unit sum, so the band pass of the inverted frame (dark
+    spots) is the band pass of the frame with the sign turned. An 8-bit frame is filtered as
+    it is (its boxcar summed exactly in integers) and scaled once.
+    """
+    arr = np.asarray(image)
+    sign = {"bright": 1.0, "dark": -1.0}.get(polarity)
+    if sign is None:
+        raise ValueError(f"polarity {polarity!r}: expected 'bright' or 'dark'")
+    if arr.ndim == 2 and arr.dtype == np.uint8:
+        smooth = cv2.sepFilter2D(arr, cv2.CV_32F, _GAUSS_1PX, _GAUSS_1PX)
+        box = cv2.boxFilter(arr, cv2.CV_32F, (size, size), normalize=False, borderType=cv2.BORDER_REFLECT)
+        return cv2.addWeighted(smooth, sign / 255.0, box, -sign / (255.0 * size * size), 0.0)
+    g = _float32(arr)
+    smooth = cv2.GaussianBlur(g, (0, 0), 1.0)
+    box = cv2.blur(g, (size, size), borderType=cv2.BORDER_REFLECT)
+    return cv2.addWeighted(smooth, sign, box, -sign, 0.0)
 
 
 def locate_spots(
@@ -132,60 +177,52 @@ def locate_spots(
     >>> spots[["x", "y"]].round(1).values.tolist()
     [[20.3, 15.6]]
     """
-    g = _float32(image)
-    if polarity == "dark":
-        g = 1.0 - g
-    elif polarity != "bright":
-        raise ValueError(f"polarity {polarity!r}: expected 'bright' or 'dark'")
     r = max(int(np.ceil(radius_px)), 1)
-    size = 2 * r + 1
-    smooth = cv2.GaussianBlur(g, (0, 0), 1.0)
-    bp = smooth - cv2.blur(g, (size, size), borderType=cv2.BORDER_REFLECT)
-    med = float(np.median(bp))
-    noise = 1.4826 * float(np.median(np.abs(bp - med)))
-    bp = np.maximum(bp - med, 0.0)
+    bp = _band_pass(image, 2 * r + 1, polarity)
+    med = _median(bp)
+    noise = 1.4826 * _median(cv2.absdiff(bp, med))
     sep = float(separation_px) if separation_px is not None else float(r + 1)
-    sep_r = max(int(np.floor(sep / 2.0)), 1)
-    dil = cv2.dilate(bp, _disk(sep_r))
     level = max(min_snr * noise, 1e-6)
-    peaks = (bp >= dil) & (bp > level)
-    rows, cols = g.shape
-    peaks[:r, :] = peaks[rows - r :, :] = False
-    peaks[:, :r] = peaks[:, cols - r :] = False
-    cy, cx = np.nonzero(peaks)
+    rows, cols = bp.shape
+    # local maxima above the noise, away from the edge: the candidates above the level first,
+    # then the maximum filter read at them only (the background ``med`` is taken off the values
+    # read, not off the frame: the maximum filter commutes with it)
+    inner = bp[r : rows - r, r : cols - r]
+    iy, ix = np.divmod(np.flatnonzero(inner > np.float32(med + level)), max(cols - 2 * r, 1))
+    flat = (iy + r) * cols + (ix + r)
+    dil = cv2.dilate(bp, _disk(max(int(np.floor(sep / 2.0)), 1)))
+    values = bp.ravel()
+    flat = flat[values[flat] >= dil.ravel()[flat]]
     cols_out = ["x", "y", "r", "mass", "snr"]
-    if cy.size == 0:
+    if flat.size == 0:
         return pd.DataFrame({c: np.zeros(0) for c in cols_out})
-    offs = np.arange(-r, r + 1)
-    mask = _disk(r).astype(np.float32)
-    ox, oy = offs[None, :].astype(np.float32), offs[:, None].astype(np.float32)
+    cy, cx = np.divmod(flat, cols)
+    disk = _disk(r).astype(bool)
+    oy, ox = (v[disk] for v in np.mgrid[-r : r + 1, -r : r + 1])
+    ring = oy * cols + ox  # the disk's flat offsets
+    ox32, oy32 = ox.astype(np.float32), oy.astype(np.float32)
     fx = np.zeros(cx.size, np.float32)
     fy = np.zeros(cy.size, np.float32)
-    active = np.ones(cx.size, bool)
+    active = np.arange(cx.size)
     for _ in range(max(int(max_iterations), 1)):
-        idx = np.flatnonzero(active)
-        if idx.size == 0:
-            break
-        patch = bp[cy[idx, None, None] + offs[None, :, None], cx[idx, None, None] + offs[None, None, :]]
-        patch = patch * mask
-        mass = patch.sum(axis=(1, 2))
-        safe = np.where(mass > 0, mass, 1.0)
-        dx = (patch * ox).sum(axis=(1, 2)) / safe
-        dy = (patch * oy).sum(axis=(1, 2)) / safe
-        fx[idx], fy[idx] = dx, dy
-        move = (np.abs(dx) > 0.6) | (np.abs(dy) > 0.6)
+        patch = _above(values.take((cy[active] * cols + cx[active])[:, None] + ring), med)
+        mass = patch.sum(axis=1)
+        safe = np.where(mass > 0, mass, np.float32(1.0))
+        dx, dy = (patch @ ox32) / safe, (patch @ oy32) / safe
+        fx[active], fy[active] = dx, dy
         step_x = np.where(np.abs(dx) > 0.6, np.sign(dx), 0).astype(np.intp)
         step_y = np.where(np.abs(dy) > 0.6, np.sign(dy), 0).astype(np.intp)
-        nx, ny = cx[idx] + step_x, cy[idx] + step_y
-        inside = (nx >= r) & (nx < cols - r) & (ny >= r) & (ny < rows - r)
-        move &= inside
-        cx[idx[move]], cy[idx[move]] = nx[move], ny[move]
-        active[idx[~move]] = False
-    patch = bp[cy[:, None, None] + offs[None, :, None], cx[:, None, None] + offs[None, None, :]] * mask
-    mass = patch.sum(axis=(1, 2)).astype(np.float64)
+        nx, ny = cx[active] + step_x, cy[active] + step_y
+        move = ((step_x != 0) | (step_y != 0)) & (nx >= r) & (nx < cols - r) & (ny >= r) & (ny < rows - r)
+        cx[active[move]], cy[active[move]] = nx[move], ny[move]
+        active = active[move]
+        if active.size == 0:
+            break
+    centre = cy * cols + cx
+    mass = _above(values.take(centre[:, None] + ring), med).sum(axis=1).astype(np.float64)
     x = cx + fx.astype(np.float64)
     y = cy + fy.astype(np.float64)
-    snr = bp[cy, cx].astype(np.float64) / max(noise, 1e-12)
+    snr = _above(values[centre], med).astype(np.float64) / max(noise, 1e-12)
     keep = np.ones(x.size, bool)
     if x.size > 1:  # of two spots closer than the separation, the brighter stays
         pairs = cKDTree(np.column_stack([x, y])).query_pairs(sep - 1e-9, output_type="ndarray")
@@ -196,8 +233,10 @@ def locate_spots(
             for a, b in pairs[np.argsort(np.minimum(rank[pairs[:, 0]], rank[pairs[:, 1]]))]:
                 if keep[a] and keep[b]:
                     keep[b if rank[a] < rank[b] else a] = False
-    out = pd.DataFrame({"x": x[keep], "y": y[keep], "r": float(r), "mass": mass[keep], "snr": snr[keep]})
-    return out.sort_values(["y", "x"], kind="stable").reset_index(drop=True)
+    kept = np.flatnonzero(keep)
+    kept = kept[np.lexsort((x[kept], y[kept]))]  # by y, then x
+    table = np.column_stack([x[kept], y[kept], np.full(kept.size, float(r)), mass[kept], snr[kept]])
+    return pd.DataFrame(table, columns=cols_out)
 
 
 @dataclass(frozen=True)
