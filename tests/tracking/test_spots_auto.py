@@ -10,6 +10,7 @@ import pytest
 from scipy.spatial import cKDTree
 
 from workbench.synth import Camera, NoiseSpec, Optics, SequenceSpec, synth_sequence
+from workbench.synth.bright_field import BrightFieldBeadSpec, bead_with_distractor
 from workbench.synth.scene import BeadAppearance
 from workbench.tracking import DetectorSpec, locate
 from workbench.tracking.spots import choose_detector, resolve, spot_disk_px
@@ -70,8 +71,16 @@ def test_defocused_dense_colloids_are_sized_by_scale_not_by_threshold():
                          noise_rng=np.random.default_rng(1))  # fmt: skip
     choice = choose_detector(seq.frames)
     assert choice.kind == "spots" and 3.0 <= choice.radius_px <= 3.6 and choice.disk_px == 4.0
+    assert choice.spot_share >= 0.9  # clearly spots: resolve looks for no large bead
     spec_px, _ = resolve(DetectorSpec(kind="auto"), seq.frames)
     found = locate(seq.frames[0], detector=spec_px)
     truth = seq.truth[seq.truth["frame"] == 1][["x", "y"]].to_numpy()
     d, _ = cKDTree(found[["x_px", "y_px"]].to_numpy()).query(truth)
     assert (d < 1.5).sum() >= 450 and len(found) <= (d < 1.5).sum() + 10
+
+
+def test_a_bead_rims_contrast_is_no_spots_share():
+    """A bright-field bead of 15 px beside a cell: its rim holds the contrast, no blob of spot size."""
+    spec = BrightFieldBeadSpec(radius_px=15.0, distractor="body", n_frames=1)
+    frames, _ = bead_with_distractor(spec, seed=3)
+    assert choose_detector(frames).spot_share <= 0.1

@@ -49,6 +49,13 @@ SPOT_RADIUS_MAX_PX = 7.0
 #: noise, :func:`_radius_by_moments`) of a particle that can be a spot: beyond it (the paper's
 #: 30-50 um beads, 6-10 px) it is a bead for the Hough path whatever its fine structure's scale.
 SPOT_EXTENT_MAX_PX = 6.0
+#: Least :attr:`DetectorChoice.spot_share` of a spot choice for which :func:`resolve` looks for no
+#: large bead: most of the contrast in blobs of spot size leaves no bead rim of 12 px or more.
+SPOT_SHARE_MIN = 0.5
+#: Particles the scale-space search looks at: it reads the frames in turn until it has seen this
+#: many (a field of colloids has them in its first frame; the median scale of their stronger half
+#: is then known to about 1%).
+SCALE_PARTICLES_MIN = 200
 #: Scales of the scale-space search (px, Gaussian sigma): 0.7 to 6.8 px in steps of 10%.
 SCALES_PX = tuple(float(0.7 * 1.1**k) for k in range(25))
 #: Centroid disk of the spot locator, as a multiple of the spot's radius (2 sigma): 2.5 sigma,
@@ -257,6 +264,11 @@ class DetectorChoice:
     disk_px : float, optional
         ``kind="spots"``: the centroid disk for :func:`locate_spots` (:func:`spot_disk_px`);
         NaN for ``"hough"``.
+    spot_share : float, optional
+        The least share, over the frames looked at, of the contrast above the noise that lies
+        in blobs no wider than :data:`SPOT_EXTENT_MAX_PX` (:func:`_radius_by_moments`): near 1
+        for a field of small spots, near 0 where a bead's rim or a cell holds the contrast;
+        NaN when the radius was given.
 
     References
     ----------
@@ -275,6 +287,7 @@ class DetectorChoice:
     radius_px: float
     reason: str
     disk_px: float = math.nan
+    spot_share: float = math.nan
 
 
 def _contrast(frame: np.ndarray) -> np.ndarray:
@@ -282,23 +295,24 @@ def _contrast(frame: np.ndarray) -> np.ndarray:
     return frame - cv2.GaussianBlur(frame, (0, 0), 12.0)
 
 
-def _radius_by_moments(c: np.ndarray) -> float:
-    """Particle radius (px) from the contrast-weighted second moment of the median particle.
+def _radius_by_moments(c: np.ndarray) -> tuple[float, float]:
+    """Particle radius (px) from the contrast-weighted second moment of the median particle; spots' share.
 
     Blobs: ``|c|`` smoothed by 1 px above 4 noise standard deviations, closed by a 5 px
     disk (a ring's dark rim and bright centre become one blob); blobs of fewer than 5 px
     are noise. For each, ``R = sqrt(2 <rho^2>)`` with ``rho`` the distance to its
     ``|c|``-weighted centroid: the radius of a uniform disc, 2 sigma of a Gaussian spot.
-    Returns the median R (NaN when no blob is left).
+    Returns the median R and the share of the blobs' summed ``|c|`` in blobs of R up to
+    :data:`SPOT_EXTENT_MAX_PX` (NaN and 0 when no blob is left).
     """
     a = cv2.GaussianBlur(np.abs(c), (0, 0), 1.0)
     sigma = _noise_sigma(cv2.GaussianBlur(c, (0, 0), 1.0))
-    mask = (a > 4.0 * sigma + float(np.median(a))).astype(np.uint8)
+    mask = (a > 4.0 * sigma + _median(a)).astype(np.uint8)
     mask = cv2.morphologyEx(mask, cv2.MORPH_CLOSE, _disk(2))
     n, labels, stats, _ = cv2.connectedComponentsWithStats(mask, connectivity=8)
     yy, xx = np.nonzero(labels)
     if yy.size == 0:
-        return float("nan")
+        return float("nan"), 0.0
     lab: np.ndarray = labels[yy, xx]
     w = np.abs(c[yy, xx]).astype(np.float64)
     m0 = np.bincount(lab, w, n)
@@ -308,11 +322,12 @@ def _radius_by_moments(c: np.ndarray) -> float:
     ok = (stats[:, cv2.CC_STAT_AREA] >= 5) & (m0 > 0)
     ok[0] = False
     if not ok.any():
-        return float("nan")
-    return float(np.sqrt(2.0 * np.median(r2[ok])))
+        return float("nan"), 0.0
+    small = ok & (2.0 * r2 <= SPOT_EXTENT_MAX_PX**2)
+    return float(np.sqrt(2.0 * np.median(r2[ok]))), float(m0[small].sum() / m0[ok].sum())
 
 
-def _scale_by_log(c: np.ndarray) -> float:
+def _scale_by_log(c: np.ndarray) -> tuple[float, int]:
     """Characteristic scale (px, Gaussian sigma) of the particles of one polarity: scale-space selection.
 
     ``c`` is the contrast with the particles positive. Its scale-normalised Laplacian of
@@ -321,35 +336,40 @@ def _scale_by_log(c: np.ndarray) -> float:
     (3 x 3 x 3) above 5 times the robust noise of ``L`` at that scale, and its scale is that of
     the maximum, refined by a parabola in log-scale. For a Gaussian spot of standard deviation
     ``sigma`` the maximum lies at ``s = sigma``; for a uniform disc of radius R at R/sqrt(2).
-    Returns the median scale of the stronger half of the particles (NaN when none).
+    Returns the median scale of the stronger half of the particles (NaN when none) and the
+    number of particles.
     """
-    stack = np.empty((len(SCALES_PX), *c.shape), np.float32)
-    for i, s in enumerate(SCALES_PX):
-        g = cv2.GaussianBlur(c, (0, 0), s)
-        stack[i] = np.float32(-s * s) * cv2.Laplacian(g, cv2.CV_32F, ksize=1)
-    noise = np.array([_noise_sigma(x[::2, ::2]) for x in stack], np.float32)  # a quarter of the pixels
+    stack, planar = [], []
     box = np.ones((3, 3), np.uint8)
-    planar = np.stack([cv2.dilate(x, box) for x in stack])
-    across = planar.copy()
-    across[1:] = np.maximum(across[1:], planar[:-1])
-    across[:-1] = np.maximum(across[:-1], planar[1:])
-    peak = (stack >= across) & (stack > 5.0 * noise[:, None, None])
-    peak[0] = peak[-1] = False  # a maximum at the ends of the range is not located in scale
-    k, yy, xx = np.nonzero(peak)
+    for s in SCALES_PX:
+        g = cv2.GaussianBlur(c, (0, 0), s)
+        lap = np.float32(-s * s) * cv2.Laplacian(g, cv2.CV_32F, ksize=1)
+        stack.append(lap.ravel())
+        planar.append(cv2.dilate(lap, box).ravel())
+    noise = [_noise_sigma(x.reshape(c.shape)[::2, ::2]) for x in stack]  # a quarter of the pixels
+    # the maxima over position and scale, read at the pixels above the noise only; a maximum
+    # at the ends of the range is not located in scale
+    ks, found = [], []
+    for k in range(1, len(stack) - 1):
+        at = np.flatnonzero(stack[k] > np.float32(5.0) * np.float32(noise[k]))
+        v = stack[k][at]
+        at = at[(v >= planar[k - 1][at]) & (v >= planar[k][at]) & (v >= planar[k + 1][at])]
+        ks.append(np.full(at.size, k))
+        found.append([stack[k - 1][at], stack[k][at], stack[k + 1][at]])
+    k = np.concatenate(ks)
     if k.size == 0:
-        return float("nan")
-    resp = stack[k, yy, xx].astype(np.float64)
-    lo, hi = stack[k - 1, yy, xx].astype(np.float64), stack[k + 1, yy, xx].astype(np.float64)
+        return float("nan"), 0
+    lo, resp, hi = (np.concatenate([f[i] for f in found]).astype(np.float64) for i in range(3))
     curv = lo - 2.0 * resp + hi
     shift = np.where(curv < 0, 0.5 * (lo - hi) / np.where(curv < 0, curv, -1.0), 0.0)
     log_s = np.log(np.asarray(SCALES_PX))[k] + np.clip(shift, -0.5, 0.5) * np.log(1.1)
     strong = resp >= np.median(resp)
-    return float(np.exp(np.median(log_s[strong])))
+    return float(np.exp(np.median(log_s[strong]))), int(k.size)
 
 
 def _noise_sigma(c: np.ndarray) -> float:
     """Robust noise standard deviation of the contrast (1.4826 x its median absolute deviation)."""
-    return 1.4826 * float(np.median(np.abs(c - np.median(c))))
+    return 1.4826 * _median(np.abs(c - np.asarray(_median(c), c.dtype)))
 
 
 def choose_detector(
@@ -367,9 +387,11 @@ def choose_detector(
     one polarity and an extent up to :data:`SPOT_EXTENT_MAX_PX` are spots; their radius is
     2 sigma, with sigma the median scale at which the particles' scale-normalised Laplacian of
     Gaussian peaks (:func:`_scale_by_log`: exact for Gaussian spots of any size, free of the
-    threshold). Spots up to :data:`SPOT_RADIUS_MAX_PX` go to :func:`locate_spots` with a
-    centroid disk of :func:`spot_disk_px` (1.25 times the radius, at least 2 px); others to
-    the refined Hough transform, with radii 0.7-1.4 times the extent.
+    threshold), the median over the frames read until :data:`SCALE_PARTICLES_MIN` particles
+    have been seen (the first alone in a field of colloids). Spots up to
+    :data:`SPOT_RADIUS_MAX_PX` go to :func:`locate_spots` with a centroid disk of
+    :func:`spot_disk_px` (1.25 times the radius, at least 2 px); others to the refined Hough
+    transform, with radii 0.7-1.4 times the extent.
 
     Parameters
     ----------
@@ -423,7 +445,7 @@ def choose_detector(
     n = min(int(n_frames), len(arr))
     cs = [_contrast(_float32(arr[k])) for k in range(n)]
     c = np.concatenate([x.ravel() for x in cs])
-    med = float(np.median(c))
+    med = _median(c)
     lo, hi = np.quantile(c, [0.0005, 0.9995])
     floor = 3.3 * _noise_sigma(c)
     dark, bright = max(med - float(lo) - floor, 0.0), max(float(hi) - med - floor, 0.0)
@@ -439,7 +461,9 @@ def choose_detector(
     tails = f"contrast above noise: dark {dark:.3f}, bright {bright:.3f}"
     if radius_px is not None:
         return _given_radius(float(radius_px), polarity, f"frames 1-{n}: {tails}")
-    radii = [r for r in (_radius_by_moments(x) for x in cs) if np.isfinite(r)]
+    moments = [_radius_by_moments(x) for x in cs]
+    radii = [r for r, _ in moments if np.isfinite(r)]
+    share = min(f for _, f in moments)
     if not radii or (max(dark, bright) <= 0.0 and not given):
         raise InvalidImageError(
             f"detector=auto found no particle standing out of the noise in the first {n} frame(s)"
@@ -448,7 +472,13 @@ def choose_detector(
     why = "bright and dark parts (rings)" if polarity == "both" else f"extent above {SPOT_EXTENT_MAX_PX:g} px"
     if polarity != "both" and radius <= SPOT_EXTENT_MAX_PX:
         sign = -1.0 if polarity == "dark" else 1.0
-        scales = [v for v in (_scale_by_log(sign * x) for x in cs) if np.isfinite(v)]
+        scales, seen = [], 0
+        for x in cs:  # frames until SCALE_PARTICLES_MIN particles have been seen
+            v, count = _scale_by_log(sign * x)
+            scales += [v] if np.isfinite(v) else []
+            seen += count
+            if seen >= SCALE_PARTICLES_MIN:
+                break
         spot_r = 2.0 * float(np.median(scales)) if scales else radius
         if spot_r <= SPOT_RADIUS_MAX_PX:
             disk = spot_disk_px(spot_r, radius)
@@ -460,6 +490,7 @@ def choose_detector(
                 f"(2 x their scale-space scale; {radius:.1f} px above the noise), centroid disk "
                 f"{disk:g} px (frames 1-{n}: {tails})",
                 disk,
+                share,
             )
         why = f"radius {spot_r:.1f} px (scale space) above {SPOT_RADIUS_MAX_PX:g} px"
     return DetectorChoice(
@@ -468,6 +499,7 @@ def choose_detector(
         radius,
         f"detector=auto chose hough: {polarity} particles of radius {radius:.1f} px, {why} "
         f"(frames 1-{n}: {tails})",
+        spot_share=share,
     )
 
 
@@ -516,7 +548,10 @@ def resolve(
 
     Frames holding bright-field beads of 12 px radius or more (found by their edges,
     :func:`~workbench.tracking.hough.large_bead_spec`, when ``radius_px`` is not given) get
-    circle fits of the beads' outer edge (``kind="hough"``, ``refine="circle"``). Otherwise
+    circle fits of the beads' outer edge (``kind="hough"``, ``refine="circle"``). That search
+    is skipped for a spot choice whose :attr:`~DetectorChoice.spot_share` is at least
+    :data:`SPOT_SHARE_MIN` (small spots hold most of the contrast: a field of colloids, where
+    the search would fit hundreds of Hough candidates in vain). Otherwise
     a spot choice becomes ``kind="spots"`` with the choice's polarity and centroid disk;
     a Hough choice ``kind="hough"`` with radii 0.7-1.4 times the particles' radius (at
     least 2-3 px) and ``min_dist_px`` 1.6 times the smallest. A spec of another kind is
@@ -560,7 +595,8 @@ def resolve(
     choice = choose_detector(frames, radius_px=radius_px, polarity=polarity)
     from workbench.tracking.hough import large_bead_spec  # hough imports this module
 
-    large = large_bead_spec(frames, spec) if radius_px is None else None
+    clearly_spots = choice.kind == "spots" and choice.spot_share >= SPOT_SHARE_MIN
+    large = large_bead_spec(frames, spec) if radius_px is None and not clearly_spots else None
     if large is not None:  # beads of 12 px and more: located by circle fits of their own edge
         return large
     r = choice.radius_px
