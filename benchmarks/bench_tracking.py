@@ -363,8 +363,9 @@ def end_to_end_entry(quick: bool) -> Entry:
     Each is warmed up on the first frames (imports, OpenCV's set-up; numba's compile,
     reported as ``compile_s``), then timed on the whole recording (``median_s`` is the
     seconds for the recording, the median of 3 runs); the alphas are :func:`windowed_alpha`'s
-    over windows of :data:`ALPHA_WINDOW` frames. ``met``: ``ratio`` at least
-    :data:`END_TO_END_RATIO` at an alpha at least trackpy's.
+    over windows of :data:`ALPHA_WINDOW` frames; ``choose_s`` (``detector=auto``'s choice, s)
+    and ``detect_ms_per_frame`` (detection with that choice) are two of its stages on their own.
+    ``met``: ``ratio`` at least :data:`END_TO_END_RATIO` at an alpha at least trackpy's.
     """
     import workbench as wb
 
@@ -386,6 +387,11 @@ def end_to_end_entry(quick: bool) -> Entry:
     wb.tracking.track(frames[:5])  # warm-up: imports, caches, OpenCV's first calls
     ours, tracks = _time_kept(lambda: wb.tracking.track(frames), 1, repeats, 0)
     extra["fps"] = round(n / ours.median_s, 1)
+    # two of its stages on their own: the detector's choice (once a recording), then detection
+    choose_t, (spec, _) = _time_kept(lambda: resolve(DetectorSpec(kind="auto"), frames), 1, repeats, 0)
+    detect_t, _ = _time_kept(lambda: detect_all(frames, spec), n, repeats, 0)
+    extra["choose_s"] = round(choose_t.median_s, 3)
+    extra["detect_ms_per_frame"] = round(1e3 * detect_t.median_s, 2)
     extra.update(_counts(seq.truth, tracks, "ours", ALPHA_WINDOW))
     detector, linker = tracks.attrs["detector"], tracks.attrs["linker"]
     note = (
