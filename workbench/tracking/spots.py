@@ -187,7 +187,7 @@ def locate_spots(
     r = max(int(np.ceil(radius_px)), 1)
     bp = _band_pass(image, 2 * r + 1, polarity)
     med = _median(bp)
-    noise = 1.4826 * _median(cv2.absdiff(bp, med))
+    noise = 1.4826 * _median(np.abs(bp - np.float32(med)))
     sep = float(separation_px) if separation_px is not None else float(r + 1)
     level = max(min_snr * noise, 1e-6)
     rows, cols = bp.shape
@@ -350,12 +350,12 @@ def _scale_by_log(c: np.ndarray) -> tuple[float, int]:
     # the maxima over position and scale, read at the pixels above the noise only; a maximum
     # at the ends of the range is not located in scale
     ks, found = [], []
-    for k in range(1, len(stack) - 1):
-        at = np.flatnonzero(stack[k] > np.float32(5.0) * np.float32(noise[k]))
-        v = stack[k][at]
-        at = at[(v >= planar[k - 1][at]) & (v >= planar[k][at]) & (v >= planar[k + 1][at])]
-        ks.append(np.full(at.size, k))
-        found.append([stack[k - 1][at], stack[k][at], stack[k + 1][at]])
+    for i in range(1, len(stack) - 1):
+        at = np.flatnonzero(stack[i] > np.float32(5.0) * np.float32(noise[i]))
+        v = stack[i][at]
+        at = at[(v >= planar[i - 1][at]) & (v >= planar[i][at]) & (v >= planar[i + 1][at])]
+        ks.append(np.full(at.size, i))
+        found.append([stack[i - 1][at], stack[i][at], stack[i + 1][at]])
     k = np.concatenate(ks)
     if k.size == 0:
         return float("nan"), 0
