@@ -85,6 +85,12 @@ def _median(a: np.ndarray) -> float:
     check); one partition at the upper middle rank and the largest value below it give the
     same value in a fraction of the time. The frames this is used on are finite (checked
     on entry).
+
+    Examples
+    --------
+    >>> values = np.random.default_rng(0).normal(size=1000).astype(np.float32)
+    >>> _median(values) == float(np.median(values)), _median(values[1:]) == float(np.median(values[1:]))
+    (True, True)
     """
     flat = np.ravel(a)
     half = flat.size // 2
