@@ -49,11 +49,20 @@ SPOT_RADIUS_MAX_PX = 7.0
 #: noise, :func:`_radius_by_moments`) of a particle that can be a spot: beyond it (the paper's
 #: 30-50 um beads, 6-10 px) it is a bead for the Hough path whatever its fine structure's scale.
 SPOT_EXTENT_MAX_PX = 6.0
+#: Least :attr:`DetectorChoice.spot_share` of a spot choice for which :func:`resolve` looks for no
+#: large bead: most of the contrast in blobs of spot size leaves no bead rim of 12 px or more.
+SPOT_SHARE_MIN = 0.5
+#: Particles the scale-space search looks at: it reads the frames in turn until it has seen this
+#: many (a field of colloids has them in its first frame; the median scale of their stronger half
+#: is then known to about 1%).
+SCALE_PARTICLES_MIN = 200
 #: Scales of the scale-space search (px, Gaussian sigma): 0.7 to 6.8 px in steps of 10%.
 SCALES_PX = tuple(float(0.7 * 1.1**k) for k in range(25))
 #: Centroid disk of the spot locator, as a multiple of the spot's radius (2 sigma): 2.5 sigma,
 #: which holds 96% of a Gaussian spot's mass.
 DISK_PER_RADIUS = 1.25
+#: The band pass's Gaussian of 1 px as OpenCV's ``GaussianBlur`` takes it for float frames (9 taps).
+_GAUSS_1PX = cv2.getGaussianKernel(9, 1.0, cv2.CV_32F)
 
 
 def _float32(image: ArrayLike) -> np.ndarray:
@@ -67,6 +76,55 @@ def _float32(image: ArrayLike) -> np.ndarray:
 def _disk(radius: int) -> np.ndarray:
     offs = np.arange(-radius, radius + 1)
     return (offs[:, None] ** 2 + offs[None, :] ** 2 <= radius * radius + 0.5).astype(np.uint8)
+
+
+def _median(a: np.ndarray) -> float:
+    """Return the median of a finite array, equal to ``np.median``'s, by one partition.
+
+    ``np.median`` partitions at three places (the two middle ranks and the end, for its NaN
+    check); one partition at the upper middle rank and the largest value below it give the
+    same value in a fraction of the time. The frames this is used on are finite (checked
+    on entry).
+
+    Examples
+    --------
+    >>> values = np.random.default_rng(0).normal(size=1000).astype(np.float32)
+    >>> _median(values) == float(np.median(values)), _median(values[1:]) == float(np.median(values[1:]))
+    (True, True)
+    """
+    flat = np.ravel(a)
+    half = flat.size // 2
+    part = np.partition(flat, half)
+    if flat.size % 2:
+        return float(part[half])
+    return float(np.mean(np.stack([part[:half].max(), part[half]])))
+
+
+def _above(values: np.ndarray, level: float) -> np.ndarray:
+    """Return ``values`` less ``level``, negative differences as zero (float32)."""
+    return np.maximum(values - np.float32(level), np.float32(0.0))
+
+
+def _band_pass(image: ArrayLike, size: int, polarity: str) -> np.ndarray:
+    """Return the Crocker-Grier band pass of a frame, the spots positive: Gaussian of 1 px minus a boxcar.
+
+    Float32 in [0, 1] levels. The boxcar is ``size`` px wide (border reflected), the Gaussian
+    OpenCV's of sigma 1 px; both have unit sum, so the band pass of the inverted frame (dark
+    spots) is the band pass of the frame with the sign turned. An 8-bit frame is filtered as
+    it is (its boxcar summed exactly in integers) and scaled once.
+    """
+    arr = np.asarray(image)
+    sign = {"bright": 1.0, "dark": -1.0}.get(polarity)
+    if sign is None:
+        raise ValueError(f"polarity {polarity!r}: expected 'bright' or 'dark'")
+    if arr.ndim == 2 and arr.dtype == np.uint8:
+        smooth = cv2.sepFilter2D(arr, cv2.CV_32F, _GAUSS_1PX, _GAUSS_1PX)
+        box = cv2.boxFilter(arr, cv2.CV_32F, (size, size), normalize=False, borderType=cv2.BORDER_REFLECT)
+        return cv2.addWeighted(smooth, sign / 255.0, box, -sign / (255.0 * size * size), 0.0)
+    g = _float32(arr)
+    smooth = cv2.GaussianBlur(g, (0, 0), 1.0)
+    box = cv2.blur(g, (size, size), borderType=cv2.BORDER_REFLECT)
+    return cv2.addWeighted(smooth, sign, box, -sign, 0.0)
 
 
 def locate_spots(
@@ -132,60 +190,52 @@ def locate_spots(
     >>> spots[["x", "y"]].round(1).values.tolist()
     [[20.3, 15.6]]
     """
-    g = _float32(image)
-    if polarity == "dark":
-        g = 1.0 - g
-    elif polarity != "bright":
-        raise ValueError(f"polarity {polarity!r}: expected 'bright' or 'dark'")
     r = max(int(np.ceil(radius_px)), 1)
-    size = 2 * r + 1
-    smooth = cv2.GaussianBlur(g, (0, 0), 1.0)
-    bp = smooth - cv2.blur(g, (size, size), borderType=cv2.BORDER_REFLECT)
-    med = float(np.median(bp))
-    noise = 1.4826 * float(np.median(np.abs(bp - med)))
-    bp = np.maximum(bp - med, 0.0)
+    bp = _band_pass(image, 2 * r + 1, polarity)
+    med = _median(bp)
+    noise = 1.4826 * _median(np.abs(bp - np.float32(med)))
     sep = float(separation_px) if separation_px is not None else float(r + 1)
-    sep_r = max(int(np.floor(sep / 2.0)), 1)
-    dil = cv2.dilate(bp, _disk(sep_r))
     level = max(min_snr * noise, 1e-6)
-    peaks = (bp >= dil) & (bp > level)
-    rows, cols = g.shape
-    peaks[:r, :] = peaks[rows - r :, :] = False
-    peaks[:, :r] = peaks[:, cols - r :] = False
-    cy, cx = np.nonzero(peaks)
+    rows, cols = bp.shape
+    # local maxima above the noise, away from the edge: the candidates above the level first,
+    # then the maximum filter read at them only (the background ``med`` is taken off the values
+    # read, not off the frame: the maximum filter commutes with it)
+    inner = bp[r : rows - r, r : cols - r]
+    iy, ix = np.divmod(np.flatnonzero(inner > np.float32(med + level)), max(cols - 2 * r, 1))
+    flat = (iy + r) * cols + (ix + r)
+    dil = cv2.dilate(bp, _disk(max(int(np.floor(sep / 2.0)), 1)))
+    values = bp.ravel()
+    flat = flat[values[flat] >= dil.ravel()[flat]]
     cols_out = ["x", "y", "r", "mass", "snr"]
-    if cy.size == 0:
+    if flat.size == 0:
         return pd.DataFrame({c: np.zeros(0) for c in cols_out})
-    offs = np.arange(-r, r + 1)
-    mask = _disk(r).astype(np.float32)
-    ox, oy = offs[None, :].astype(np.float32), offs[:, None].astype(np.float32)
+    cy, cx = np.divmod(flat, cols)
+    disk = _disk(r).astype(bool)
+    oy, ox = (v[disk] for v in np.mgrid[-r : r + 1, -r : r + 1])
+    ring = oy * cols + ox  # the disk's flat offsets
+    ox32, oy32 = ox.astype(np.float32), oy.astype(np.float32)
     fx = np.zeros(cx.size, np.float32)
     fy = np.zeros(cy.size, np.float32)
-    active = np.ones(cx.size, bool)
+    active = np.arange(cx.size)
     for _ in range(max(int(max_iterations), 1)):
-        idx = np.flatnonzero(active)
-        if idx.size == 0:
-            break
-        patch = bp[cy[idx, None, None] + offs[None, :, None], cx[idx, None, None] + offs[None, None, :]]
-        patch = patch * mask
-        mass = patch.sum(axis=(1, 2))
-        safe = np.where(mass > 0, mass, 1.0)
-        dx = (patch * ox).sum(axis=(1, 2)) / safe
-        dy = (patch * oy).sum(axis=(1, 2)) / safe
-        fx[idx], fy[idx] = dx, dy
-        move = (np.abs(dx) > 0.6) | (np.abs(dy) > 0.6)
+        patch = _above(values.take((cy[active] * cols + cx[active])[:, None] + ring), med)
+        mass = patch.sum(axis=1)
+        safe = np.where(mass > 0, mass, np.float32(1.0))
+        dx, dy = (patch @ ox32) / safe, (patch @ oy32) / safe
+        fx[active], fy[active] = dx, dy
         step_x = np.where(np.abs(dx) > 0.6, np.sign(dx), 0).astype(np.intp)
         step_y = np.where(np.abs(dy) > 0.6, np.sign(dy), 0).astype(np.intp)
-        nx, ny = cx[idx] + step_x, cy[idx] + step_y
-        inside = (nx >= r) & (nx < cols - r) & (ny >= r) & (ny < rows - r)
-        move &= inside
-        cx[idx[move]], cy[idx[move]] = nx[move], ny[move]
-        active[idx[~move]] = False
-    patch = bp[cy[:, None, None] + offs[None, :, None], cx[:, None, None] + offs[None, None, :]] * mask
-    mass = patch.sum(axis=(1, 2)).astype(np.float64)
+        nx, ny = cx[active] + step_x, cy[active] + step_y
+        move = ((step_x != 0) | (step_y != 0)) & (nx >= r) & (nx < cols - r) & (ny >= r) & (ny < rows - r)
+        cx[active[move]], cy[active[move]] = nx[move], ny[move]
+        active = active[move]
+        if active.size == 0:
+            break
+    centre = cy * cols + cx
+    mass = _above(values.take(centre[:, None] + ring), med).sum(axis=1).astype(np.float64)
     x = cx + fx.astype(np.float64)
     y = cy + fy.astype(np.float64)
-    snr = bp[cy, cx].astype(np.float64) / max(noise, 1e-12)
+    snr = _above(values[centre], med).astype(np.float64) / max(noise, 1e-12)
     keep = np.ones(x.size, bool)
     if x.size > 1:  # of two spots closer than the separation, the brighter stays
         pairs = cKDTree(np.column_stack([x, y])).query_pairs(sep - 1e-9, output_type="ndarray")
@@ -196,8 +246,10 @@ def locate_spots(
             for a, b in pairs[np.argsort(np.minimum(rank[pairs[:, 0]], rank[pairs[:, 1]]))]:
                 if keep[a] and keep[b]:
                     keep[b if rank[a] < rank[b] else a] = False
-    out = pd.DataFrame({"x": x[keep], "y": y[keep], "r": float(r), "mass": mass[keep], "snr": snr[keep]})
-    return out.sort_values(["y", "x"], kind="stable").reset_index(drop=True)
+    kept = np.flatnonzero(keep)
+    kept = kept[np.lexsort((x[kept], y[kept]))]  # by y, then x
+    table = np.column_stack([x[kept], y[kept], np.full(kept.size, float(r)), mass[kept], snr[kept]])
+    return pd.DataFrame(table, columns=cols_out)
 
 
 @dataclass(frozen=True)
@@ -218,6 +270,11 @@ class DetectorChoice:
     disk_px : float, optional
         ``kind="spots"``: the centroid disk for :func:`locate_spots` (:func:`spot_disk_px`);
         NaN for ``"hough"``.
+    spot_share : float, optional
+        The least share, over the frames looked at, of the contrast above the noise that lies
+        in blobs no wider than :data:`SPOT_EXTENT_MAX_PX` (:func:`_radius_by_moments`): near 1
+        for a field of small spots, near 0 where a bead's rim or a cell holds the contrast;
+        NaN when the radius was given.
 
     References
     ----------
@@ -236,6 +293,7 @@ class DetectorChoice:
     radius_px: float
     reason: str
     disk_px: float = math.nan
+    spot_share: float = math.nan
 
 
 def _contrast(frame: np.ndarray) -> np.ndarray:
@@ -243,23 +301,24 @@ def _contrast(frame: np.ndarray) -> np.ndarray:
     return frame - cv2.GaussianBlur(frame, (0, 0), 12.0)
 
 
-def _radius_by_moments(c: np.ndarray) -> float:
-    """Particle radius (px) from the contrast-weighted second moment of the median particle.
+def _radius_by_moments(c: np.ndarray) -> tuple[float, float]:
+    """Particle radius (px) from the contrast-weighted second moment of the median particle; spots' share.
 
     Blobs: ``|c|`` smoothed by 1 px above 4 noise standard deviations, closed by a 5 px
     disk (a ring's dark rim and bright centre become one blob); blobs of fewer than 5 px
     are noise. For each, ``R = sqrt(2 <rho^2>)`` with ``rho`` the distance to its
     ``|c|``-weighted centroid: the radius of a uniform disc, 2 sigma of a Gaussian spot.
-    Returns the median R (NaN when no blob is left).
+    Returns the median R and the share of the blobs' summed ``|c|`` in blobs of R up to
+    :data:`SPOT_EXTENT_MAX_PX` (NaN and 0 when no blob is left).
     """
     a = cv2.GaussianBlur(np.abs(c), (0, 0), 1.0)
     sigma = _noise_sigma(cv2.GaussianBlur(c, (0, 0), 1.0))
-    mask = (a > 4.0 * sigma + float(np.median(a))).astype(np.uint8)
+    mask = (a > 4.0 * sigma + _median(a)).astype(np.uint8)
     mask = cv2.morphologyEx(mask, cv2.MORPH_CLOSE, _disk(2))
     n, labels, stats, _ = cv2.connectedComponentsWithStats(mask, connectivity=8)
     yy, xx = np.nonzero(labels)
     if yy.size == 0:
-        return float("nan")
+        return float("nan"), 0.0
     lab: np.ndarray = labels[yy, xx]
     w = np.abs(c[yy, xx]).astype(np.float64)
     m0 = np.bincount(lab, w, n)
@@ -269,11 +328,12 @@ def _radius_by_moments(c: np.ndarray) -> float:
     ok = (stats[:, cv2.CC_STAT_AREA] >= 5) & (m0 > 0)
     ok[0] = False
     if not ok.any():
-        return float("nan")
-    return float(np.sqrt(2.0 * np.median(r2[ok])))
+        return float("nan"), 0.0
+    small = ok & (2.0 * r2 <= SPOT_EXTENT_MAX_PX**2)
+    return float(np.sqrt(2.0 * np.median(r2[ok]))), float(m0[small].sum() / m0[ok].sum())
 
 
-def _scale_by_log(c: np.ndarray) -> float:
+def _scale_by_log(c: np.ndarray) -> tuple[float, int]:
     """Characteristic scale (px, Gaussian sigma) of the particles of one polarity: scale-space selection.
 
     ``c`` is the contrast with the particles positive. Its scale-normalised Laplacian of
@@ -282,35 +342,40 @@ def _scale_by_log(c: np.ndarray) -> float:
     (3 x 3 x 3) above 5 times the robust noise of ``L`` at that scale, and its scale is that of
     the maximum, refined by a parabola in log-scale. For a Gaussian spot of standard deviation
     ``sigma`` the maximum lies at ``s = sigma``; for a uniform disc of radius R at R/sqrt(2).
-    Returns the median scale of the stronger half of the particles (NaN when none).
+    Returns the median scale of the stronger half of the particles (NaN when none) and the
+    number of particles.
     """
-    stack = np.empty((len(SCALES_PX), *c.shape), np.float32)
-    for i, s in enumerate(SCALES_PX):
-        g = cv2.GaussianBlur(c, (0, 0), s)
-        stack[i] = np.float32(-s * s) * cv2.Laplacian(g, cv2.CV_32F, ksize=1)
-    noise = np.array([_noise_sigma(x[::2, ::2]) for x in stack], np.float32)  # a quarter of the pixels
+    stack, planar = [], []
     box = np.ones((3, 3), np.uint8)
-    planar = np.stack([cv2.dilate(x, box) for x in stack])
-    across = planar.copy()
-    across[1:] = np.maximum(across[1:], planar[:-1])
-    across[:-1] = np.maximum(across[:-1], planar[1:])
-    peak = (stack >= across) & (stack > 5.0 * noise[:, None, None])
-    peak[0] = peak[-1] = False  # a maximum at the ends of the range is not located in scale
-    k, yy, xx = np.nonzero(peak)
+    for s in SCALES_PX:
+        g = cv2.GaussianBlur(c, (0, 0), s)
+        lap = np.float32(-s * s) * cv2.Laplacian(g, cv2.CV_32F, ksize=1)
+        stack.append(lap.ravel())
+        planar.append(cv2.dilate(lap, box).ravel())
+    noise = [_noise_sigma(x.reshape(c.shape)[::2, ::2]) for x in stack]  # a quarter of the pixels
+    # the maxima over position and scale, read at the pixels above the noise only; a maximum
+    # at the ends of the range is not located in scale
+    ks, found = [], []
+    for i in range(1, len(stack) - 1):
+        at = np.flatnonzero(stack[i] > np.float32(5.0) * np.float32(noise[i]))
+        v = stack[i][at]
+        at = at[(v >= planar[i - 1][at]) & (v >= planar[i][at]) & (v >= planar[i + 1][at])]
+        ks.append(np.full(at.size, i))
+        found.append([stack[i - 1][at], stack[i][at], stack[i + 1][at]])
+    k = np.concatenate(ks)
     if k.size == 0:
-        return float("nan")
-    resp = stack[k, yy, xx].astype(np.float64)
-    lo, hi = stack[k - 1, yy, xx].astype(np.float64), stack[k + 1, yy, xx].astype(np.float64)
+        return float("nan"), 0
+    lo, resp, hi = (np.concatenate([f[i] for f in found]).astype(np.float64) for i in range(3))
     curv = lo - 2.0 * resp + hi
     shift = np.where(curv < 0, 0.5 * (lo - hi) / np.where(curv < 0, curv, -1.0), 0.0)
     log_s = np.log(np.asarray(SCALES_PX))[k] + np.clip(shift, -0.5, 0.5) * np.log(1.1)
     strong = resp >= np.median(resp)
-    return float(np.exp(np.median(log_s[strong])))
+    return float(np.exp(np.median(log_s[strong]))), int(k.size)
 
 
 def _noise_sigma(c: np.ndarray) -> float:
     """Robust noise standard deviation of the contrast (1.4826 x its median absolute deviation)."""
-    return 1.4826 * float(np.median(np.abs(c - np.median(c))))
+    return 1.4826 * _median(np.abs(c - np.asarray(_median(c), c.dtype)))
 
 
 def choose_detector(
@@ -328,9 +393,11 @@ def choose_detector(
     one polarity and an extent up to :data:`SPOT_EXTENT_MAX_PX` are spots; their radius is
     2 sigma, with sigma the median scale at which the particles' scale-normalised Laplacian of
     Gaussian peaks (:func:`_scale_by_log`: exact for Gaussian spots of any size, free of the
-    threshold). Spots up to :data:`SPOT_RADIUS_MAX_PX` go to :func:`locate_spots` with a
-    centroid disk of :func:`spot_disk_px` (1.25 times the radius, at least 2 px); others to
-    the refined Hough transform, with radii 0.7-1.4 times the extent.
+    threshold), the median over the frames read until :data:`SCALE_PARTICLES_MIN` particles
+    have been seen (the first alone in a field of colloids). Spots up to
+    :data:`SPOT_RADIUS_MAX_PX` go to :func:`locate_spots` with a centroid disk of
+    :func:`spot_disk_px` (1.25 times the radius, at least 2 px); others to the refined Hough
+    transform, with radii 0.7-1.4 times the extent.
 
     Parameters
     ----------
@@ -384,7 +451,7 @@ def choose_detector(
     n = min(int(n_frames), len(arr))
     cs = [_contrast(_float32(arr[k])) for k in range(n)]
     c = np.concatenate([x.ravel() for x in cs])
-    med = float(np.median(c))
+    med = _median(c)
     lo, hi = np.quantile(c, [0.0005, 0.9995])
     floor = 3.3 * _noise_sigma(c)
     dark, bright = max(med - float(lo) - floor, 0.0), max(float(hi) - med - floor, 0.0)
@@ -400,7 +467,9 @@ def choose_detector(
     tails = f"contrast above noise: dark {dark:.3f}, bright {bright:.3f}"
     if radius_px is not None:
         return _given_radius(float(radius_px), polarity, f"frames 1-{n}: {tails}")
-    radii = [r for r in (_radius_by_moments(x) for x in cs) if np.isfinite(r)]
+    moments = [_radius_by_moments(x) for x in cs]
+    radii = [r for r, _ in moments if np.isfinite(r)]
+    share = min(f for _, f in moments)
     if not radii or (max(dark, bright) <= 0.0 and not given):
         raise InvalidImageError(
             f"detector=auto found no particle standing out of the noise in the first {n} frame(s)"
@@ -409,7 +478,13 @@ def choose_detector(
     why = "bright and dark parts (rings)" if polarity == "both" else f"extent above {SPOT_EXTENT_MAX_PX:g} px"
     if polarity != "both" and radius <= SPOT_EXTENT_MAX_PX:
         sign = -1.0 if polarity == "dark" else 1.0
-        scales = [v for v in (_scale_by_log(sign * x) for x in cs) if np.isfinite(v)]
+        scales, seen = [], 0
+        for x in cs:  # frames until SCALE_PARTICLES_MIN particles have been seen
+            v, count = _scale_by_log(sign * x)
+            scales += [v] if np.isfinite(v) else []
+            seen += count
+            if seen >= SCALE_PARTICLES_MIN:
+                break
         spot_r = 2.0 * float(np.median(scales)) if scales else radius
         if spot_r <= SPOT_RADIUS_MAX_PX:
             disk = spot_disk_px(spot_r, radius)
@@ -421,6 +496,7 @@ def choose_detector(
                 f"(2 x their scale-space scale; {radius:.1f} px above the noise), centroid disk "
                 f"{disk:g} px (frames 1-{n}: {tails})",
                 disk,
+                share,
             )
         why = f"radius {spot_r:.1f} px (scale space) above {SPOT_RADIUS_MAX_PX:g} px"
     return DetectorChoice(
@@ -429,6 +505,7 @@ def choose_detector(
         radius,
         f"detector=auto chose hough: {polarity} particles of radius {radius:.1f} px, {why} "
         f"(frames 1-{n}: {tails})",
+        spot_share=share,
     )
 
 
@@ -477,7 +554,10 @@ def resolve(
 
     Frames holding bright-field beads of 12 px radius or more (found by their edges,
     :func:`~workbench.tracking.hough.large_bead_spec`, when ``radius_px`` is not given) get
-    circle fits of the beads' outer edge (``kind="hough"``, ``refine="circle"``). Otherwise
+    circle fits of the beads' outer edge (``kind="hough"``, ``refine="circle"``). That search
+    is skipped for a spot choice whose :attr:`~DetectorChoice.spot_share` is at least
+    :data:`SPOT_SHARE_MIN` (small spots hold most of the contrast: a field of colloids, where
+    the search would fit hundreds of Hough candidates in vain). Otherwise
     a spot choice becomes ``kind="spots"`` with the choice's polarity and centroid disk;
     a Hough choice ``kind="hough"`` with radii 0.7-1.4 times the particles' radius (at
     least 2-3 px) and ``min_dist_px`` 1.6 times the smallest. A spec of another kind is
@@ -521,7 +601,8 @@ def resolve(
     choice = choose_detector(frames, radius_px=radius_px, polarity=polarity)
     from workbench.tracking.hough import large_bead_spec  # hough imports this module
 
-    large = large_bead_spec(frames, spec) if radius_px is None else None
+    clearly_spots = choice.kind == "spots" and choice.spot_share >= SPOT_SHARE_MIN
+    large = large_bead_spec(frames, spec) if radius_px is None and not clearly_spots else None
     if large is not None:  # beads of 12 px and more: located by circle fits of their own edge
         return large
     r = choice.radius_px
