@@ -38,6 +38,13 @@ Trackers
     assignment on squared distances up to ``search_radius_px``, then, with
     ``laptrack_gap_frames`` > 0, gap closing over that many missing frames
     (no splitting or merging; no predictor: its radius must cover the drift).
+``lap``
+    The workbench's online linear-assignment linker for diffusion
+    (:class:`~workbench.tracking.lap.LapLinker`): frame by frame, one-to-one
+    assignment of minimum total squared distance on each connected component of
+    the candidates within ``search_radius_px``, gap closing over
+    ``lap_memory_frames`` frames with the radius grown by ``sqrt(g + 1)``, bounded
+    state.
 
 A peer (trackpy, laptrack) that fails on the data raises
 :class:`TrackerFailedError` with its reason; one that is not installed,
@@ -52,6 +59,7 @@ import pandas as pd
 from workbench.errors import ConfigError
 from workbench.io.sequences import SequenceFrames
 from workbench.tracking.engine import as_frames, link_frame_to_frame
+from workbench.tracking.lap import link_lap
 from workbench.tracking.peers import link_laptrack, link_trackpy
 
 # The names this module has always given: the spec, the checks of a tracker's reach.
@@ -151,6 +159,8 @@ def run_tracker(
         return link_trackpy(det, spec), {}
     if spec.kind == "laptrack":
         return link_laptrack(det, spec, n_frames), {}
+    if spec.kind == "lap":
+        return link_lap(det, spec), {}
     if spec.kind == "enhanced_pcss" and frames is None:
         raise ConfigError("tracker 'enhanced_pcss' needs the frames for template matching; pass frames=")
     return link_frame_to_frame(det, spec, frames, n_frames)

@@ -20,7 +20,7 @@ __all__ = ["link_laptrack", "link_trackpy"]
 
 
 def link_trackpy(det: pd.DataFrame, spec: TrackerSpec) -> pd.DataFrame:
-    """Link detections with trackpy (its predictor, memory and adaptive stop from ``spec``).
+    """Link detections with trackpy (its predictor, memory, adaptive stop and link strategy from ``spec``).
 
     Returns the tracks ``frame, particle, x, y`` (px), particles numbered by first frame,
     then row, then column; raises :class:`MissingPeerError` without trackpy and
@@ -41,6 +41,8 @@ def link_trackpy(det: pd.DataFrame, spec: TrackerSpec) -> pd.DataFrame:
         "memory": spec.trackpy_memory,
         "adaptive_stop": spec.trackpy_adaptive_stop,
         "adaptive_step": 0.9,
+        # named, not trackpy's "auto": an installed numba would switch it to "hybrid"
+        "link_strategy": spec.trackpy_link_strategy,
     }
     try:
         with warnings.catch_warnings():

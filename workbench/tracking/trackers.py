@@ -20,6 +20,7 @@ from workbench.tracking.pcss import PatternSpec
 __all__ = [
     "PEER_KINDS",
     "TRACKER_KINDS",
+    "TRACKPY_LINK_STRATEGIES",
     "TRACK_COLUMNS",
     "MissingPeerError",
     "TrackerFailedError",
@@ -27,11 +28,13 @@ __all__ = [
     "checked_detections",
 ]
 
-TRACKER_KINDS = ("nearest", "pcss", "enhanced_pcss", "trackpy", "laptrack")
+TRACKER_KINDS = ("nearest", "pcss", "enhanced_pcss", "trackpy", "laptrack", "lap")
 #: The trackers that are other packages (optional extras).
 PEER_KINDS = ("trackpy", "laptrack")
 PREDICTORS = ("none", "track")
 TRACKPY_PREDICTORS = ("none", "drift", "nearest_velocity")
+#: trackpy's subnetwork solvers (``link_strategy``): "recursive" is what trackpy runs without numba.
+TRACKPY_LINK_STRATEGIES = ("recursive", "nonrecursive", "numba", "hybrid", "drop")
 TRACK_COLUMNS = ["frame", "particle", "x", "y"]
 
 
@@ -115,6 +118,17 @@ class TrackerSpec:
     laptrack_gap_frames : int
         The gap closing of laptrack: a track may miss up to this many frames (0: no gap
         closing, as trackpy's default ``memory=0``), within ``search_radius_px``.
+    trackpy_link_strategy : str
+        trackpy's subnetwork solver, named so that an installed numba does not change the
+        result: ``"recursive"`` (what trackpy runs without numba), ``"numba"``,
+        ``"hybrid"`` (what trackpy picks itself with numba), ``"nonrecursive"``, ``"drop"``.
+    lap_memory_frames : int
+        The ``lap`` linker's gap closing: a track may go unseen this many frames and be
+        continued, its search radius grown by ``sqrt(g + 1)`` after ``g`` missing frames.
+    lap_step_history : int
+        The ``lap`` linker's adaptive radius: steps of its own each track keeps (0: the
+        radius is ``search_radius_px`` for every track;
+        :class:`~workbench.tracking.lap.LapLinker`).
 
     Raises
     ------
@@ -154,6 +168,9 @@ class TrackerSpec:
     trackpy_memory: int = 0
     trackpy_adaptive_stop: float = 2.0
     laptrack_gap_frames: int = 0
+    trackpy_link_strategy: str = "recursive"
+    lap_memory_frames: int = 3
+    lap_step_history: int = 0
 
     def __post_init__(self) -> None:
         """Refuse an unknown tracker and out-of-range options, with the key named."""
@@ -175,6 +192,34 @@ class TrackerSpec:
             raise ConfigError(f"template_half_px {self.template_half_px} must be >= 2")
         if self.laptrack_gap_frames < 0 or self.trackpy_memory < 0:
             raise ConfigError("laptrack_gap_frames and trackpy_memory must be >= 0 (frames)")
+        if self.lap_memory_frames < 0 or self.lap_step_history < 0:
+            raise ConfigError("lap_memory_frames and lap_step_history must be >= 0 (frames)")
+        if self.trackpy_link_strategy not in TRACKPY_LINK_STRATEGIES:
+            raise ConfigError(
+                f"unknown trackpy_link_strategy {self.trackpy_link_strategy!r}; "
+                f"expected one of {TRACKPY_LINK_STRATEGIES}"
+            )
+
+    @property
+    def markov_frames(self) -> int | None:
+        """How many previous frames' links fix the linker's state before a frame; None if unbounded.
+
+        ``lap``: ``(lap_memory_frames + 1) (lap_step_history + 1)``
+        (:attr:`~workbench.tracking.lap.LapLinker.markov_frames`); ``nearest``: 1, or 2
+        with ``predict="track"`` (the last velocity); the others keep templates or
+        patterns from the tracks' first frames, or are peers: None.
+
+        Examples
+        --------
+        >>> from workbench.tracking import TrackerSpec
+        >>> TrackerSpec(kind="lap", lap_memory_frames=3).markov_frames
+        4
+        """
+        if self.kind == "lap":
+            return (self.lap_memory_frames + 1) * (self.lap_step_history + 1)
+        if self.kind == "nearest":
+            return 2 if self.predict == "track" else 1
+        return None
 
 
 def checked_detections(detections: pd.DataFrame) -> pd.DataFrame:
