@@ -147,8 +147,8 @@ class LapLinker:
         """Return a hashable summary of the open track ends, ids left out.
 
         One tuple ``(last frame, last x, last y, *steps)`` per open track (the steps
-        NaN-free: a step not yet made is given as -1.0), sorted; the tracks closed by
-        the memory at the next frame are kept until that frame is linked.
+        NaN-free: a step not yet made is given as -1.0), sorted: the tracks that the
+        next frame may still continue.
         """
         steps = np.where(np.isnan(self._steps), -1.0, self._steps)
         rows = [
@@ -210,6 +210,7 @@ class LapLinker:
             self._frame = np.concatenate([self._frame, np.full(born.size, frame_no, np.int64)])
             self._xy = np.concatenate([self._xy, pts[born]])
             self._steps = np.concatenate([self._steps, np.full((born.size, self.step_history), np.nan)])
+        self._forget(frame_no + 1)
         return ids
 
     def _forget(self, frame_no: int) -> None:
@@ -250,45 +251,64 @@ class LapLinker:
         return src, dst, cost
 
     def _assign(self, src: np.ndarray, dst: np.ndarray, cost: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Return the one-to-one links of minimum total cost: (track end, detection) index pairs."""
+        """Return the one-to-one links of minimum total cost: (track end, detection) index pairs.
+
+        A component of the candidate graph with one track end or one detection (a star)
+        takes its cheapest pair; only the others go to ``linear_sum_assignment``, their
+        track ends ordered by (last frame, y, x) and their detections by row.
+        """
         n, m = self._ids.size, int(dst.max()) + 1
         deg_s = np.bincount(src, minlength=n)
         deg_d = np.bincount(dst, minlength=m)
         single = (deg_s[src] == 1) & (deg_d[dst] == 1)
         link_s, link_d = [src[single]], [dst[single]]
         rest = ~single
-        if rest.any():
-            s, d, c = src[rest], dst[rest], cost[rest]
-            s_nodes, s_local = np.unique(s, return_inverse=True)
-            d_nodes, d_local = np.unique(d, return_inverse=True)
-            ns = s_nodes.size
-            graph = coo_matrix((np.ones(s.size), (s_local, ns + d_local)), shape=(ns + d_nodes.size,) * 2)
-            _, label = connected_components(graph, directed=False)
-            comp = label[s_local]
-            order = np.lexsort((d, self._xy[s, 0], self._xy[s, 1], self._frame[s], comp))
-            s, d, c, comp = s[order], d[order], c[order], comp[order]
-            bounds = np.flatnonzero(np.diff(comp)) + 1
+        if not rest.any():
+            return link_s[0], link_d[0]
+        s, d, c = src[rest], dst[rest], cost[rest]
+        s_nodes, s_local = np.unique(s, return_inverse=True)
+        d_nodes, d_local = np.unique(d, return_inverse=True)
+        ns = s_nodes.size
+        graph = coo_matrix((np.ones(s.size), (s_local, ns + d_local)), shape=(ns + d_nodes.size,) * 2)
+        n_comp, label = connected_components(graph, directed=False)
+        comp_s, comp_d = label[:ns], label[ns:]
+        rows_in = np.bincount(comp_s, minlength=n_comp)
+        cols_in = np.bincount(comp_d, minlength=n_comp)
+        comp = comp_s[s_local]
+        star = (rows_in[comp] == 1) | (cols_in[comp] == 1)
+        if star.any():  # the cheapest pair of each star
+            order = np.flatnonzero(star)[np.lexsort((d[star], c[star], comp[star]))]
+            first = order[np.r_[True, comp[order][1:] != comp[order][:-1]]]
+            link_s.append(s[first])
+            link_d.append(d[first])
+        if not star.all():
+            # the track ends of each component ranked by (last frame, y, x), its detections by row
+            o_s = np.lexsort((self._xy[s_nodes, 0], self._xy[s_nodes, 1], self._frame[s_nodes], comp_s))
+            o_d = np.lexsort((d_nodes, comp_d))
+            rank_s, rank_d = np.empty(ns, np.int64), np.empty(d_nodes.size, np.int64)
+            start_s = np.searchsorted(comp_s[o_s], comp_s[o_s])
+            start_d = np.searchsorted(comp_d[o_d], comp_d[o_d])
+            rank_s[o_s] = np.arange(ns) - start_s
+            rank_d[o_d] = np.arange(d_nodes.size) - start_d
+            nodes_s, nodes_d = s_nodes[o_s], d_nodes[o_d]
+            first_s = np.searchsorted(comp_s[o_s], np.arange(n_comp))
+            first_d = np.searchsorted(comp_d[o_d], np.arange(n_comp))
+            hard = np.flatnonzero(~star)
+            hard = hard[np.argsort(comp[hard], kind="stable")]
+            e_comp = comp[hard]
+            bounds = np.flatnonzero(np.diff(e_comp)) + 1
             # a link is worth the birth and death it saves, 2 R^2, less its cost
-            gain = c - 2.0 * self.search_radius_px**2
-            for lo, hi in zip(np.r_[0, bounds], np.r_[bounds, s.size], strict=True):
-                rows, r_local = _ordered_unique(s[lo:hi], self._frame, self._xy)
-                cols, c_local = np.unique(d[lo:hi], return_inverse=True)
-                matrix = np.zeros((rows.size, cols.size))
-                matrix[r_local, c_local] = gain[lo:hi]
-                r, k = linear_sum_assignment(matrix)
-                keep = matrix[r, k] < 0.0
-                link_s.append(rows[r[keep]])
-                link_d.append(cols[k[keep]])
+            gain = c[hard] - 2.0 * self.search_radius_px**2
+            e_row, e_col = rank_s[s_local[hard]], rank_d[d_local[hard]]
+            for lo, hi in zip(np.r_[0, bounds], np.r_[bounds, hard.size], strict=True):
+                k = int(e_comp[lo])
+                matrix = np.zeros((int(rows_in[k]), int(cols_in[k])))
+                matrix[e_row[lo:hi], e_col[lo:hi]] = gain[lo:hi]
+                r, q = linear_sum_assignment(matrix)
+                keep = matrix[r, q] < 0.0
+                link_s.append(nodes_s[first_s[k] + r[keep]])
+                link_d.append(nodes_d[first_d[k] + q[keep]])
         return np.concatenate(link_s), np.concatenate(link_d)
-
-
-def _ordered_unique(s: np.ndarray, frame: np.ndarray, xy: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Return the distinct track ends of ``s`` by (last frame, y, x), and each entry's index there."""
-    nodes = np.unique(s)
-    nodes = nodes[np.lexsort((xy[nodes, 0], xy[nodes, 1], frame[nodes]))]
-    local = np.empty(int(s.max()) + 1, np.int64)
-    local[nodes] = np.arange(nodes.size)
-    return nodes, local[s]
 
 
 def link_lap(det: pd.DataFrame, spec: TrackerSpec) -> pd.DataFrame:
