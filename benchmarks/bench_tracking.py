@@ -187,6 +187,10 @@ def _dense_sequence(n_frames: int):
     )
 
 
+#: The public name of the dense case, for the other benchmarks.
+dense_sequence = _dense_sequence
+
+
 def workbench_default_pipeline(frames: np.ndarray) -> tuple[pd.DataFrame, str]:
     """``experiment=track``'s choices without the CLI: ``detector=auto``, then the linker of the motion."""
     spec, _ = resolve(DetectorSpec(kind="auto"), frames)
@@ -284,6 +288,10 @@ def _loadavg() -> float | None:
         return float(Path("/proc/loadavg").read_text().split()[0])
     except (OSError, ValueError, IndexError):
         return None
+
+
+#: The public name of the load average, for the other benchmarks.
+loadavg = _loadavg
 
 
 def windowed_alpha(truth: pd.DataFrame, tracks: pd.DataFrame, window: int) -> float:
@@ -495,6 +503,10 @@ def _have_trackpy() -> bool:
 
 def _per_frame(timing: Timing, n_frames: int) -> Timing:
     return Timing(timing.median_s / n_frames, timing.peak_rss_mb, [s / n_frames for s in timing.samples_s])
+
+
+#: The public name of the per-frame timing, for the other benchmarks.
+per_frame = _per_frame
 
 
 def _time(fn: Callable[[], object], n_frames: int, repeats: int, warmup: int = 1) -> Timing:

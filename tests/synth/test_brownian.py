@@ -55,7 +55,7 @@ def test_tracked_brownian_recovers_d(brownian):
 
     feats = pd.concat([locate(f, detector=det, frame_no=k + 1) for k, f in enumerate(seq.frames)])
     tracker, _ = choose_linker(measure_displacements(feats))
-    assert tracker.kind == "trackpy"
+    assert tracker.kind == "lap"
     tracks = link(feats, tracker=tracker)
     motion, _, _ = motion_summary(tracks, seq.pixel_um, seq.dt_s, TrackSpec(max_lag_frames=20))
     assert 0.9 <= motion["msd_exponent"] <= 1.1

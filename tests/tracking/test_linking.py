@@ -137,3 +137,21 @@ def test_trackpy_missing_gives_a_clear_error(monkeypatch):
     monkeypatch.setitem(sys.modules, "trackpy", None)
     with pytest.raises(MissingPeerError, match="pip install 'trackpy"):
         run_tracker(pd.DataFrame({"frame": [1], "x": [1.0], "y": [1.0]}), TrackerSpec(kind="trackpy"))
+
+
+def test_trackpy_link_strategy_is_named(monkeypatch):
+    trackpy = pytest.importorskip("trackpy")
+    seen = {}
+
+    def fake_link(df, search_range, **kwargs):
+        seen.update(kwargs)
+        return df.assign(particle=np.arange(len(df)))
+
+    monkeypatch.setattr(trackpy, "link", fake_link)
+    det = pd.DataFrame({"frame": [1, 2], "x": [1.0, 1.5], "y": [1.0, 1.0]})
+    run_tracker(det, TrackerSpec(kind="trackpy"))
+    assert seen["link_strategy"] == "recursive"  # trackpy's own choice without numba
+    run_tracker(det, TrackerSpec(kind="trackpy", trackpy_link_strategy="numba"))
+    assert seen["link_strategy"] == "numba"
+    with pytest.raises(ConfigError, match="trackpy_link_strategy"):
+        TrackerSpec(trackpy_link_strategy="fast")

@@ -151,7 +151,7 @@ def test_walkthrough_like_recording_with_turnover(tmp_path):
         f"({info['n_tracks']} tracks); MSD exponent {info['msd_exponent']:.3f}; "
         f"D {info['diffusion_um2_s']:.4f} um^2/s against {d_true:.4f}; drift {info['drift_um_s_x']:.2f} um/s"
     )
-    assert info["detector"]["kind"] == "spots" and info["linker"]["kind"] == "trackpy"
+    assert info["detector"]["kind"] == "spots" and info["linker"]["kind"] == "lap"
     assert per_frame >= 400 and info["n_long_tracks"] >= 1000
     assert 0.9 <= info["msd_exponent"] <= 1.2
     assert info["diffusion_um2_s"] == pytest.approx(d_true, rel=0.25)

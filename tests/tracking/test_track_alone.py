@@ -50,7 +50,7 @@ def test_track_of_the_frames_as_an_array_gives_the_experiments_tracks(path, tmp_
     expected = _experiment_tracks(path, tmp_path)
     lengths = tracks.groupby("particle").size()
     assert len(lengths) == 5 and (lengths == len(paths)).all()
-    assert tracks.attrs["detector"]["kind"] == "hough" and tracks.attrs["linker"]["kind"] == "trackpy"
+    assert tracks.attrs["detector"]["kind"] == "hough" and tracks.attrs["linker"]["kind"] == "lap"
     assert (expected.groupby("particle").size() == lengths).all()
     joined = tracks.merge(expected, on=["frame", "particle"], validate="one_to_one")
     assert len(joined) == len(tracks) == len(expected)
@@ -79,7 +79,7 @@ def test_track_alone_finds_hundreds_of_colloids_a_frame(polarity):
     truth = truth.reset_index(drop=True)
     tracks = wb.tracking.track(frames)
     assert tracks.attrs["detector"]["kind"] == "spots" and tracks.attrs["detector"]["polarity"] == polarity
-    assert tracks.attrs["linker"]["kind"] == "trackpy"  # diffusing particles
+    assert tracks.attrs["linker"]["kind"] == "lap"  # diffusing particles
     per_frame = tracks.groupby("frame").size()
     assert len(per_frame) == 8 and per_frame.min() >= 250  # hundreds a frame (290 in the frame)
     hit, dist = _matched(truth, tracks, 2.0)

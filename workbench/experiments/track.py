@@ -179,7 +179,7 @@ def run(cfg: Any, out: RunOutput) -> dict[str, Any]:
         "linker": {
             "kind": tracker.kind,
             "search_radius_px": tracker.search_radius_px,
-            "memory_frames": tracker.trackpy_memory,
+            "memory_frames": tracker.gap_memory_frames,
         },
         "linker_choice": why,
         "measured_drift_px_per_frame": list(moves.drift_px),

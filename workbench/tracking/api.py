@@ -484,7 +484,9 @@ def _tracker(
         raise ConfigError(f"search_range_px {search_range_px} must be a finite distance > 0 (px)")
     if memory is not None and (int(memory) != memory or memory < 0):
         raise ConfigError(f"memory {memory} must be a whole number of frames >= 0")
-    spec = TrackSpec() if memory is None else TrackSpec(memory_frames=int(memory))
+    spec = (
+        TrackSpec() if memory is None else TrackSpec(memory_frames=int(memory), lap_memory_frames=int(memory))
+    )
     chosen, line = choose_linker(measure_displacements(features), spec)
     if search_range_px is not None:
         chosen = replace(chosen, search_radius_px=float(search_range_px))
@@ -510,8 +512,9 @@ def link(
     The linker is chosen from the features' own motion, as ``experiment=track`` chooses
     it (:func:`~workbench.tracking.motion.choose_linker`): a drift that dominates the
     steps is a moving platform, for the paper's enhanced PCSS (plain PCSS without
-    ``frames``); otherwise the particles diffuse, for trackpy with a search radius of the
-    measured drift plus 5 standard deviations of a step and a memory of 3 frames. A
+    ``frames``); otherwise the particles diffuse, for the online LAP linker
+    (:class:`~workbench.tracking.lap.LapLinker`) with a search radius of the measured
+    drift plus 5 standard deviations of a step and a memory of 100 frames. A
     track that cannot be continued ends and a new feature starts a new track: a lost
     particle is never silently joined to another.
 
@@ -525,8 +528,8 @@ def link(
         measured when omitted.
     memory : int, optional
         Frames a particle may vanish for and keep its track (trackpy's ``memory``;
-        default 3). The PCSS linkers, chosen for a drifting platform, end a track at a
-        missed frame.
+        default 100, the LAP linker's gap closing). The PCSS linkers, chosen for a
+        drifting platform, end a track at a missed frame.
     tracker : TrackerSpec, optional
         Every parameter of the linker (px, deg, frames), instead of the automatic
         choice: ``TrackerSpec()`` is the paper's enhanced PCSS. Not with
@@ -607,7 +610,7 @@ def link(
 
 def _linker_record(spec: TrackerSpec, line: str | None) -> dict[str, Any]:
     """``attrs["linker"]``: the linker run and, when it was chosen, the line saying why."""
-    memory = spec.trackpy_memory if spec.kind == "trackpy" else 0
+    memory = spec.gap_memory_frames
     return {"kind": spec.kind, "search_range_px": spec.search_radius_px, "memory": memory, "choice": line}
 
 

@@ -16,8 +16,6 @@ import numpy as np
 import pandas as pd
 from numpy.typing import ArrayLike
 from scipy.optimize import linear_sum_assignment
-from scipy.sparse import coo_matrix
-from scipy.sparse.csgraph import connected_components
 from scipy.spatial import cKDTree
 
 from workbench.errors import ConfigError
@@ -40,19 +38,24 @@ class LapLinker:
 
     1. closes the tracks not seen for more than ``memory_frames`` frames (they are
        forgotten: the state holds the open track ends only);
-    2. gives each open track a search radius ``R_i sqrt(g + 1)``, where ``g`` is the
-       number of frames it has been missing (0: seen in the previous frame) and ``R_i``
-       the base radius ``search_radius_px``, or, with ``step_history`` > 0, the larger
-       of that and :data:`ADAPTIVE_RATIO` times the rms of the track's last
+    2. expects each open track at its last position carried by ``drift_px`` over the
+       ``g + 1`` frames since (``g``: the frames it has been missing, 0 when seen in
+       the previous frame), within a search radius ``R_i sqrt(g + 1)``; ``R_i`` is the
+       base radius ``search_radius_px``, or, with ``step_history`` > 0, the larger of
+       that and :data:`ADAPTIVE_RATIO` times the rms of the track's last
        ``step_history`` steps per frame (at most :data:`ADAPTIVE_MAX` times the base);
-    3. finds the candidate pairs (track end, detection) within those radii (a k-d tree)
-       and costs each ``R^2 d^2 / r_i^2`` (px^2): the squared distance ``d`` scaled by
-       the variance the step had over its gap, the negative log-likelihood of a Gaussian
-       step up to constants; a track end or a detection left unpaired costs ``R^2``
-       (birth and death, the cost of a link at the search radius);
-    4. assigns one-to-one by the minimum total cost on each connected component of the
-       candidate graph: a component of one track end and one detection is linked at
-       once (vectorised), a larger one is solved exactly by
+    3. pairs the tracks seen in the previous frame with the detections within their
+       radii (k-d trees), then closes gaps: pairs the tracks missing for ``g`` >= 1
+       frames with the detections left (as Jaqaman et al. close gaps between the
+       segments the frame-to-frame step leaves). A pair costs ``R^2 d^2 / r_i^2``
+       (px^2): the squared distance ``d`` scaled by the variance the step had over its
+       gap, the negative log-likelihood of a Gaussian step up to constants; a track end
+       or a detection left unpaired costs ``R^2`` (birth and death, the cost of a link
+       at the search radius);
+    4. assigns each of the two one-to-one by the minimum total cost on each connected
+       component of the candidate graph: a component of one track end and one
+       detection is linked at once (vectorised), as is the cheapest pair of a component
+       with one track end or one detection; a larger one is solved exactly by
        :func:`scipy.optimize.linear_sum_assignment`;
     5. continues the linked tracks, starts a new track at each detection left over
        (ids counted up from ``first_id`` in row order), and keeps the unlinked open
@@ -70,6 +73,10 @@ class LapLinker:
         Frames a track may go unseen and still be continued (0: no gap closing).
     step_history : int
         Steps per track kept for the adaptive radius (0: the radius is R for every track).
+    drift_px : (float, float)
+        A uniform drift per frame (x, y; px): a track end is searched for around its last
+        position carried by the drift over the frames since (the radius stays that of
+        the steps about the drift).
     first_id : int
         The id of the first track started.
 
@@ -107,6 +114,7 @@ class LapLinker:
         memory_frames: int = 3,
         step_history: int = 0,
         *,
+        drift_px: tuple[float, float] = (0.0, 0.0),
         first_id: int = 0,
     ) -> None:
         if not (math.isfinite(search_radius_px) and search_radius_px > 0):
@@ -114,6 +122,7 @@ class LapLinker:
         if memory_frames < 0 or step_history < 0:
             raise ConfigError("memory_frames and step_history must be >= 0 (frames)")
         self.search_radius_px = float(search_radius_px)
+        self.drift_px = (float(drift_px[0]), float(drift_px[1]))
         self.memory_frames = int(memory_frames)
         self.step_history = int(step_history)
         self.next_id = int(first_id)
@@ -126,7 +135,13 @@ class LapLinker:
     @classmethod
     def from_spec(cls, spec: TrackerSpec, *, first_id: int = 0) -> LapLinker:
         """Return the linker of a ``kind="lap"`` spec (its radius, memory and step history)."""
-        return cls(spec.search_radius_px, spec.lap_memory_frames, spec.lap_step_history, first_id=first_id)
+        return cls(
+            spec.search_radius_px,
+            spec.lap_memory_frames,
+            spec.lap_step_history,
+            drift_px=spec.lap_drift_px,
+            first_id=first_id,
+        )
 
     @property
     def markov_frames(self) -> int:
@@ -191,11 +206,20 @@ class LapLinker:
         self._forget(frame_no)
         m = len(pts)
         ids = np.full(m, -1, np.int64)
-        src, dst, d2 = self._candidates(frame_no, pts)
-        if src.size:
-            src, dst = self._assign(src, dst, d2)
+        if self._ids.size and m:
+            # the tracks seen in the previous frame first; the detections left over then close gaps
+            radii = self._radii(frame_no)
+            everything = np.arange(m)
+            seen = self._frame == frame_no - 1
+            src_1, dst_1 = self._assign(*self._candidates(frame_no, seen, radii, pts, everything))
+            free = np.ones(m, bool)
+            free[dst_1] = False
+            left = everything[free]
+            missing = self._frame < frame_no - 1
+            src_2, dst_2 = self._assign(*self._candidates(frame_no, missing, radii, pts, left))
+            src, dst = np.concatenate([src_1, src_2]), np.concatenate([dst_1, dst_2])
             span = (frame_no - self._frame[src]).astype(np.float64)
-            step2 = ((pts[dst] - self._xy[src]) ** 2).sum(axis=1) / span
+            step2 = ((pts[dst] - self._predicted(frame_no, src)) ** 2).sum(axis=1) / span
             ids[dst] = self._ids[src]
             self._frame[src] = frame_no
             self._xy[src] = pts[dst]
@@ -232,23 +256,27 @@ class LapLinker:
             base = np.where(count > 0, np.clip(own, base, ADAPTIVE_MAX * base), base)
         return base * np.sqrt((frame_no - self._frame).astype(np.float64))
 
-    def _candidates(self, frame_no: int, pts: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Return the candidate pairs (track end, detection) within its radius, and their costs (px^2)."""
-        n = self._ids.size
-        empty = np.zeros(0, np.int64)
-        if n == 0 or len(pts) == 0:
-            return empty, empty, np.zeros(0)
-        radii = self._radii(frame_no)
-        pairs = cKDTree(self._xy).sparse_distance_matrix(
-            cKDTree(pts), float(radii.max()), output_type="ndarray"
+    def _predicted(self, frame_no: int, which: np.ndarray) -> np.ndarray:
+        """Return where the track ends ``which`` are expected at ``frame_no``: carried by the drift (px)."""
+        span = (frame_no - self._frame[which]).astype(np.float64)[:, None]
+        return self._xy[which] + span * np.asarray(self.drift_px)
+
+    def _candidates(
+        self, frame_no: int, which: np.ndarray, radii: np.ndarray, pts: np.ndarray, targets: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Return the pairs (track end of ``which``, detection of ``targets``) in reach, and costs (px^2)."""
+        sources = np.flatnonzero(which)
+        if sources.size == 0 or targets.size == 0:
+            return np.zeros(0, np.int64), np.zeros(0, np.int64), np.zeros(0)
+        pairs = cKDTree(self._predicted(frame_no, sources)).sparse_distance_matrix(
+            cKDTree(pts[targets]), float(radii[sources].max()), output_type="ndarray"
         )
-        src = pairs["i"].astype(np.int64)
-        dst = pairs["j"].astype(np.int64)
+        src = sources[pairs["i"]]
+        dst = targets[pairs["j"]]
         dist = pairs["v"]
         ok = dist <= radii[src]
         src, dst, dist = src[ok], dst[ok], dist[ok]
-        cost = (self.search_radius_px * dist / radii[src]) ** 2
-        return src, dst, cost
+        return src, dst, (self.search_radius_px * dist / radii[src]) ** 2
 
     def _assign(self, src: np.ndarray, dst: np.ndarray, cost: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Return the one-to-one links of minimum total cost: (track end, detection) index pairs.
@@ -257,6 +285,8 @@ class LapLinker:
         takes its cheapest pair; only the others go to ``linear_sum_assignment``, their
         track ends ordered by (last frame, y, x) and their detections by row.
         """
+        if src.size == 0:
+            return src, dst
         n, m = self._ids.size, int(dst.max()) + 1
         deg_s = np.bincount(src, minlength=n)
         deg_d = np.bincount(dst, minlength=m)
@@ -269,9 +299,7 @@ class LapLinker:
         s_nodes, s_local = np.unique(s, return_inverse=True)
         d_nodes, d_local = np.unique(d, return_inverse=True)
         ns = s_nodes.size
-        graph = coo_matrix((np.ones(s.size), (s_local, ns + d_local)), shape=(ns + d_nodes.size,) * 2)
-        n_comp, label = connected_components(graph, directed=False)
-        comp_s, comp_d = label[:ns], label[ns:]
+        comp_s, comp_d, n_comp = _components(s_local, d_local, ns, d_nodes.size)
         rows_in = np.bincount(comp_s, minlength=n_comp)
         cols_in = np.bincount(comp_d, minlength=n_comp)
         comp = comp_s[s_local]
@@ -309,6 +337,26 @@ class LapLinker:
                 link_s.append(nodes_s[first_s[k] + r[keep]])
                 link_d.append(nodes_d[first_d[k] + q[keep]])
         return np.concatenate(link_s), np.concatenate(link_d)
+
+
+def _components(s: np.ndarray, d: np.ndarray, ns: int, nd: int) -> tuple[np.ndarray, np.ndarray, int]:
+    """Return the connected component of each source and target of a bipartite graph, and their count.
+
+    ``s[k]``-``d[k]`` is edge k (sources from 0 to ``ns``, targets from 0 to ``nd``, each in
+    an edge); components are numbered 0, 1, ... by their smallest source. The smallest
+    source index spreads along the edges until nothing changes: the graphs here are a few
+    track ends and detections wide, so a few rounds do.
+    """
+    label_s = np.arange(ns)
+    label_d = np.full(nd, ns)
+    while True:
+        np.minimum.at(label_d, d, label_s[s])
+        before = label_s.copy()
+        np.minimum.at(label_s, s, label_d[d])
+        if np.array_equal(before, label_s):
+            break
+    roots, comp_s = np.unique(label_s, return_inverse=True)
+    return comp_s, np.searchsorted(roots, label_d), int(roots.size)
 
 
 def link_lap(det: pd.DataFrame, spec: TrackerSpec) -> pd.DataFrame:

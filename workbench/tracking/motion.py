@@ -6,7 +6,8 @@ displacement vectors between features of consecutive frames, the spread of the s
 about it, and the spacing of the particles. :func:`choose_linker` turns that into one
 linker: a drift that dominates the fluctuations is the paper's moving platform, for the
 enhanced PCSS linker (which ignores a uniform translation); otherwise the motion is
-Brownian (plus a slow drift), for trackpy with a search radius of the drift plus
+Brownian (plus a slow drift), for the workbench's online LAP linker
+(:class:`~workbench.tracking.lap.LapLinker`) with a search radius of the drift plus
 ``reach_sigmas`` standard deviations of a step and a memory for particles that blink.
 :func:`motion_summary` subtracts the drift of the long tracks (trackpy's
 ``compute_drift``/``subtract_drift``) and fits the ensemble MSD (``emsd``) with a power
@@ -46,7 +47,7 @@ __all__ = [
     "motion_summary",
 ]
 
-LINKERS = ("auto", "trackpy", "enhanced_pcss", "pcss", "nearest")
+LINKERS = ("auto", "lap", "trackpy", "enhanced_pcss", "pcss", "nearest")
 
 #: ``motion.csv``: DESIGN.md's columns (um and s: empty without the calibration and the
 #: interval), then the same motion in px and frames.
@@ -80,10 +81,16 @@ class TrackSpec:
     ----------
     linker : str
         ``"auto"`` (chosen from the recording's measured displacements by
-        :func:`choose_linker`), or one of ``"trackpy"``, ``"enhanced_pcss"``, ``"pcss"``,
-        ``"nearest"`` (with the search radius still measured).
+        :func:`choose_linker`), or one of ``"lap"``, ``"trackpy"``, ``"enhanced_pcss"``,
+        ``"pcss"``, ``"nearest"`` (with the search radius still measured).
     memory_frames : int
-        Frames a particle may vanish for (blinking, out of focus) and keep its track (trackpy).
+        Frames a particle may vanish for (blinking, out of focus) and keep its track
+        with ``trackpy``.
+    lap_memory_frames : int
+        The same for the ``lap`` linker, whose search radius grows as ``sqrt(g + 1)``
+        over a gap of ``g`` frames and which closes gaps only with the detections the
+        tracks seen in the previous frame left: out-of-focus particles of a dense
+        recording come back after tens of frames.
     reach_sigmas : float
         Search radius = measured drift per frame + this many standard deviations of a
         step about the drift (px).
@@ -118,6 +125,7 @@ class TrackSpec:
 
     linker: str = "auto"
     memory_frames: int = 3
+    lap_memory_frames: int = 100
     reach_sigmas: float = 5.0
     subtract_drift: bool = True
     min_track_frames: int = 25
@@ -131,8 +139,8 @@ class TrackSpec:
         )
         if problem:
             raise ConfigError(problem)
-        if self.memory_frames < 0 or self.drift_smoothing_frames < 0:
-            raise ConfigError("memory_frames and drift_smoothing_frames must be >= 0")
+        if self.memory_frames < 0 or self.lap_memory_frames < 0 or self.drift_smoothing_frames < 0:
+            raise ConfigError("memory_frames, lap_memory_frames and drift_smoothing_frames must be >= 0")
         if self.min_track_frames < 2 or self.max_lag_frames < 1:
             raise ConfigError("min_track_frames must be >= 2 and max_lag_frames >= 1")
         if not self.reach_sigmas > 0:
@@ -264,16 +272,20 @@ def choose_linker(moves: Displacements, spec: TrackSpec | None = None) -> tuple[
 
     A drift per frame above 1 px and above 3 step standard deviations is a moving
     platform (the paper's): enhanced PCSS, search radius ``1.3 drift + reach`` (px). Else
-    the motion is diffusion plus a slow drift: trackpy with search radius ``drift +
-    reach_sigmas * sigma`` (at least 1.5 px) and ``memory_frames``. ``spec.linker`` other
-    than ``"auto"`` forces the kind, with the same radius.
+    the motion is diffusion plus a slow drift: the online LAP linker (``lap``, gap closing
+    over ``lap_memory_frames``), which carries each track by the measured drift, with
+    search radius ``reach_sigmas * sigma`` (at least 1.5 px). ``spec.linker`` other than
+    ``"auto"`` forces the kind: ``trackpy`` with search radius ``drift + reach_sigmas *
+    sigma`` (at least 1.5 px) and ``memory_frames`` as its memory, the others as the
+    platform's.
 
     Parameters
     ----------
     moves : Displacements
         The motion the recording shows between consecutive frames (px per frame).
     spec : TrackSpec, optional
-        The tracking options (linker, ``reach_sigmas``, ``memory_frames``); the defaults by default.
+        The tracking options (linker, ``reach_sigmas``, ``memory_frames``,
+        ``lap_memory_frames``); the defaults by default.
 
     Returns
     -------
@@ -285,14 +297,15 @@ def choose_linker(moves: Displacements, spec: TrackSpec | None = None) -> tuple[
     References
     ----------
     R.-J. Chang and Y.-C. Chien, Actuators 7(2):27, 2018, Figure 10 (enhanced PCSS);
+    K. Jaqaman et al., Nat. Methods 5:695, 2008 (linking by linear assignment, gap closing);
     D. B. Allan et al., trackpy (``link``: ``search_range``, ``memory``).
 
     Examples
     --------
     >>> from workbench.tracking.motion import Displacements, choose_linker
     >>> tracker, why = choose_linker(Displacements((0.05, 0.0), 0.55, 18.0, 5000))
-    >>> tracker.kind, tracker.search_radius_px, tracker.trackpy_memory
-    ('trackpy', 2.8, 3)
+    >>> tracker.kind, tracker.search_radius_px, tracker.lap_memory_frames, tracker.lap_drift_px
+    ('lap', 2.8, 100, (0.05, 0.0))
     >>> choose_linker(Displacements((24.1, 0.0), 0.5, 110.0, 200))[0].kind
     'enhanced_pcss'
     """
@@ -309,8 +322,16 @@ def choose_linker(moves: Displacements, spec: TrackSpec | None = None) -> tuple[
         )
     reach = spec.reach_sigmas * sigma
     platform = drift > 1.0 and drift > 3.0 * sigma
-    kind = spec.linker if spec.linker != "auto" else ("enhanced_pcss" if platform else "trackpy")
-    if kind == "trackpy":
+    kind = spec.linker if spec.linker != "auto" else ("enhanced_pcss" if platform else "lap")
+    if kind == "lap":  # the drift predicted: the radius is that of the steps about it
+        radius = round(max(reach, 1.5), 1)
+        shift = (0.0, 0.0) if not math.isfinite(moves.drift_per_frame_px) else moves.drift_px
+        tracker = TrackerSpec(
+            kind="lap", search_radius_px=radius, lap_memory_frames=spec.lap_memory_frames,
+            lap_drift_px=(round(shift[0], 3), round(shift[1], 3)),
+        )  # fmt: skip
+        extra = f", memory {spec.lap_memory_frames} frames, drift ({shift[0]:.2f}, {shift[1]:.2f}) px/frame"
+    elif kind == "trackpy":
         radius = round(max(drift + reach, 1.5), 1)
         tracker = TrackerSpec(kind="trackpy", search_radius_px=radius, trackpy_memory=spec.memory_frames)
         extra = f", memory {spec.memory_frames} frames"

@@ -129,6 +129,9 @@ class TrackerSpec:
         The ``lap`` linker's adaptive radius: steps of its own each track keeps (0: the
         radius is ``search_radius_px`` for every track;
         :class:`~workbench.tracking.lap.LapLinker`).
+    lap_drift_px : (float, float)
+        The ``lap`` linker's uniform drift per frame (x, y; px): each track end is searched
+        for around its last position carried by it.
 
     Raises
     ------
@@ -169,8 +172,9 @@ class TrackerSpec:
     trackpy_adaptive_stop: float = 2.0
     laptrack_gap_frames: int = 0
     trackpy_link_strategy: str = "recursive"
-    lap_memory_frames: int = 3
+    lap_memory_frames: int = 100
     lap_step_history: int = 0
+    lap_drift_px: tuple[float, float] = (0.0, 0.0)
 
     def __post_init__(self) -> None:
         """Refuse an unknown tracker and out-of-range options, with the key named."""
@@ -199,6 +203,19 @@ class TrackerSpec:
                 f"unknown trackpy_link_strategy {self.trackpy_link_strategy!r}; "
                 f"expected one of {TRACKPY_LINK_STRATEGIES}"
             )
+
+    @property
+    def gap_memory_frames(self) -> int:
+        """Frames a track may go unseen and be continued: the memory of ``lap``, ``trackpy``, ``laptrack``.
+
+        Examples
+        --------
+        >>> from workbench.tracking import TrackerSpec
+        >>> TrackerSpec(kind="lap", lap_memory_frames=2).gap_memory_frames, TrackerSpec().gap_memory_frames
+        (2, 0)
+        """
+        memory = {"lap": self.lap_memory_frames, "trackpy": self.trackpy_memory}
+        return int(memory.get(self.kind, self.laptrack_gap_frames if self.kind == "laptrack" else 0))
 
     @property
     def markov_frames(self) -> int | None:
