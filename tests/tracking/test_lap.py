@@ -105,7 +105,8 @@ def test_state_key_leaves_ids_out_and_decisions_follow_the_state():
 def test_markov_frames_counts_memory_and_step_history():
     assert LapLinker(2.0, memory_frames=3).markov_frames == 4
     assert LapLinker(2.0, memory_frames=3, step_history=2).markov_frames == 12
-    assert TrackerSpec(kind="lap", lap_memory_frames=1).markov_frames == 2
+    assert TrackerSpec(kind="lap", lap_memory_frames=1, lap_step_history=0).markov_frames == 2
+    assert TrackerSpec(kind="lap").markov_frames == 404
     assert TrackerSpec(kind="enhanced_pcss").markov_frames is None
 
 

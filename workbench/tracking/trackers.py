@@ -126,7 +126,8 @@ class TrackerSpec:
         The ``lap`` linker's gap closing: a track may go unseen this many frames and be
         continued, its search radius grown by ``sqrt(g + 1)`` after ``g`` missing frames.
     lap_step_history : int
-        The ``lap`` linker's adaptive radius: steps of its own each track keeps (0: the
+        The ``lap`` linker's adaptive radius: steps of its own each track keeps, a track
+        whose steps are larger than the radius assumes searched for farther (0: the
         radius is ``search_radius_px`` for every track;
         :class:`~workbench.tracking.lap.LapLinker`).
     lap_drift_px : (float, float)
@@ -173,7 +174,7 @@ class TrackerSpec:
     laptrack_gap_frames: int = 0
     trackpy_link_strategy: str = "recursive"
     lap_memory_frames: int = 100
-    lap_step_history: int = 0
+    lap_step_history: int = 3
     lap_drift_px: tuple[float, float] = (0.0, 0.0)
 
     def __post_init__(self) -> None:
@@ -229,8 +230,10 @@ class TrackerSpec:
         Examples
         --------
         >>> from workbench.tracking import TrackerSpec
-        >>> TrackerSpec(kind="lap", lap_memory_frames=3).markov_frames
+        >>> TrackerSpec(kind="lap", lap_memory_frames=3, lap_step_history=0).markov_frames
         4
+        >>> TrackerSpec(kind="lap").markov_frames  # 100 frames of memory, 3 steps per track
+        404
         """
         if self.kind == "lap":
             return (self.lap_memory_frames + 1) * (self.lap_step_history + 1)
