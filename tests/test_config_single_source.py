@@ -144,6 +144,8 @@ def test_noise_options_build_the_library_noise(option):
 @pytest.mark.parametrize("option", _options("tracker"))
 def test_tracker_options_build_the_library_tracker(option):
     cfg = _compose(["experiment=tracking_compare"])
+    if option not in cfg.experiment.trackers:  # an option the comparison does not run (lap)
+        cfg = _compose(["experiment=tracking_compare", f"+tracker@experiment.trackers.{option}={option}"])
     node = cfg.experiment.trackers[option]
     set_by_file = _set_by_file(CONFIGS / "tracker" / f"{option}.yaml")
     _check(node, TrackerSpec, set_by_file)
