@@ -153,3 +153,22 @@ def test_a_drifting_track_closes_a_long_gap_around_where_the_drift_carried_it():
     assert _split(link_lap(det, carried), truth[~gone], who) == 1
     still = TrackerSpec(kind="lap", search_radius_px=1.5)  # searched for where it was: lost
     assert _split(link_lap(det, still), truth[~gone], who) > 1
+
+
+def test_a_linker_started_later_links_alike_once_its_state_key_matches():
+    truth = _brownian(60, 24, 0.5, seed=6, extent=(200.0, 200.0))
+    frames = [g[["x", "y"]].to_numpy() for _, g in truth.groupby("frame")]
+    whole, late = (LapLinker(2.5, memory_frames=2, step_history=1) for _ in range(2))
+    met_at, pairs = None, set()
+    for k, xy in enumerate(frames):
+        ids = whole.step(k + 1, xy)
+        if k + 1 >= 8:  # the second run starts at frame 8
+            ids_late = late.step(k + 1, xy)
+            if met_at is not None:
+                pairs |= set(zip(ids.tolist(), ids_late.tolist(), strict=True))
+            elif late.state_key() == whole.state_key():
+                met_at = k + 1
+    assert met_at is not None and met_at <= 8 + late.markov_frames
+    # the same links from there on: the two runs' ids correspond one to one
+    assert len(pairs) == len({a for a, _ in pairs}) == len({b for _, b in pairs}) == 60
+    assert all(len(row) == 3 + 1 for row in whole.state_key())  # (frame, x, y, one step)
