@@ -198,7 +198,7 @@ def workbench_default_pipeline(frames: np.ndarray) -> tuple[pd.DataFrame, str]:
     tracker, _ = choose_linker(measure_displacements(features), TrackSpec())
     tracks, _ = run_tracker(features, tracker, frames=frames, n_frames=len(frames))
     return tracks, f"{spec.kind} ({spec.polarity}, radius {spec.radius_px[1]:g} px) + {tracker.kind} " + (
-        f"(search {tracker.search_radius_px:g} px, memory {tracker.trackpy_memory})"
+        f"(search {tracker.search_radius_px:g} px, memory {tracker.gap_memory_frames})"
     )
 
 

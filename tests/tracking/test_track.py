@@ -153,6 +153,8 @@ def test_walkthrough_like_recording_with_turnover(tmp_path):
     )
     assert info["detector"]["kind"] == "spots" and info["linker"]["kind"] == "lap"
     assert per_frame >= 400 and info["n_long_tracks"] >= 1000
+    true_long = int((true_lengths >= 25).sum())
+    assert abs(info["n_long_tracks"] - true_long) <= 0.1 * true_long  # tracks as complete as the truth
     assert 0.9 <= info["msd_exponent"] <= 1.2
     assert info["diffusion_um2_s"] == pytest.approx(d_true, rel=0.25)
     assert info["drift_um_s_x"] == pytest.approx(12.6, rel=0.1)
