@@ -20,6 +20,7 @@ from workbench.tracking.pcss import PatternSpec
 __all__ = [
     "PEER_KINDS",
     "TRACKER_KINDS",
+    "TRACKPY_LINK_STRATEGIES",
     "TRACK_COLUMNS",
     "MissingPeerError",
     "TrackerFailedError",
@@ -27,11 +28,13 @@ __all__ = [
     "checked_detections",
 ]
 
-TRACKER_KINDS = ("nearest", "pcss", "enhanced_pcss", "trackpy", "laptrack")
+TRACKER_KINDS = ("nearest", "pcss", "enhanced_pcss", "trackpy", "laptrack", "lap")
 #: The trackers that are other packages (optional extras).
 PEER_KINDS = ("trackpy", "laptrack")
 PREDICTORS = ("none", "track")
 TRACKPY_PREDICTORS = ("none", "drift", "nearest_velocity")
+#: trackpy's subnetwork solvers (``link_strategy``): "recursive" is what trackpy runs without numba.
+TRACKPY_LINK_STRATEGIES = ("recursive", "nonrecursive", "numba", "hybrid", "drop")
 TRACK_COLUMNS = ["frame", "particle", "x", "y"]
 
 
@@ -115,6 +118,21 @@ class TrackerSpec:
     laptrack_gap_frames : int
         The gap closing of laptrack: a track may miss up to this many frames (0: no gap
         closing, as trackpy's default ``memory=0``), within ``search_radius_px``.
+    trackpy_link_strategy : str
+        trackpy's subnetwork solver, named so that an installed numba does not change the
+        result: ``"recursive"`` (what trackpy runs without numba), ``"numba"``,
+        ``"hybrid"`` (what trackpy picks itself with numba), ``"nonrecursive"``, ``"drop"``.
+    lap_memory_frames : int
+        The ``lap`` linker's gap closing: a track may go unseen this many frames and be
+        continued, its search radius grown by ``sqrt(g + 1)`` after ``g`` missing frames.
+    lap_step_history : int
+        The ``lap`` linker's adaptive radius: steps of its own each track keeps, a track
+        whose steps are larger than the radius assumes searched for farther (0: the
+        radius is ``search_radius_px`` for every track;
+        :class:`~workbench.tracking.lap.LapLinker`).
+    lap_drift_px : (float, float)
+        The ``lap`` linker's uniform drift per frame (x, y; px): each track end is searched
+        for around its last position carried by it.
 
     Raises
     ------
@@ -154,6 +172,10 @@ class TrackerSpec:
     trackpy_memory: int = 0
     trackpy_adaptive_stop: float = 2.0
     laptrack_gap_frames: int = 0
+    trackpy_link_strategy: str = "recursive"
+    lap_memory_frames: int = 100
+    lap_step_history: int = 3
+    lap_drift_px: tuple[float, float] = (0.0, 0.0)
 
     def __post_init__(self) -> None:
         """Refuse an unknown tracker and out-of-range options, with the key named."""
@@ -175,6 +197,49 @@ class TrackerSpec:
             raise ConfigError(f"template_half_px {self.template_half_px} must be >= 2")
         if self.laptrack_gap_frames < 0 or self.trackpy_memory < 0:
             raise ConfigError("laptrack_gap_frames and trackpy_memory must be >= 0 (frames)")
+        if self.lap_memory_frames < 0 or self.lap_step_history < 0:
+            raise ConfigError("lap_memory_frames and lap_step_history must be >= 0 (frames)")
+        if self.trackpy_link_strategy not in TRACKPY_LINK_STRATEGIES:
+            raise ConfigError(
+                f"unknown trackpy_link_strategy {self.trackpy_link_strategy!r}; "
+                f"expected one of {TRACKPY_LINK_STRATEGIES}"
+            )
+
+    @property
+    def gap_memory_frames(self) -> int:
+        """Frames a track may go unseen and be continued: the memory of ``lap``, ``trackpy``, ``laptrack``.
+
+        Examples
+        --------
+        >>> from workbench.tracking import TrackerSpec
+        >>> TrackerSpec(kind="lap", lap_memory_frames=2).gap_memory_frames, TrackerSpec().gap_memory_frames
+        (2, 0)
+        """
+        memory = {"lap": self.lap_memory_frames, "trackpy": self.trackpy_memory}
+        return int(memory.get(self.kind, self.laptrack_gap_frames if self.kind == "laptrack" else 0))
+
+    @property
+    def markov_frames(self) -> int | None:
+        """How many previous frames' links fix the linker's state before a frame; None if unbounded.
+
+        ``lap``: ``(lap_memory_frames + 1) (lap_step_history + 1)``
+        (:attr:`~workbench.tracking.lap.LapLinker.markov_frames`); ``nearest``: 1, or 2
+        with ``predict="track"`` (the last velocity); the others keep templates or
+        patterns from the tracks' first frames, or are peers: None.
+
+        Examples
+        --------
+        >>> from workbench.tracking import TrackerSpec
+        >>> TrackerSpec(kind="lap", lap_memory_frames=3, lap_step_history=0).markov_frames
+        4
+        >>> TrackerSpec(kind="lap").markov_frames  # 100 frames of memory, 3 steps per track
+        404
+        """
+        if self.kind == "lap":
+            return (self.lap_memory_frames + 1) * (self.lap_step_history + 1)
+        if self.kind == "nearest":
+            return 2 if self.predict == "track" else 1
+        return None
 
 
 def checked_detections(detections: pd.DataFrame) -> pd.DataFrame:
