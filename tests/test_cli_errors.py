@@ -25,19 +25,12 @@ SLURM_OFF_CLUSTER = (
 )
 
 
-def _cli(cwd: Path, *args: str, env: dict[str, str] | None = None) -> subprocess.CompletedProcess:
-    """``python -m workbench ARGS`` run in ``cwd`` (where ``results/`` goes)."""
-    return subprocess.run(
-        [sys.executable, "-m", "workbench", *args],
-        cwd=cwd,
-        env=env,
-        capture_output=True,
-        text=True,
-        timeout=300,
-    )
+def _cli(cli, cwd: Path, *args: str, env: dict[str, str] | None = None):
+    """``workbench ARGS`` run in ``cwd`` (where ``results/`` goes), in this process (the ``cli`` fixture)."""
+    return cli(*args, cwd=cwd, env=env)
 
 
-def _error_lines(result: subprocess.CompletedProcess) -> list[str]:
+def _error_lines(result) -> list[str]:
     return [line for line in result.stderr.splitlines() if line.startswith("workbench: error:")]
 
 
@@ -45,39 +38,39 @@ def _tree(root: Path) -> list[str]:
     return sorted(str(p.relative_to(root)) for p in root.rglob("*"))
 
 
-def test_an_unknown_measure_leaves_no_folder_behind(tmp_path):
-    result = _cli(tmp_path, "focus.measures=[e_phf2,foobar]")
+def test_an_unknown_measure_leaves_no_folder_behind(cli, tmp_path):
+    result = _cli(cli, tmp_path, "focus.measures=[e_phf2,foobar]")
     assert result.returncode == 2, result.stderr
     assert result.stderr.splitlines()[0].startswith("workbench: error: unknown focus measure 'foobar'")
     assert len(result.stderr.splitlines()) == 1
     assert _tree(tmp_path) == []  # no results/, no results/focus_compare/
 
 
-def test_a_failed_run_keeps_the_folders_that_were_there_before(tmp_path):
+def test_a_failed_run_keeps_the_folders_that_were_there_before(cli, tmp_path):
     (tmp_path / "results" / "focus_compare").mkdir(parents=True)  # empty, but not the run's
-    result = _cli(tmp_path, "focus.measures=[foobar]")
+    result = _cli(cli, tmp_path, "focus.measures=[foobar]")
     assert result.returncode == 2, result.stderr
     assert _tree(tmp_path) == ["results", "results/focus_compare"]
 
 
-def test_a_failed_run_into_an_existing_folder_takes_out_only_what_it_wrote(tmp_path):
+def test_a_failed_run_into_an_existing_folder_takes_out_only_what_it_wrote(cli, tmp_path):
     (tmp_path / "keep").mkdir()
     (tmp_path / "keep" / "notes.txt").write_text("mine\n")
-    result = _cli(tmp_path, "focus.measures=[foobar]", "hydra.run.dir=keep/../keep")
+    result = _cli(cli, tmp_path, "focus.measures=[foobar]", "hydra.run.dir=keep/../keep")
     assert result.returncode == 2, result.stderr
     assert _tree(tmp_path) == ["keep", "keep/notes.txt"]  # the run's .hydra/ and log went
 
 
-def test_a_sweep_whose_every_job_failed_leaves_no_folder_behind(tmp_path):
+def test_a_sweep_whose_every_job_failed_leaves_no_folder_behind(cli, tmp_path):
     (tmp_path / "results").mkdir()
-    result = _cli(tmp_path, "-m", "focus.measures=[foobar]", "seed=0,1")
+    result = _cli(cli, tmp_path, "-m", "focus.measures=[foobar]", "seed=0,1")
     assert result.returncode == 2, result.stderr
     assert len(_error_lines(result)) == 1
     assert _tree(tmp_path) == ["results"]  # results/multirun/focus_compare/DATE went, results stays
 
 
-def test_an_unquoted_non_ascii_path_is_one_line_with_the_quoted_form(tmp_path):
-    result = _cli(tmp_path, "dataset=tiff_stack", "dataset.path=/tmp/données/stack.tif")
+def test_an_unquoted_non_ascii_path_is_one_line_with_the_quoted_form(cli, tmp_path):
+    result = _cli(cli, tmp_path, "dataset=tiff_stack", "dataset.path=/tmp/données/stack.tif")
     assert result.returncode == 2, result.stderr
     assert result.stderr.splitlines() == [
         "workbench: error: override 'dataset.path=/tmp/données/stack.tif' does not parse: 'é' cannot "
@@ -133,15 +126,15 @@ def test_no_quoting_hint_where_quoting_would_not_say_what_was_meant(override):
     assert quoting_hint(override) == ""
 
 
-def test_slurm_off_a_cluster_is_one_line_exit_2_and_no_sweep_folder(tmp_path):
+def test_slurm_off_a_cluster_is_one_line_exit_2_and_no_sweep_folder(cli, tmp_path):
     env = {**os.environ, "PATH": str(Path(sys.executable).parent)}  # no sbatch there
-    result = _cli(tmp_path, "-m", "hydra/launcher=slurm", env=env)
+    result = _cli(cli, tmp_path, "-m", "hydra/launcher=slurm", env=env)
     assert result.returncode == 2, result.stderr
     assert result.stderr.splitlines() == [SLURM_OFF_CLUSTER]
     assert result.stdout == "" and _tree(tmp_path) == []
 
 
-def test_an_sbatch_that_refuses_the_sweep_is_one_workbench_line_and_no_sweep_folder(tmp_path):
+def test_an_sbatch_that_refuses_the_sweep_is_one_workbench_line_and_no_sweep_folder(cli, tmp_path):
     bin_dir = tmp_path / "bin"
     bin_dir.mkdir()
     for name, script in (
@@ -153,7 +146,7 @@ def test_an_sbatch_that_refuses_the_sweep_is_one_workbench_line_and_no_sweep_fol
     run_in = tmp_path / "run"
     run_in.mkdir()
     env = {**os.environ, "PATH": f"{bin_dir}{os.pathsep}{os.environ['PATH']}"}
-    result = _cli(run_in, "-m", "hydra/launcher=slurm", "hydra.launcher.partition=nope", env=env)
+    result = _cli(cli, run_in, "-m", "hydra/launcher=slurm", "hydra.launcher.partition=nope", env=env)
     assert result.returncode == 2, result.stderr
     assert _error_lines(result) == [
         "workbench: error: hydra/launcher=slurm could not submit the sweep's jobs: "
@@ -186,12 +179,12 @@ def test_a_launcher_whose_package_is_missing_is_one_line_exit_2(tmp_path):
     assert _tree(tmp_path) == []
 
 
-def test_ray_without_its_plugin_is_one_line_exit_2_naming_the_extra(tmp_path):
+def test_ray_without_its_plugin_is_one_line_exit_2_naming_the_extra(cli, tmp_path):
     import importlib.util
 
     if importlib.util.find_spec("hydra_plugins.hydra_ray_launcher") is not None:
         pytest.skip("hydra-ray-launcher is installed")
-    result = _cli(tmp_path, "-m", "hydra/launcher=ray")
+    result = _cli(cli, tmp_path, "-m", "hydra/launcher=ray")
     assert result.returncode == 2, result.stderr
     [line] = result.stderr.splitlines()
     assert line.startswith("workbench: error: In 'hydra/config': Could not find 'hydra/launcher/ray'")
@@ -201,8 +194,8 @@ def test_ray_without_its_plugin_is_one_line_exit_2_naming_the_extra(tmp_path):
     assert _tree(tmp_path) == []
 
 
-def test_a_key_of_another_rig_option_names_that_option(tmp_path):
-    result = _cli(tmp_path, "experiment=grasp_trials", "rig.config_file=/lab/MMConfig.cfg")
+def test_a_key_of_another_rig_option_names_that_option(cli, tmp_path):
+    result = _cli(cli, tmp_path, "experiment=grasp_trials", "rig.config_file=/lab/MMConfig.cfg")
     assert result.returncode == 2, result.stderr
     assert _error_lines(result) == [
         "workbench: error: unknown key 'rig.config_file' for rig=sim: a key of rig=mmcore "
@@ -211,13 +204,13 @@ def test_a_key_of_another_rig_option_names_that_option(tmp_path):
     assert _tree(tmp_path) == []
 
 
-def test_a_local_settings_file_with_a_key_of_another_rig_names_the_file_and_the_option(tmp_path):
+def test_a_local_settings_file_with_a_key_of_another_rig_names_the_file_and_the_option(cli, tmp_path):
     lab = tmp_path / "lab"
     (lab / "local").mkdir(parents=True)
     (lab / "local" / "default.yaml").write_text(
         "# @package _global_\nrig:\n  config_file: /lab/MMConfig.cfg\n", encoding="utf-8"
     )
-    result = _cli(tmp_path, "--config-dir", str(lab), "experiment=grasp_trials")
+    result = _cli(cli, tmp_path, "--config-dir", str(lab), "experiment=grasp_trials")
     assert result.returncode == 2, result.stderr
     assert _error_lines(result) == [
         "workbench: error: unknown key 'rig.config_file' in local/default for rig=sim: a key of "
