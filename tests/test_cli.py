@@ -3,8 +3,6 @@
 from __future__ import annotations
 
 import json
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -141,12 +139,6 @@ def test_recorded_stack_streams_and_scores_as_the_loaded_stack(tmp_path, default
     np.testing.assert_array_equal(noisy.frames, whole)
 
 
-def _cli(*args: str) -> subprocess.CompletedProcess:
-    return subprocess.run(
-        [sys.executable, "-m", "workbench", *args], capture_output=True, text=True, timeout=300
-    )
-
-
 @pytest.mark.parametrize(
     ("overrides", "message"),
     [
@@ -157,9 +149,9 @@ def _cli(*args: str) -> subprocess.CompletedProcess:
         (["dataset.focus_um=nan"], "config value dataset.focus_um = nan is not a finite number"),
     ],
 )
-def test_bad_input_is_one_line_exit_2_and_no_output(tmp_path, overrides, message):
+def test_bad_input_is_one_line_exit_2_and_no_output(cli, tmp_path, overrides, message):
     run_dir = tmp_path / "run"
-    result = _cli(*overrides, f"hydra.run.dir={run_dir}")
+    result = cli(*overrides, f"hydra.run.dir={run_dir}")
     assert result.returncode == 2, result.stderr
     error_lines = [line for line in result.stderr.splitlines() if line.startswith("workbench: error:")]
     assert len(error_lines) == 1 and message in error_lines[0]
@@ -291,18 +283,18 @@ def test_a_missing_value_found_on_resolving_folds_as_when_the_experiment_reads_i
     ],
     ids=[*REAL_ERRORS, "unknown experiment"],
 )
-def test_cli_hydra_error_is_one_line_exit_2_and_no_output(tmp_path, overrides, expected):
+def test_cli_hydra_error_is_one_line_exit_2_and_no_output(cli, tmp_path, overrides, expected):
     run_dir = tmp_path / "run"
-    result = _cli(*overrides, f"hydra.run.dir={run_dir}")
+    result = cli(*overrides, f"hydra.run.dir={run_dir}")
     assert result.returncode == 2, result.stderr
     assert result.stderr.splitlines() == [f"workbench: error: {expected()}"]
     assert result.stdout == ""
     assert not run_dir.exists()
 
 
-def test_cli_true_frame_outside_a_recorded_stack_is_refused(tmp_path):
+def test_cli_true_frame_outside_a_recorded_stack_is_refused(cli, tmp_path):
     path = write_stack(tmp_path / "rec.tif", np.zeros((3, 8, 8), np.uint8))
-    result = _cli(
+    result = cli(
         "dataset=tiff_stack",
         f"dataset.path={path}",
         "dataset.true_frame=40",
@@ -314,7 +306,7 @@ def test_cli_true_frame_outside_a_recorded_stack_is_refused(tmp_path):
     assert not (tmp_path / "run").exists()
 
 
-def test_cli_selects_a_channel_of_an_ome_tiff(tmp_path, default_stack):
+def test_cli_selects_a_channel_of_an_ome_tiff(cli, tmp_path, default_stack):
     import tifffile
 
     frames = default_stack.frames[8:16, ::4, ::4]
@@ -322,7 +314,7 @@ def test_cli_selects_a_channel_of_an_ome_tiff(tmp_path, default_stack):
     path = tmp_path / "zc.ome.tif"
     tifffile.imwrite(path, data, metadata={"axes": "ZCYX", "PhysicalSizeZ": 22.2})
     run_dir = tmp_path / "run"
-    result = _cli(
+    result = cli(
         "dataset=tiff_stack",
         f"dataset.path={path}",
         "dataset.select={C:1}",
@@ -342,9 +334,9 @@ def test_cli_selects_a_channel_of_an_ome_tiff(tmp_path, default_stack):
     assert summary.loc[0, "peak_frame"] == 4  # frame 12 of the default stack
 
 
-def test_cli_one_frame_tiff_is_refused(tmp_path):
+def test_cli_one_frame_tiff_is_refused(cli, tmp_path):
     path = write_stack(tmp_path / "one.tif", np.zeros((1, 8, 8), np.uint8))
-    result = _cli(
+    result = cli(
         "dataset=tiff_stack", f"dataset.path={path}", "noise=none", f"hydra.run.dir={tmp_path / 'run'}"
     )
     assert result.returncode == 2 and "at least 2" in result.stderr

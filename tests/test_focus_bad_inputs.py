@@ -9,8 +9,6 @@ from __future__ import annotations
 
 import json
 import math
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -32,12 +30,6 @@ SMALL_TWO_PLANE = ["dataset.camera.width_px=160", "dataset.camera.height_px=120"
 def _compose(overrides):
     with initialize_config_dir(config_dir=CONFIG_DIR, version_base="1.3"):
         return compose("config", overrides=overrides)
-
-
-def _cli(*args: str) -> subprocess.CompletedProcess:
-    return subprocess.run(
-        [sys.executable, "-m", "workbench", *args], capture_output=True, text=True, timeout=300
-    )
 
 
 def _focus_stack(n=7, shape=(48, 64), seed=0) -> np.ndarray:
@@ -65,11 +57,11 @@ def _focus_stack(n=7, shape=(48, 64), seed=0) -> np.ndarray:
     ],
     ids=["constant", "uniform_per_frame"],
 )
-def test_cli_a_stack_without_detail_is_one_line_exit_2_and_no_run_folder(tmp_path, frames, what):
+def test_cli_a_stack_without_detail_is_one_line_exit_2_and_no_run_folder(cli, tmp_path, frames, what):
     path = tmp_path / "my_stack.tif"
     tifffile.imwrite(path, frames)
     run_dir = tmp_path / "run"
-    result = _cli("dataset=tiff_stack", f"dataset.path={path}", "noise=none", f"hydra.run.dir={run_dir}")
+    result = cli("dataset=tiff_stack", f"dataset.path={path}", "noise=none", f"hydra.run.dir={run_dir}")
     assert result.returncode == 2, result.stderr
     assert result.stderr.splitlines() == [f"workbench: error: stack {path}: {what}"]
     assert not run_dir.exists()
@@ -129,9 +121,9 @@ def test_one_measure_flat_on_a_stack_with_detail_is_a_warning_and_a_row_without_
 # --- an unknown measure: one line naming it, before any output ---
 
 
-def test_cli_an_unknown_measure_gets_the_nearest_name_and_leaves_no_run_folder(tmp_path):
+def test_cli_an_unknown_measure_gets_the_nearest_name_and_leaves_no_run_folder(cli, tmp_path):
     run_dir = tmp_path / "run"
-    result = _cli("focus.measures=[e_phf2,e_phf3]", f"hydra.run.dir={run_dir}")
+    result = cli("focus.measures=[e_phf2,e_phf3]", f"hydra.run.dir={run_dir}")
     assert result.returncode == 2
     lines = result.stderr.splitlines()
     assert len(lines) == 1
@@ -193,7 +185,7 @@ def test_every_focus_experiment_refuses_an_unknown_measure_first(tmp_path, overr
 
 
 @pytest.fixture(scope="module")
-def rgb_run_at_minus_5_db(tmp_path_factory):
+def rgb_run_at_minus_5_db(cli, tmp_path_factory):
     """focus_compare through the CLI on an RGB stack, noise.snr_db=-5 asked."""
     tmp = tmp_path_factory.mktemp("rgb")
     grey = _focus_stack()
@@ -201,7 +193,7 @@ def rgb_run_at_minus_5_db(tmp_path_factory):
     path = tmp / "colour.tif"
     tifffile.imwrite(path, rgb, photometric="rgb")
     run_dir = tmp / "run"
-    result = _cli(
+    result = cli(
         "dataset=tiff_stack",
         f"dataset.path={path}",
         "noise=snr",

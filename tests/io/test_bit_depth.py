@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -135,23 +133,17 @@ def test_a_folder_of_16_bit_pngs_takes_a_bit_depth(tmp_path):
     np.testing.assert_array_equal(stack.frames, data / 4095.0)
 
 
-def _cli(*args: str) -> subprocess.CompletedProcess:
-    return subprocess.run(
-        [sys.executable, "-m", "workbench", *args], capture_output=True, text=True, timeout=300
-    )
-
-
-def test_cli_scores_a_12_bit_stack_and_refuses_a_depth_too_small(tmp_path):
+def test_cli_scores_a_12_bit_stack_and_refuses_a_depth_too_small(cli, tmp_path):
     data = _twelve_bit(n=5, shape=(48, 64))
     path = write_stack(tmp_path / "cam12.tif", data)
     common = ["experiment=focus_compare", "dataset=tiff_stack", f"dataset.path={path}", "noise=none"]
     run_dir = tmp_path / "run"
-    result = _cli(*common, "dataset.bit_depth=12", f"hydra.run.dir={run_dir}")
+    result = cli(*common, "dataset.bit_depth=12", f"hydra.run.dir={run_dir}")
     assert result.returncode == 0, result.stderr
     assert "stack: 12-bit levels (dataset.bit_depth) scaled by 4095 to [0, 1]" in result.stdout
     assert (Path(run_dir) / "focus_summary.csv").exists()
     bad_dir = tmp_path / "bad"
-    result = _cli(*common, "dataset.bit_depth=10", f"hydra.run.dir={bad_dir}")
+    result = cli(*common, "dataset.bit_depth=10", f"hydra.run.dir={bad_dir}")
     assert result.returncode == 2
     errors = [line for line in result.stderr.splitlines() if line.startswith("workbench: error:")]
     assert len(errors) == 1 and "above the 10-bit full scale 1023" in errors[0]
@@ -192,12 +184,12 @@ def test_a_negative_level_of_a_wide_signed_type_is_refused_naming_its_frame(tmp_
         read_stack(path, bit_depth=8)
 
 
-def test_cli_an_int32_recording_is_one_line_naming_bit_depth(tmp_path):
+def test_cli_an_int32_recording_is_one_line_naming_bit_depth(cli, tmp_path):
     data = _twelve_bit(n=3, shape=(48, 64), top=255).astype(np.int32)
     path = write_stack(tmp_path / "rec32.tif", data)
     run_dir = tmp_path / "run"
     args = ["experiment=track", "dataset=tiff_sequence", f"dataset.path={path}", f"hydra.run.dir={run_dir}"]
-    result = _cli(*args)
+    result = cli(*args)
     assert result.returncode == 2, result.stderr
     assert result.stderr.splitlines() == [
         f"workbench: error: {path} holds int32 pixels, wider than any camera's levels; give the camera's "

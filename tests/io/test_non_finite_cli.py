@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -16,14 +14,9 @@ from workbench.io import open_sequence, open_stack, read_stack
 PROJECT_ROOT = Path(__file__).resolve().parents[2]  # the source tree the tests run in
 
 
-def _cli(*args: str) -> subprocess.CompletedProcess:
-    return subprocess.run(
-        [sys.executable, "-m", "workbench", *args],
-        capture_output=True,
-        text=True,
-        timeout=300,
-        cwd=PROJECT_ROOT,
-    )
+def _cli(cli, *args: str):
+    """``workbench ARGS`` run in this process from the source tree (the ``cli`` fixture)."""
+    return cli(*args, cwd=PROJECT_ROOT)
 
 
 def _float_frames(scale: float = 1.0) -> np.ndarray:
@@ -87,10 +80,10 @@ def test_readers_refuse_non_finite_pixels_in_any_frame(tmp_path, frame, value, s
         ),
     ],
 )
-def test_the_command_line_says_so_on_one_line_and_exits_2(tmp_path, experiment, frame, folder):
+def test_the_command_line_says_so_on_one_line_and_exits_2(cli, tmp_path, experiment, frame, folder):
     path = _write(tmp_path, frame, np.nan, folder=folder)
     run_dir = tmp_path / "run"
-    result = _cli(*experiment, f"dataset.path={path}", f"hydra.run.dir={run_dir}")
+    result = _cli(cli, *experiment, f"dataset.path={path}", f"hydra.run.dir={run_dir}")
     assert result.returncode == 2, result.stderr
     lines = result.stderr.strip().splitlines()
     assert len(lines) == 1, result.stderr
