@@ -44,25 +44,29 @@ def test_launcher_configs_compose_against_the_plugins_schemas():
     assert slurm.submitit_folder.endswith("/.submitit/%j")  # the plugin's own fields, validated by its schema
 
 
-def _sweep(sweep: Path, *overrides: str) -> subprocess.CompletedProcess:
-    """``workbench -m`` of the small focus_compare with ``overrides`` into ``sweep``."""
-    cmd = [sys.executable, "-m", "workbench", "-m", *SMALL, *overrides, f"hydra.sweep.dir={sweep}"]
-    return subprocess.run(cmd, cwd=PROJECT_ROOT, capture_output=True, text=True, timeout=900)
+def _sweep(cli, sweep: Path, *overrides: str):
+    """``workbench -m`` of the small focus_compare with ``overrides`` into ``sweep``, in this process."""
+    return cli("-m", *SMALL, *overrides, f"hydra.sweep.dir={sweep}", cwd=PROJECT_ROOT)
 
 
-def _multirun(sweep: Path, *overrides: str) -> subprocess.CompletedProcess:
+def _multirun(cli, sweep: Path, *overrides: str):
     """:func:`_sweep`, which must succeed."""
-    result = _sweep(sweep, *overrides)
+    result = _sweep(cli, sweep, *overrides)
     assert result.returncode == 0, result.stderr[-2000:]
     return result
 
 
 @pytest.fixture(scope="module")
-def joblib_sweep(tmp_path_factory):
+def joblib_sweep(cli, tmp_path_factory):
     """Four focus_compare jobs (2 noise variances x 2 seeds) on two joblib worker processes."""
     sweep = tmp_path_factory.mktemp("sweep")
     result = _multirun(
-        sweep, "hydra/launcher=joblib", "hydra.launcher.n_jobs=2", "noise.variance=0.0004,0.0008", "seed=0,1"
+        cli,
+        sweep,
+        "hydra/launcher=joblib",
+        "hydra.launcher.n_jobs=2",
+        "noise.variance=0.0004,0.0008",
+        "seed=0,1",
     )
     assert "Joblib.Parallel(n_jobs=2" in result.stdout + result.stderr
     return sweep
@@ -86,11 +90,11 @@ def test_joblib_jobs_each_write_only_their_own_directory(joblib_sweep):
 
 
 @pytest.mark.parametrize("launcher", ["basic", "joblib"])
-def test_a_failing_job_leaves_the_other_jobs_of_its_sweep_whole(tmp_path, launcher):
+def test_a_failing_job_leaves_the_other_jobs_of_its_sweep_whole(cli, tmp_path, launcher):
     # Job 0 fails at once; job 1 runs to its end (joblib: at the same time, in the other worker).
     sweep = tmp_path / "sweep"
     workers = ["hydra.launcher.n_jobs=2"] if launcher == "joblib" else []
-    result = _sweep(sweep, "noise.variance=-0.001,0.0008", f"hydra/launcher={launcher}", *workers)
+    result = _sweep(cli, sweep, "noise.variance=-0.001,0.0008", f"hydra/launcher={launcher}", *workers)
     assert result.returncode == 2, result.stderr[-2000:]
     which, error = result.stderr.strip().splitlines()[-2:]  # Hydra's line naming the job, then ours
     assert which.startswith("Error executing job with overrides: [") and "'noise.variance=-0.001']" in which
@@ -101,9 +105,11 @@ def test_a_failing_job_leaves_the_other_jobs_of_its_sweep_whole(tmp_path, launch
     assert not (sweep / "1" / ".staging").exists()
 
 
-def test_a_sweep_whose_every_job_fails_leaves_no_directory(tmp_path):
+def test_a_sweep_whose_every_job_fails_leaves_no_directory(cli, tmp_path):
     sweep = tmp_path / "sweep"
-    result = _sweep(sweep, "noise.variance=-0.001,-0.002", "hydra/launcher=joblib", "hydra.launcher.n_jobs=2")
+    result = _sweep(
+        cli, sweep, "noise.variance=-0.001,-0.002", "hydra/launcher=joblib", "hydra.launcher.n_jobs=2"
+    )
     assert result.returncode == 2, result.stderr[-2000:]
     assert result.stderr.strip().splitlines()[-1].startswith("workbench: error: noise variance -0.00")
     assert not sweep.exists()
@@ -179,10 +185,10 @@ def test_the_trial_log_takes_concurrent_writers(tmp_path):
 
 
 @pytest.mark.slow
-def test_the_submitit_path_of_the_slurm_launcher_runs_jobs_locally(tmp_path):
+def test_the_submitit_path_of_the_slurm_launcher_runs_jobs_locally(cli, tmp_path):
     # submitit_local goes through the same submitit plugin as hydra/launcher=slurm, minus sbatch
     sweep = tmp_path / "sweep"
-    _multirun(sweep, "hydra/launcher=submitit_local", "hydra.launcher.timeout_min=10", "seed=0,1")
+    _multirun(cli, sweep, "hydra/launcher=submitit_local", "hydra.launcher.timeout_min=10", "seed=0,1")
     table = collect_table(sweep, "focus_summary.csv")
     assert sorted(table["seed"]) == ["0", "1"] and table["peak_frame"].notna().all()
     assert (sweep / ".submitit").is_dir()
