@@ -3,8 +3,6 @@
 from __future__ import annotations
 
 import json
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -23,11 +21,10 @@ SWEEP = ["noise=snr", "noise.snr_db=10,30", "seed=0,1"]
 
 
 @pytest.fixture(scope="module")
-def results(tmp_path_factory) -> Path:
+def results(cli, tmp_path_factory) -> Path:
     """A results folder holding one 2 x 2 multirun made by the command line, and a job that was killed."""
     root = tmp_path_factory.mktemp("results")
-    cmd = [sys.executable, "-m", "workbench", "-m", *SWEEP, *SMALL, f"paths.results={root}", "progress=false"]
-    done = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, check=False)
+    done = cli("-m", *SWEEP, *SMALL, f"paths.results={root}", "progress=false", cwd=ROOT)
     assert done.returncode == 0, done.stderr[-2000:]
     (sweep,) = (root / "multirun" / "focus_compare").iterdir()
     (sweep / "4" / ".staging").mkdir(parents=True)  # what kill -9 leaves of a job: its staging folder
@@ -170,13 +167,13 @@ def test_the_grasp_figure_pools_the_trials_with_wilson_intervals():
     np.testing.assert_allclose([bars[0][0][1], bars[0][1][1]], [low, high])
 
 
-def test_a_sweep_of_uncalibrated_recordings_plots_d_in_px_per_frame(tmp_path):
+def test_a_sweep_of_uncalibrated_recordings_plots_d_in_px_per_frame(cli, tmp_path):
     """No calibration: D is in px^2/frame, its um^2/s column empty, and the sweep plots the px one."""
     root = tmp_path / "results"
-    cmd = [sys.executable, "-m", "workbench", "-m", "experiment=track", "dataset=tiff_sequence",
-           f"dataset.path={ROOT / 'tests' / 'data' / 'brightfield'}", "experiment.min_track_frames=4,6",
-           f"paths.results={root}", "progress=false"]  # fmt: skip
-    done = subprocess.run(cmd, cwd=tmp_path, capture_output=True, text=True, check=False)
+    args = ["-m", "experiment=track", "dataset=tiff_sequence",
+            f"dataset.path={ROOT / 'tests' / 'data' / 'brightfield'}", "experiment.min_track_frames=4,6",
+            f"paths.results={root}", "progress=false"]  # fmt: skip
+    done = cli(*args, cwd=tmp_path)
     assert done.returncode == 0, done.stderr[-2000:]
     (section,) = build_report(root, tmp_path / "out")[0]
     names = [Path(f.file).name for f in section.figures]

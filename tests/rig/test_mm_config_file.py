@@ -17,13 +17,6 @@ pytestmark = pytest.mark.skipif(not HAVE_MMCORE, reason=NO_MMCORE)
 
 ROOT = Path(__file__).resolve().parents[2]
 
-#: ``workbench ...`` in a child process, as the console script runs it.
-CLI_CODE = (
-    "import importlib.util, sys; sys.argv[0] = 'workbench'; "
-    "m = 'workbench.cli' if importlib.util.find_spec('workbench.cli') else 'workbench.app'; "
-    "importlib.import_module(m).main()"
-)
-
 
 def _demo_cfg() -> Path:
     import mm_test_adapters
@@ -31,14 +24,17 @@ def _demo_cfg() -> Path:
     return Path(mm_test_adapters.device_adapter_path()) / "MMConfig_demo.cfg"
 
 
+def _env() -> dict[str, str]:
+    return {k: v for k, v in os.environ.items() if k not in ("WORKBENCH_MM_CONFIG", "HYDRA_FULL_ERROR")}
+
+
 def _run(args, timeout=300):
-    env = {k: v for k, v in os.environ.items() if k not in ("WORKBENCH_MM_CONFIG", "HYDRA_FULL_ERROR")}
-    proc = subprocess.run(args, cwd=ROOT, env=env, capture_output=True, text=True, timeout=timeout)
+    proc = subprocess.run(args, cwd=ROOT, env=_env(), capture_output=True, text=True, timeout=timeout)
     return proc.returncode, proc.stdout, proc.stderr
 
 
-def _cli(tmp_path, *overrides, flags=(), name="run"):
-    """``workbench [flags] experiment=grasp_trials ...`` with one trial; (returncode, stdout, stderr)."""
+def _cli(cli, tmp_path, *overrides, flags=(), name="run"):
+    """``workbench [flags] experiment=grasp_trials ...`` in this process, one trial; (rc, out, err)."""
     args = [
         *flags,
         "experiment=grasp_trials",
@@ -48,7 +44,8 @@ def _cli(tmp_path, *overrides, flags=(), name="run"):
         "experiment.n_trials=1",
         *overrides,
     ]
-    return _run([sys.executable, "-c", CLI_CODE, *args])
+    result = cli(*args, cwd=ROOT, env=_env())
+    return result.returncode, result.stdout, result.stderr
 
 
 def _one_line(rc, err):
@@ -61,10 +58,10 @@ def _one_line(rc, err):
 # ---------------------------------------------------------------- not a Micro-Manager configuration
 
 
-def test_a_garbage_file_is_not_a_micro_manager_configuration(tmp_path):
+def test_a_garbage_file_is_not_a_micro_manager_configuration(cli, tmp_path):
     cfg = tmp_path / "garbage.cfg"
     cfg.write_text("hello world\nthis is garbage\n")
-    rc, _out, err = _cli(tmp_path, "rig=mmcore", f"rig.config_file={cfg}")
+    rc, _out, err = _cli(cli, tmp_path, "rig=mmcore", f"rig.config_file={cfg}")
     line = _one_line(rc, err)
     assert line.startswith(f"workbench: error: {cfg} is not a Micro-Manager configuration (no Device line")
     assert "'hello world'" in line and "camera" not in line
@@ -149,37 +146,37 @@ def _trials(path):
 
 
 @pytest.mark.slow
-def test_a_lab_s_rig_option_in_its_own_config_dir_and_rig_sim_beside_it(tmp_path):
+def test_a_lab_s_rig_option_in_its_own_config_dir_and_rig_sim_beside_it(cli, tmp_path):
     lab = tmp_path / "my-lab-configs"
     (lab / "rig").mkdir(parents=True)
     (lab / "rig" / "my_lab.yaml").write_text(
         f"# @package rig\ndefaults:\n  - mmcore\n  - _self_\nconfig_file: {_demo_cfg()}\nexposure_ms: 5.0\n"
     )
     flags = ("--config-dir", str(lab))
-    rc, _out, err = _cli(tmp_path, "rig=my_lab", flags=flags, name="lab")
+    rc, _out, err = _cli(cli, tmp_path, "rig=my_lab", flags=flags, name="lab")
     assert rc == 0, err
     (row,) = _trials(tmp_path / "lab.sqlite")
     assert row["backend"] == "mmcore" and row["mm_config"] == str(_demo_cfg().resolve())
     assert "exposure_ms: 5.0" in (tmp_path / "lab" / "config.yaml").read_text()
-    rc, _out, err = _cli(tmp_path, "rig=sim", flags=flags, name="sim")
+    rc, _out, err = _cli(cli, tmp_path, "rig=sim", flags=flags, name="sim")
     assert rc == 0, err
     (row,) = _trials(tmp_path / "sim.sqlite")
     assert row["backend"] == "sim" and row["mm_config"] is None
 
 
-def test_rig_config_file_under_rig_sim_is_one_line_naming_the_key(tmp_path):
-    rc, _out, err = _cli(tmp_path, f"rig.config_file={_demo_cfg()}")
+def test_rig_config_file_under_rig_sim_is_one_line_naming_the_key(cli, tmp_path):
+    rc, _out, err = _cli(cli, tmp_path, f"rig.config_file={_demo_cfg()}")
     assert "rig.config_file" in _one_line(rc, err)
     assert not (tmp_path / "run").exists()
 
 
-def test_rig_config_file_in_a_local_default_under_rig_sim_is_one_line_naming_the_key(tmp_path):
+def test_rig_config_file_in_a_local_default_under_rig_sim_is_one_line_naming_the_key(cli, tmp_path):
     """The machine-wide file (configs/local/default.yaml) is read by rig=sim runs too."""
     configs = tmp_path / "configs"
     (configs / "local").mkdir(parents=True)
     local = f"# @package _global_\nrig:\n  config_file: {_demo_cfg()}\n"
     (configs / "local" / "default.yaml").write_text(local)
-    rc, _out, err = _cli(tmp_path, flags=("--config-dir", str(configs)))
+    rc, _out, err = _cli(cli, tmp_path, flags=("--config-dir", str(configs)))
     assert "rig.config_file" in _one_line(rc, err)
     assert not (tmp_path / "run").exists()
 
