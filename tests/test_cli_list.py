@@ -11,15 +11,21 @@ import pytest
 from workbench.listing import KINDS, listing, option_descriptions
 
 
-def _run(*args: str) -> subprocess.CompletedProcess:
+def _subprocess(*args: str) -> subprocess.CompletedProcess:
+    """``python -m workbench ARGS`` in a new interpreter: what a user's shell starts."""
     return subprocess.run(
         [sys.executable, "-m", "workbench", *args], capture_output=True, text=True, timeout=120
     )
 
 
+def _run(cli, *args: str):
+    """``workbench ARGS`` in this process (the ``cli`` fixture)."""
+    return cli(*args)
+
+
 def test_help_is_quick_and_names_no_schema():
     start = time.perf_counter()
-    result = _run("--help")
+    result = _subprocess("--help")
     elapsed = time.perf_counter() - start
     assert result.returncode == 0, result.stderr
     assert elapsed < 2.0, elapsed
@@ -30,19 +36,19 @@ def test_help_is_quick_and_names_no_schema():
     assert "workbench list" in result.stdout
 
 
-def test_help_lists_every_option_file():
-    result = _run("experiment=focus_compare", "-h")
+def test_help_lists_every_option_file(cli):
+    result = _run(cli, "experiment=focus_compare", "-h")
     for option in option_descriptions("dataset"):
         assert option in result.stdout
 
 
-def test_hydra_help_is_still_hydras():
-    result = _run("--hydra-help")
+def test_hydra_help_is_still_hydras(cli):
+    result = _run(cli, "--hydra-help")
     assert result.returncode == 0 and "Hydra" in result.stdout
 
 
-def test_list_measures_prints_the_41_with_descriptions():
-    result = _run("list", "measures")
+def test_list_measures_prints_the_41_with_descriptions(cli):
+    result = _run(cli, "list", "measures")
     assert result.returncode == 0, result.stderr
     lines = result.stdout.splitlines()
     assert len(lines) == 41
@@ -66,8 +72,8 @@ def test_listings_name_the_config_options():
     assert "tiff_stack" in listing("datasets") and "enhanced_pcss" in listing("trackers")
 
 
-def test_list_of_an_unknown_kind_is_one_line_exit_2():
-    result = _run("list", "meassures")
+def test_list_of_an_unknown_kind_is_one_line_exit_2(cli):
+    result = _run(cli, "list", "meassures")
     assert result.returncode == 2
     assert result.stderr.splitlines() == [
         "workbench: error: unknown listing 'meassures'; did you mean measures? "
@@ -75,13 +81,13 @@ def test_list_of_an_unknown_kind_is_one_line_exit_2():
     ]
 
 
-def test_list_alone_says_what_it_lists():
-    result = _run("list")
+def test_list_alone_says_what_it_lists(cli):
+    result = _run(cli, "list")
     assert result.returncode == 0 and all(kind in result.stdout for kind in KINDS)
 
 
-def test_a_misspelled_group_is_one_line_naming_it_exit_2(tmp_path):
-    result = _run("nosie=none", f"hydra.run.dir={tmp_path / 'run'}")
+def test_a_misspelled_group_is_one_line_naming_it_exit_2(cli, tmp_path):
+    result = _run(cli, "nosie=none", f"hydra.run.dir={tmp_path / 'run'}")
     assert result.returncode == 2
     (line,) = result.stderr.splitlines()
     assert line.startswith("workbench: error: unknown key 'nosie' (did you mean noise?)")

@@ -5,8 +5,6 @@ from __future__ import annotations
 import json
 import os
 import sqlite3
-import subprocess
-import sys
 from pathlib import Path
 
 import pytest
@@ -23,13 +21,8 @@ def _demo_cfg() -> Path:
     return Path(mm_test_adapters.device_adapter_path()) / "MMConfig_demo.cfg"
 
 
-def _cli(tmp_path, *overrides, env=None):
-    """``workbench experiment=grasp_trials ...`` in a child process; (returncode, stdout, stderr)."""
-    code = (
-        "import importlib.util, sys; sys.argv[0] = 'workbench'; "
-        "m = 'workbench.cli' if importlib.util.find_spec('workbench.cli') else 'workbench.app'; "
-        "importlib.import_module(m).main()"
-    )
+def _cli(cli, tmp_path, *overrides, env=None):
+    """``workbench experiment=grasp_trials ...`` in this process; (returncode, stdout, stderr)."""
     args = [
         "experiment=grasp_trials",
         f"hydra.run.dir={tmp_path}/run",
@@ -40,15 +33,8 @@ def _cli(tmp_path, *overrides, env=None):
     ]
     full_env = {k: v for k, v in os.environ.items() if k != "WORKBENCH_MM_CONFIG"}
     full_env.update(env or {})
-    proc = subprocess.run(
-        [sys.executable, "-c", code, *args],
-        cwd=ROOT,
-        env=full_env,
-        capture_output=True,
-        text=True,
-        timeout=300,
-    )
-    return proc.returncode, proc.stdout, proc.stderr
+    result = cli(*args, cwd=ROOT, env=full_env)
+    return result.returncode, result.stdout, result.stderr
 
 
 def _trials(tmp_path):
@@ -66,9 +52,9 @@ def _assert_one_line_exit_2(rc, err, *fragments):
         assert fragment in lines[0], lines[0]
 
 
-def test_micro_manager_s_own_demo_configuration_runs_a_trial_and_logs_it(tmp_path):
+def test_micro_manager_s_own_demo_configuration_runs_a_trial_and_logs_it(cli, tmp_path):
     cfg = _demo_cfg()
-    rc, _out, err = _cli(tmp_path, "rig=mmcore", f"rig.config_file={cfg}")
+    rc, _out, err = _cli(cli, tmp_path, "rig=mmcore", f"rig.config_file={cfg}")
     assert rc == 0, err
     (row,) = _trials(tmp_path)
     # MMConfig_demo.cfg has a camera, a focus stage and one XY stage, but no manipulator: not fitted
@@ -117,15 +103,15 @@ def test_the_environment_variable_s_path_is_what_reaches_mmcore(tmp_path, monkey
     assert make_rig.rig_info["mm_config"] == str(cfg.resolve())
 
 
-def test_the_environment_variable_through_the_command_line(tmp_path):
-    rc, _out, err = _cli(tmp_path, "rig=mmcore", env={"WORKBENCH_MM_CONFIG": str(_demo_cfg())})
+def test_the_environment_variable_through_the_command_line(cli, tmp_path):
+    rc, _out, err = _cli(cli, tmp_path, "rig=mmcore", env={"WORKBENCH_MM_CONFIG": str(_demo_cfg())})
     assert rc == 0, err
     (row,) = _trials(tmp_path)
     assert row["mm_config"] == str(_demo_cfg().resolve())
 
 
-def test_no_file_and_no_variable_loads_the_demo_devices(tmp_path):
-    rc, _out, err = _cli(tmp_path, "rig=mmcore")
+def test_no_file_and_no_variable_loads_the_demo_devices(cli, tmp_path):
+    rc, _out, err = _cli(cli, tmp_path, "rig=mmcore")
     assert rc == 0, err
     (row,) = _trials(tmp_path)
     assert row["mm_config"] == "demo devices" and row["mm_config_sha256"] is None
@@ -179,9 +165,9 @@ def test_a_lab_s_labels_are_detected(tmp_path):
     ],
     ids=["missing", "unparseable", "adapter", "wrong_type", "no_device", "two_candidates", "out_of_range"],
 )
-def test_a_bad_configuration_is_one_line_and_exit_2(tmp_path, lines, overrides, fragments):
+def test_a_bad_configuration_is_one_line_and_exit_2(cli, tmp_path, lines, overrides, fragments):
     file = [] if lines is None else [f"rig.config_file={_cfg(tmp_path, lines)}"]
-    rc, _out, err = _cli(tmp_path, "rig=mmcore", *file, *overrides)
+    rc, _out, err = _cli(cli, tmp_path, "rig=mmcore", *file, *overrides)
     _assert_one_line_exit_2(rc, err, *fragments)
     assert not (tmp_path / "trials.sqlite").exists()  # refused before any trial
 
