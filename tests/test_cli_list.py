@@ -42,9 +42,25 @@ def test_help_lists_every_option_file(cli):
         assert option in result.stdout
 
 
+@pytest.mark.slow  # Hydra lists every option of every group: ~15 s of its own work
 def test_hydra_help_is_still_hydras(cli):
     result = _run(cli, "--hydra-help")
     assert result.returncode == 0 and "Hydra" in result.stdout
+
+
+def test_hydra_help_goes_to_the_hydra_application_and_not_to_the_workbench_help(monkeypatch, capsys):
+    import sys
+
+    import workbench.app
+    from workbench.cli import main
+
+    reached = []
+    monkeypatch.setattr(workbench.app, "main", lambda: reached.append(sys.argv[1:]))
+    monkeypatch.setattr(sys, "argv", list(sys.argv))
+    main(["--hydra-help"])
+    main(["experiment=track", "--hydra-help", "-h"])
+    assert reached == [["--hydra-help"], ["experiment=track", "--hydra-help", "-h"]]
+    assert capsys.readouterr().out == ""  # the workbench's own help was not printed
 
 
 def test_list_measures_prints_the_41_with_descriptions(cli):
