@@ -90,7 +90,13 @@ from workbench.params import make
 from workbench.progress import Bar, progress_bar
 from workbench.synth import NoiseSpec, apply_noise
 from workbench.synth.motion import drift_px_per_frame
-from workbench.tracking.detect import DetectorSpec, bead_template, detect, radius_mismatch
+from workbench.tracking.detect import (
+    DetectorSpec,
+    bead_template,
+    detect_frames,
+    radius_mismatch,
+    worker_count,
+)
 from workbench.tracking.figures import alpha_against_figure, metrics_bar_figure, tracks_overlay_figure
 from workbench.tracking.linking import (
     TrackerFailedError,
@@ -194,8 +200,27 @@ def _default_target(seq: ImageSequence, target: int | None) -> int | None:
     return int(first["particle"].to_numpy()[int(np.argmin(d))])
 
 
+def experiment_workers(exp: Any) -> int:
+    """Return ``experiment.workers``, the threads that detect frames (1 when the key is absent).
+
+    Raises
+    ------
+    ConfigError
+        A value neither a whole number >= 1 nor -1, naming the key.
+    """
+    workers = exp.get("workers", 1)
+    try:
+        worker_count(workers)
+    except ConfigError:
+        raise ConfigError(
+            f"experiment.workers {workers!r} must be a whole number >= 1 (threads detecting frames), "
+            "or -1 for one per core"
+        ) from None
+    return int(workers)
+
+
 def detect_all(
-    frames: np.ndarray | SequenceFrames, spec: DetectorSpec, bar: Bar | None = None
+    frames: np.ndarray | SequenceFrames, spec: DetectorSpec, bar: Bar | None = None, workers: int = 1
 ) -> tuple[pd.DataFrame, float]:
     """Return the detections of every frame and the seconds taken; one pass over the frames.
 
@@ -207,8 +232,12 @@ def detect_all(
         The detector (not ``"auto"``: resolved before); ``zncc`` learns its template from
         the strongest Hough beads of frame 1.
     bar : Bar, optional
-        A progress bar whose open step the pass moves frame by frame
+        A progress bar whose open step the pass moves frame by frame as frames are detected
         (:meth:`workbench.progress.Bar.within`).
+    workers : int
+        Threads detecting frames at once (``experiment.workers``; -1: one per core); the
+        detections are the same whatever it is
+        (:func:`~workbench.tracking.detect.detect_frames`).
 
     Returns
     -------
@@ -218,8 +247,9 @@ def detect_all(
     start = time.perf_counter()
     # The zncc detector learns its bead template from the strongest Hough beads of frame 1.
     template = bead_template(frames[0], spec) if spec.kind == "zncc" else None
-    passing = frames if bar is None else bar.within(frames, len(frames))
-    parts = [detect(f, spec, template=template).assign(frame=k + 1) for k, f in enumerate(passing)]
+    tables = detect_frames(frames, spec, template=template, workers=workers)
+    passing = tables if bar is None else bar.within(tables, len(frames))
+    parts = [t.assign(frame=k + 1) for k, t in enumerate(passing)]
     elapsed = time.perf_counter() - start
     det = pd.concat(parts, ignore_index=True) if parts else pd.DataFrame(columns=["x", "y", "r", "frame"])
     return det[["frame", "x", "y", "r"]], elapsed
@@ -312,6 +342,7 @@ def run(cfg: Any, out: RunOutput) -> dict[str, Any]:
     if not trackers:
         raise ConfigError("no trackers selected; expected at least one in experiment.trackers")
     det_spec = make(exp.detector, "experiment.detector")
+    workers = experiment_workers(exp)
     eps = float(exp.eps_px)
     variants = list(exp.detector_variants)
     unknown = [v for v in variants if v not in DETECTOR_VARIANTS]
@@ -410,7 +441,7 @@ def run(cfg: Any, out: RunOutput) -> dict[str, Any]:
     with progress_bar(steps, "tracking_compare", bool(cfg.get("progress", True))) as bar:
         for seq, sweeps, params, target in seqs:
             bar.step(f"{seq.name}: detecting")
-            det_all, det_s = detect_all(seq.frames, det_spec, bar)
+            det_all, det_s = detect_all(seq.frames, det_spec, bar, workers)
             det = det_all
             # frames without a detection are a result: counted (0 included), said on one line
             counts, empty_note = _empty_frames_note(det_all, seq.n_frames)
@@ -467,7 +498,9 @@ def run(cfg: Any, out: RunOutput) -> dict[str, Any]:
                     bar.step(f"{seq.name}: detector {label}")
                     try:
                         d, s = (
-                            (det_all, det_s) if variant == det_spec else detect_all(seq.frames, variant, bar)
+                            (det_all, det_s)
+                            if variant == det_spec
+                            else detect_all(seq.frames, variant, bar, workers)
                         )
                     except InvalidImageError:  # no bead in frame 1 to learn the zncc template from
                         d, s = det.iloc[0:0], math.nan

@@ -47,7 +47,7 @@ from workbench.imaging import camera_full_scale, checked_image, checked_stack, t
 from workbench.io.bit_depth import LOW_RANGE_LEVEL
 from workbench.io.sequences import SequenceFrames
 from workbench.tracking.columns import with_plain_names, with_unit_names
-from workbench.tracking.detect import DetectorSpec, bead_template, detect
+from workbench.tracking.detect import DetectorSpec, bead_template, detect, detect_frames
 from workbench.tracking.linking import TrackerSpec, checked_detections, run_tracker
 from workbench.tracking.motion import TrackSpec, choose_linker, measure_displacements
 from workbench.tracking.spots import POLARITIES, resolve
@@ -260,15 +260,21 @@ def _detector_record(spec: DetectorSpec, line: str | None) -> dict[str, Any]:
     return {"kind": spec.kind, "polarity": polarity, "radius_px": list(spec.radius_px), "choice": line}
 
 
-def _batch(frames: Frames, spec: DetectorSpec, template: ArrayLike | None) -> pd.DataFrame:
-    parts = [_locate(f, spec, template, k + 1) for k, f in enumerate(frames)]
-    return pd.concat(parts, ignore_index=True)
+def _batch(frames: Frames, spec: DetectorSpec, template: ArrayLike | None, workers: int = 1) -> pd.DataFrame:
+    """Return every frame's features, in frame order; ``workers`` threads detect frames (the same table)."""
+    tables = detect_frames(frames, spec, template=template, workers=workers)
+    return pd.concat([_numbered(t, k) for k, t in enumerate(tables, start=1)], ignore_index=True)
 
 
 def _locate(
     frame: np.ndarray, spec: DetectorSpec, template: ArrayLike | None, frame_no: int | None
 ) -> pd.DataFrame:
-    features = detect(frame, spec, template=template).reset_index(drop=True)
+    return _numbered(detect(frame, spec, template=template), frame_no)
+
+
+def _numbered(features: pd.DataFrame, frame_no: int | None) -> pd.DataFrame:
+    """Return a detector's table indexed from 0, with a ``frame`` column when ``frame_no`` is given."""
+    features = features.reset_index(drop=True)
     if frame_no is not None:
         features["frame"] = np.int64(frame_no)
     return features
@@ -397,6 +403,7 @@ def batch(
     detector: DetectorSpec | None = None,
     template: ArrayLike | None = None,
     bit_depth: int | None = None,
+    workers: int = 1,
 ) -> pd.DataFrame:
     """Locate the particles of every frame of a sequence, as trackpy's ``batch``: one table.
 
@@ -424,6 +431,14 @@ def batch(
         integer types wider than 16 bits (int32, int64, uint32, uint64), whose range no
         camera fills; without it, uint8 and uint16 are scaled by their range (the
         workbench's dtype convention). Not for float frames, already on [0, 1].
+    workers : int
+        Threads detecting frames at once (default 1: one frame after the other; -1: one per
+        core this process may use). Each frame is detected on its own and the tables are
+        joined in frame order, so the features are the same, value for value, whatever
+        ``workers``; a streamed recording is read a few frames ahead only
+        (:func:`~workbench.tracking.detect.detect_frames`). The default keeps a call on one
+        core, as when several recordings are tracked side by side; OpenCV's own threads
+        (``cv2.setNumThreads``) are left as they are.
 
     Returns
     -------
@@ -441,7 +456,8 @@ def batch(
         As :func:`locate`, naming the frame.
     ConfigError
         A ``bit_depth`` that does not fit the frames' type, a detector in um for frames
-        without a calibration, or options as :func:`locate` refuses them.
+        without a calibration, ``workers`` neither >= 1 nor -1, or options as
+        :func:`locate` refuses them.
 
     References
     ----------
@@ -460,7 +476,7 @@ def batch(
     """
     stack, pixel_um = _sequence(frames, bit_depth)
     spec, template, line = _detector(detector, radius_px, polarity, template, stack, bit_depth, pixel_um)
-    features = with_unit_names(_batch(stack, spec, template))
+    features = with_unit_names(_batch(stack, spec, template, workers))
     features.attrs["detector"] = _detector_record(spec, line)
     return features
 
@@ -639,6 +655,7 @@ def track(
     tracker: TrackerSpec | None = None,
     template: ArrayLike | None = None,
     bit_depth: int | None = None,
+    workers: int = 1,
 ) -> pd.DataFrame:
     """Track the particles of a sequence: :func:`batch`, then :func:`link`, as ``experiment=track`` does.
 
@@ -674,6 +691,14 @@ def track(
         integer types wider than 16 bits (int32, int64, uint32, uint64), whose range no
         camera fills; without it, uint8 and uint16 are scaled by their range (the
         workbench's dtype convention). Not for float frames, already on [0, 1].
+    workers : int
+        Threads detecting frames at once (default 1: one frame after the other; -1: one per
+        core this process may use). Each frame is detected on its own and the tables are
+        joined in frame order, so the features are the same, value for value, whatever
+        ``workers``; a streamed recording is read a few frames ahead only
+        (:func:`~workbench.tracking.detect.detect_frames`). The default keeps a call on one
+        core, as when several recordings are tracked side by side; OpenCV's own threads
+        (``cv2.setNumThreads``) are left as they are.
 
     Returns
     -------
@@ -694,7 +719,8 @@ def track(
         :mod:`workbench.io` reads them), or no particle standing out of the noise.
     ConfigError
         A ``bit_depth`` that does not fit the frames' type, a detector in um for frames
-        without a calibration, or options as :func:`locate` and :func:`link` refuse them.
+        without a calibration, ``workers`` neither >= 1 nor -1, or options as
+        :func:`locate` and :func:`link` refuse them.
 
     References
     ----------
@@ -718,7 +744,7 @@ def track(
     """
     stack, pixel_um = _sequence(frames, bit_depth)
     spec, template, line = _detector(detector, radius_px, polarity, template, stack, bit_depth, pixel_um)
-    features = _batch(stack, spec, template)
+    features = _batch(stack, spec, template, workers)
     chosen, why = _tracker(features, tracker, search_range_px, memory, True)
     tracks = _link(features, chosen, stack, len(stack))
     tracks.attrs["detector"] = _detector_record(spec, line)

@@ -22,6 +22,12 @@ this module gives their names as it always has.
 
 from __future__ import annotations
 
+import os
+from collections import deque
+from collections.abc import Iterable, Iterator
+from concurrent.futures import Future, ThreadPoolExecutor
+
+import numpy as np
 import pandas as pd
 from numpy.typing import ArrayLike
 
@@ -42,11 +48,16 @@ __all__ = [
     "bead_template",
     "detect",
     "detect_edges",
+    "detect_frames",
     "detect_hough",
     "detect_zncc",
     "radius_mismatch",
     "refine_centres",
+    "worker_count",
 ]
+
+#: Frames read ahead of the oldest one not yet detected, per worker thread of :func:`detect_frames`.
+FRAMES_IN_FLIGHT_PER_WORKER = 2
 
 
 def detect(
@@ -71,3 +82,106 @@ def detect(
     if template is None:
         raise ConfigError("detector 'zncc' needs a bead template (workbench.tracking.detect.bead_template)")
     return detect_zncc(image, template, spec)
+
+
+def worker_count(workers: int) -> int:
+    """Return the threads ``workers`` asks for: itself when >= 1, one per core this process may use when -1.
+
+    Parameters
+    ----------
+    workers : int
+        Threads asked for: a whole number >= 1, or -1 for one per core.
+
+    Returns
+    -------
+    int
+        The number of threads (>= 1).
+
+    Raises
+    ------
+    ConfigError
+        ``workers`` neither a whole number >= 1 nor -1.
+
+    Examples
+    --------
+    >>> worker_count(2)
+    2
+    >>> worker_count(-1) >= 1
+    True
+    """
+    whole = isinstance(workers, int | np.integer) and not isinstance(workers, bool)
+    if not whole or not (workers >= 1 or workers == -1):
+        raise ConfigError(f"workers {workers!r} must be a whole number >= 1, or -1 for one per core")
+    if workers == -1:
+        return len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1
+    return int(workers)
+
+
+def detect_frames(
+    frames: Iterable[ArrayLike],
+    spec: DetectorSpec | None = None,
+    *,
+    template: ArrayLike | None = None,
+    workers: int = 1,
+) -> Iterator[pd.DataFrame]:
+    """Return :func:`detect`'s tables of the frames, in frame order, ``workers`` frames detected at a time.
+
+    Each frame is detected on its own, so the tables are those of one :func:`detect` call
+    per frame whatever ``workers``. With more than one worker the frames go to a pool of
+    threads (OpenCV and numpy's array work release the GIL); ``frames`` is read in this
+    thread, in order, at most :data:`FRAMES_IN_FLIGHT_PER_WORKER` frames a worker ahead of
+    the oldest table not yet yielded, so a recording streamed from disk stays streamed.
+    OpenCV's own thread count (``cv2.setNumThreads``) is left as the caller set it.
+
+    Parameters
+    ----------
+    frames : iterable of array_like, each (H, W)
+        The frames, frame 1 first: an (n, H, W) array, a list, or frames streamed from a file.
+    spec : DetectorSpec, optional
+        The detector (default :class:`DetectorSpec`).
+    template : array_like, optional
+        The bead template of a ``zncc`` detector.
+    workers : int
+        Threads detecting frames (1: one frame after the other in this thread; -1: one per
+        core, :func:`worker_count`).
+
+    Returns
+    -------
+    iterator of DataFrame
+        Columns ``x, y, r`` (px) of each frame's beads, frame 1 first.
+
+    Raises
+    ------
+    ConfigError
+        ``workers`` out of range, or what :func:`detect` refuses (the first failing frame's).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> frames = np.zeros((3, 64, 64))
+    >>> [len(t) for t in detect_frames(frames, workers=2)]
+    [0, 0, 0]
+    """
+    n = worker_count(workers)  # refused here, before a frame is read
+    if n == 1:
+        return (detect(frame, spec, template=template) for frame in frames)
+    return _detected_on_threads(frames, spec, template, n)
+
+
+def _detected_on_threads(
+    frames: Iterable[ArrayLike], spec: DetectorSpec | None, template: ArrayLike | None, n: int
+) -> Iterator[pd.DataFrame]:
+    """:func:`detect_frames` on ``n`` threads, a bounded number of frames in flight."""
+    pool = ThreadPoolExecutor(n, thread_name_prefix="detect")
+    pending: deque[Future[pd.DataFrame]] = deque()
+    try:
+        for frame in frames:
+            pending.append(pool.submit(detect, frame, spec, template=template))
+            if len(pending) >= FRAMES_IN_FLIGHT_PER_WORKER * n:
+                yield pending.popleft().result()
+        while pending:
+            yield pending.popleft().result()
+    finally:
+        for future in pending:  # a failed frame or a caller that stopped early: no more work
+            future.cancel()
+        pool.shutdown(wait=True)
