@@ -5,20 +5,26 @@
 150 beads per field (:func:`workbench.synth.tracking_sequence.synth_sequence`, the paper's
 noise, 26 dB; drift 0.6 mm/s; seeds fixed):
 
-* ``median_s``: seconds per frame of the whole pipeline, detection (refined Hough, the
-  default :class:`~workbench.tracking.detect.DetectorSpec`) of every frame plus enhanced
-  PCSS linking (the default :class:`~workbench.tracking.linking.TrackerSpec`), the
-  median over repeats of the time for the sequence divided by its frames;
+* ``median_s``: seconds per frame of the whole pipeline on one core, detection (refined
+  Hough, the default :class:`~workbench.tracking.detect.DetectorSpec`) of every frame in
+  one thread with OpenCV's threads off (``cv2.setNumThreads(1)``) plus enhanced PCSS
+  linking (the default :class:`~workbench.tracking.linking.TrackerSpec`), the median over
+  repeats of the time for the sequence divided by its frames;
 * ``reference_median_s``: the same for trackpy on the same frames, ``trackpy.batch``
   (locate) then ``trackpy.link`` with its drift predictor (:data:`TRACKPY`; the settings
   with the best alpha found on these frames, see ``note``); ``ratio`` = trackpy / ours;
-* ``extra``: ``fps`` (ours), ``detect_ms`` and ``link_ms`` (the two stages timed on their
-  own, ms per frame: detection of every frame, then linking those detections),
+* ``extra``: ``fps`` (ours, one core), ``fps_2_workers`` (the same pipeline with
+  :data:`TARGET_WORKERS` threads detecting frames, ``workers=2`` of
+  :func:`workbench.tracking.detect.detect_frames`, OpenCV's threads as they are,
+  ``opencv_threads``; the tracks checked equal to one core's), ``detect_ms`` and
+  ``link_ms`` (the two stages timed on their own on one core, ms per frame: detection of
+  every frame, then linking those detections),
   ``laptrack_link_ms`` and ``alpha_laptrack`` (laptrack, :data:`LAPTRACK`, linking the same
   detections; None without laptrack),
   ``alpha_ours`` and ``alpha_reference`` (Chenouard alpha against the sequence's truth,
   :func:`workbench.tracking.scores.score_tracks`), the frames, the measured SNR; ``met``
-  is ``fps >= 100`` and faster than trackpy at an alpha at least trackpy's.
+  is ``fps_2_workers >= 100`` and faster than trackpy (one process) at an alpha at least
+  trackpy's.
 
 Every entry that times trackpy runs it as a user who cares about speed does: with numba's
 engine (``trackpy.batch(..., engine="numba")``, ``trackpy.link(..., link_strategy="numba")``;
@@ -62,6 +68,13 @@ transform given the right radius range (``hough_edges``, ``hough_centroid``), Ca
 trackpy returns its start where its fit fails); ``met`` is auto's RMSE at or below ransac's, its radius within
 15% and no false bead.
 
+``large frame: one 4096 x 4096 frame tracked ...`` (:func:`large_frame_entry`): one synthetic
+frame of the paper's beads at 1024^2, 2048^2 and 4096^2 px, each tracked by
+``wb.tracking.track`` with its defaults in a fresh interpreter; the peak memory above the
+process's before the call (``VmHWM`` reset by ``clear_refs``) and the seconds per megapixel at
+each size; ``met`` is the 4096^2 frame's peak at most 10 times the frame as float64 (1.34 GB)
+and a time growing as the pixels to a power of at most 1.1.
+
 ``stream N frames: tracking_compare ...`` (N = 500 and 2000; :func:`stream_entries`): the
 whole experiment on a recorded TIFF of N frames, streamed; ``peak_rss_mb`` should not grow
 with N.
@@ -76,15 +89,19 @@ Timings are of this machine; nothing is asserted.
 from __future__ import annotations
 
 import argparse
+import gc
 import importlib.metadata
 import importlib.util
 import sys
+import time
 import warnings
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
+import cv2
 import numpy as np
 import pandas as pd
 
@@ -95,7 +112,7 @@ from workbench.synth.tracking_sequence import SequenceSpec, synth_sequence
 from workbench.tracking.centroid import refine_on_frame
 from workbench.tracking.circle_fit import ransac_circle, trackpy_ring
 from workbench.tracking.contours import edge_beads
-from workbench.tracking.detect import DetectorSpec, bead_template, detect
+from workbench.tracking.detect import DetectorSpec, bead_template, detect, detect_frames
 from workbench.tracking.hough import hough_circles
 from workbench.tracking.linking import TrackerSpec, run_tracker
 from workbench.tracking.motion import TrackSpec, choose_linker, measure_displacements
@@ -105,12 +122,14 @@ from workbench.tracking.scores import score_tracks
 from workbench.tracking.spots import resolve
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from harness import Entry, Timing, entry, time_call, time_streams
+from harness import Entry, Timing, entry, peak_rss_mb, reset_peak_rss, time_call, time_streams
 
 ROOT = Path(__file__).resolve().parents[1]
 DENSITIES = (40, 150)
 TARGET_FPS = 100.0
-TARGET = "fps >= 100 and faster than trackpy at >= alpha"
+#: Threads detecting frames for the target (the machine's 2 cores): ``fps_2_workers``.
+TARGET_WORKERS = 2
+TARGET = "fps_2_workers >= 100 and faster than trackpy at >= alpha"
 #: trackpy's settings, the best alpha found on these frames: features of 15 px (beads are 12-20 px;
 #: 11-17 tried), minmass 700 (noise maxima reach a mass of about 520, beads start near 880),
 #: linked within 35 px (25-50 tried; memory 1-2 does not help) with its drift predictor (24 px of
@@ -422,16 +441,34 @@ def _trackpy_dense_line(settings: dict[str, Any]) -> str:
     )
 
 
-def detect_all(frames: np.ndarray, spec: DetectorSpec = PIPELINE_DETECTOR, template=None) -> pd.DataFrame:
-    """Return the detections of every frame, ``frame`` numbered from 1."""
-    parts = [detect(f, spec, template=template).assign(frame=k + 1) for k, f in enumerate(frames)]
-    return pd.concat(parts, ignore_index=True)
+def detect_all(
+    frames: np.ndarray, spec: DetectorSpec = PIPELINE_DETECTOR, template=None, workers: int = 1
+) -> pd.DataFrame:
+    """Return the detections of every frame, ``frame`` numbered from 1; ``workers`` threads detect frames."""
+    tables = detect_frames(frames, spec, template=template, workers=workers)
+    return pd.concat([t.assign(frame=k) for k, t in enumerate(tables, start=1)], ignore_index=True)
 
 
-def pipeline(frames: np.ndarray) -> pd.DataFrame:
-    """Return the benchmarked pipeline: refined Hough detection of every frame, then enhanced PCSS."""
-    tracks, _ = run_tracker(detect_all(frames), PIPELINE_TRACKER, frames=frames)
+def pipeline(frames: np.ndarray, workers: int = 1) -> pd.DataFrame:
+    """Return the benchmarked pipeline: refined Hough detection of every frame, then enhanced PCSS.
+
+    ``workers`` threads detect the frames (:func:`workbench.tracking.detect.detect_frames`);
+    the linking is one pass in this thread.
+    """
+    tracks, _ = run_tracker(detect_all(frames, workers=workers), PIPELINE_TRACKER, frames=frames)
     return tracks
+
+
+@contextmanager
+def opencv_threads(n: int | None) -> Iterator[int]:
+    """Run the block with OpenCV's thread count set to ``n`` (None: as it is); yield the count in force."""
+    before = cv2.getNumThreads()
+    if n is not None:
+        cv2.setNumThreads(n)
+    try:
+        yield cv2.getNumThreads()
+    finally:
+        cv2.setNumThreads(before)
 
 
 def trackpy_pipeline(frames: np.ndarray) -> pd.DataFrame:
@@ -587,12 +624,20 @@ def _details(seq, n_beads: int, repeats: int, warmup: int, quick: bool) -> list[
 
 def _entry(seq, n_beads: int, repeats: int, ref_repeats: int, warmup: int) -> Entry:
     frames, n = seq.frames, seq.n_frames
-    ours, tracks = _time_kept(lambda: pipeline(frames), n, repeats, 1)
-    fps = 1.0 / ours.median_s
-    # The two stages of the pipeline on their own (ms per frame): detection of every frame, then
-    # the linking of those detections.
-    detect_t, det = _time_kept(lambda: detect_all(frames), n, repeats, 1)
-    link_t, _ = _time_kept(lambda: run_tracker(det, PIPELINE_TRACKER, frames=frames), n, repeats, 1)
+    # one core: one thread detecting, OpenCV's own threads off; the target's cores: TARGET_WORKERS
+    # threads detecting, OpenCV's threads as they are (it runs each call on one thread when called
+    # from several)
+    with opencv_threads(1):
+        ours, tracks = _time_kept(lambda: pipeline(frames), n, repeats, 1)
+        # The two stages of the pipeline on their own (ms per frame, one core): detection of every
+        # frame, then the linking of those detections.
+        detect_t, det = _time_kept(lambda: detect_all(frames), n, repeats, 1)
+        link_t, _ = _time_kept(lambda: run_tracker(det, PIPELINE_TRACKER, frames=frames), n, repeats, 1)
+    with opencv_threads(None) as cv_threads:
+        two, tracks_two = _time_kept(lambda: pipeline(frames, TARGET_WORKERS), n, repeats, 1)
+    if not tracks_two.equals(tracks):
+        raise AssertionError("the tracks differ with detection on worker threads")
+    fps, fps_two = 1.0 / ours.median_s, 1.0 / two.median_s
     if _have_laptrack():
         # the other peer, linking the same detections (laptrack links; it does not detect)
         lap_t, (lap_tracks, _) = _time_kept(lambda: run_tracker(det, LAPTRACK), n, 1, 0)
@@ -605,6 +650,8 @@ def _entry(seq, n_beads: int, repeats: int, ref_repeats: int, warmup: int) -> En
     true_len = seq.truth.groupby("particle").size()
     extra: dict[str, Any] = {
         "fps": round(fps, 1),
+        "fps_2_workers": round(fps_two, 1),
+        "opencv_threads": cv_threads,
         "detect_ms": round(1e3 * detect_t.median_s, 2),
         "link_ms": round(1e3 * link_t.median_s, 2),
         **laptrack,
@@ -615,7 +662,11 @@ def _entry(seq, n_beads: int, repeats: int, ref_repeats: int, warmup: int) -> En
         "snr_db": round(float(np.mean(seq.snr_db_frames)), 2),
     }
     name = f"tracking pipeline, {n_beads} beads (per frame)"
-    detector = "refined Hough detection + enhanced PCSS linking, defaults"
+    detector = (
+        "refined Hough detection + enhanced PCSS linking, defaults; median_s and fps on one core "
+        f"(detection in one thread, cv2.setNumThreads(1)), fps_2_workers with {TARGET_WORKERS} threads "
+        f"detecting frames (OpenCV's {cv_threads} threads)"
+    )
     if not _have_trackpy():
         note = f"{detector}; trackpy not installed: no reference"
         return entry(name, ours, target=TARGET, note=note, **extra)
@@ -634,7 +685,7 @@ def _entry(seq, n_beads: int, repeats: int, ref_repeats: int, warmup: int) -> En
     )
     reference = trackpy_reference("batch+link (DriftPredict)")
     e = entry(name, ours, reference, ref, target=TARGET, note=note, **extra)
-    e.met = bool(fps >= TARGET_FPS and e.ratio is not None and e.ratio > 1.0 and alpha_ours >= alpha_ref)
+    e.met = bool(fps_two >= TARGET_FPS and e.ratio is not None and e.ratio > 1.0 and alpha_ours >= alpha_ref)
     return e
 
 
@@ -688,6 +739,140 @@ def stream_entries(quick: bool) -> list[Entry]:
         )
         for n, t in time_streams(quick, "bench-track-stream-", _write_long_recording, overrides)
     ]
+
+
+#: The large-frame entry's frame sides (px), and the quick run's.
+LARGE_SIDES_PX = (1024, 2048, 4096)
+LARGE_SIDES_QUICK_PX = (256, 512)
+#: The large frame's memory target: peak memory above the process's at most this many times the
+#: frame as float64; its time target: t proportional to pixels^b with b at most LARGE_TIME_EXPONENT.
+LARGE_MEMORY_FACTOR = 10.0
+LARGE_TIME_EXPONENT = 1.1
+#: Beads per 640 x 480 px of a large frame: the default sequence's density.
+LARGE_BEADS_PER_VGA = SequenceSpec().n_beads
+
+
+def _large_frame(side: int) -> tuple[np.ndarray, pd.DataFrame]:
+    """Return one synthetic ``side`` x ``side`` frame (8-bit, 26 dB) of the paper's beads, and its truth.
+
+    The paper's 30-50 um beads at the default optics (12-20 px), drifting as the default
+    sequence, at its density (:data:`LARGE_BEADS_PER_VGA` a 640 x 480 field); seeded by side.
+    """
+    n_beads = round(LARGE_BEADS_PER_VGA * side * side / (640 * 480))
+    seq = synth_sequence(
+        SequenceSpec(n_frames=1, n_beads=n_beads),
+        rng=np.random.default_rng([0, side]),
+        noise=NoiseSpec(),
+        noise_rng=np.random.default_rng([1, side]),
+        camera=Camera(side, side),
+    )
+    return seq.frames, seq.truth
+
+
+def large_frame_child(path: Path) -> dict[str, Any]:
+    """Track the frame saved at ``path`` (``.npy``, (1, H, W)) by ``wb.tracking.track``: time and memory.
+
+    Run in a process of its own (:func:`large_frame_entry`): imports, the frame loaded and a
+    warm-up on a 256 x 256 corner of it first; then the resident high-water mark is reset to
+    the resident size (``/proc/self/clear_refs``, :func:`harness.reset_peak_rss`), and
+    ``peak_above_mb`` is the high-water mark after tracking (``VmHWM``, else ``ru_maxrss``)
+    less the resident size before it: every byte the call held at its peak, OpenCV's
+    buffers included (they are not Python objects, which ``tracemalloc`` would miss).
+    """
+    import workbench as wb
+
+    frames = np.load(path)
+    wb.tracking.track(frames[:, :256, :256])  # warm-up: imports, OpenCV's first calls
+    gc.collect()
+    resettable = reset_peak_rss()
+    base = _rss_mb() if resettable else peak_rss_mb()
+    start = time.perf_counter()
+    tracks = wb.tracking.track(frames)
+    elapsed = time.perf_counter() - start
+    return {
+        "seconds": elapsed,
+        "peak_above_mb": peak_rss_mb() - base,
+        "baseline_mb": base,
+        "rows": len(tracks),
+        "detector": tracks.attrs["detector"]["kind"],
+        "peak_reset": resettable,
+    }
+
+
+def _rss_mb() -> float:
+    """Return the process's resident size now (``VmRSS``, MB)."""
+    for line in Path("/proc/self/status").read_text().splitlines():
+        if line.startswith("VmRSS:"):
+            return int(line.split()[1]) / 1024.0
+    raise OSError("no VmRSS in /proc/self/status")
+
+
+def large_frame_entry(quick: bool) -> Entry:
+    """``one 4096 x 4096 frame tracked``: peak memory and time per megapixel at 1024^2, 2048^2, 4096^2.
+
+    Each frame (:func:`_large_frame`, written as ``.npy`` beforehand) is tracked by
+    ``wb.tracking.track`` with its defaults in a fresh interpreter (:func:`large_frame_child`,
+    once a size); ``median_s`` is the largest frame's seconds, ``extra`` each size's
+    ``s_per_mp_<side>`` and ``peak_above_mb_<side>``, the largest frame's float64 size
+    ``frame_float64_mb``, and ``time_exponent`` (the slope of log time against log pixels,
+    least squares over the sizes). ``met``: the largest frame's peak at most
+    :data:`LARGE_MEMORY_FACTOR` times its float64 size and ``time_exponent`` at most
+    :data:`LARGE_TIME_EXPONENT`. Quick: 256^2 and 512^2.
+    """
+    import json
+    import subprocess
+    import tempfile
+
+    sides = LARGE_SIDES_QUICK_PX if quick else LARGE_SIDES_PX
+    extra: dict[str, Any] = {"loadavg_1min": _loadavg()}
+    seconds, pixels = [], []
+    with tempfile.TemporaryDirectory(prefix="bench-track-large-") as tmp:
+        for side in sides:
+            path = Path(tmp) / f"frame_{side}.npy"
+            frames, _ = _large_frame(side)
+            np.save(path, frames)
+            del frames
+            out = subprocess.run(
+                [sys.executable, str(Path(__file__).resolve()), "--large-frame-child", str(path)],
+                check=True,
+                capture_output=True,
+                text=True,
+            )
+            got = json.loads(out.stdout.strip().splitlines()[-1])
+            path.unlink()
+            seconds.append(got["seconds"])
+            pixels.append(side * side)
+            extra[f"s_per_mp_{side}"] = round(got["seconds"] / (side * side / 1e6), 4)
+            extra[f"peak_above_mb_{side}"] = round(got["peak_above_mb"], 1)
+            extra[f"features_{side}"] = got["rows"]
+    side = sides[-1]
+    float64_mb = side * side * 8 / 2**20
+    exponent = float(np.polyfit(np.log(pixels), np.log(seconds), 1)[0])
+    extra.update(
+        {
+            "frame_float64_mb": round(float64_mb, 1),
+            "memory_factor": round(extra[f"peak_above_mb_{side}"] / float64_mb, 2),
+            "time_exponent": round(exponent, 3),
+            "loadavg_1min_end": _loadavg(),
+        }
+    )
+    e = entry(
+        f"large frame: one {side} x {side} frame tracked by wb.tracking.track (whole frame)",
+        Timing(seconds[-1], extra[f"peak_above_mb_{side}"]),
+        target=(
+            f"peak <= {LARGE_MEMORY_FACTOR:g} x the frame as float64, time ~ pixels^b with "
+            f"b <= {LARGE_TIME_EXPONENT:g}"
+        ),
+        note=(
+            f"the paper's beads (12-20 px) at {LARGE_BEADS_PER_VGA} per 640 x 480, 26 dB, one 8-bit frame "
+            f"a size ({', '.join(f'{s}^2' for s in sides)}), each tracked once in a fresh interpreter "
+            "after a warm-up; peak_rss_mb and peak_above_mb_*: the high-water mark above the "
+            "resident size before the call (VmHWM reset by clear_refs)"
+        ),
+        **extra,
+    )
+    e.met = bool(e.extra["memory_factor"] <= LARGE_MEMORY_FACTOR and exponent <= LARGE_TIME_EXPONENT)
+    return e
 
 
 #: Where the circle-fit peers start, off the true centre (px).
@@ -788,7 +973,7 @@ def run(quick: bool) -> list[Entry]:
     """Entries for ``bench.json``; also writes ``results/bench/bench_tracking.csv``."""
     entries, table = measure(quick)
     _write(table, ROOT / "results" / "bench")
-    return [*entries, *bright_field_entries(quick), *stream_entries(quick)]
+    return [*entries, large_frame_entry(quick), *bright_field_entries(quick), *stream_entries(quick)]
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -799,7 +984,19 @@ def main(argv: list[str] | None = None) -> int:
         "--bright-field", action="store_true", help="only the bright-field bead cases (detector RMSE)"
     )
     parser.add_argument("--out", type=Path, default=ROOT / "results" / "bench", help="folder for the CSV")
+    parser.add_argument("--large-frame-child", type=Path, help=argparse.SUPPRESS)
+    parser.add_argument("--large-frame", action="store_true", help="only the large-frame entry")
     args = parser.parse_args(argv)
+    if args.large_frame_child is not None:  # one size of large_frame_entry, in its own process
+        import json
+
+        print(json.dumps(large_frame_child(args.large_frame_child)))
+        return 0
+    if args.large_frame:
+        e = large_frame_entry(args.quick)
+        print(f"{e.name}: {e.median_s:.2f} s, met {e.met}")
+        print("  " + ", ".join(f"{k} {v}" for k, v in e.extra.items()))
+        return 0
     if args.bright_field:
         for e in bright_field_entries(args.quick):
             print(f"{e.name}: {1e3 * e.median_s:.2f} ms, met {e.met}")

@@ -105,15 +105,40 @@ def edge_points(g8: np.ndarray, canny_high: float) -> EdgePoints:
     nx, ny = gx[rows, cols] / safe, gy[rows, cols] / safe
     x, y = cols.astype(np.float64), rows.astype(np.float64)
     # the magnitude one pixel either side along the gradient, bilinear (one remap for both)
-    map_x = np.concatenate([x - nx, x + nx]).astype(np.float32)[:, None]
-    map_y = np.concatenate([y - ny, y + ny]).astype(np.float32)[:, None]
-    side = cv2.remap(mag, map_x, map_y, cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)[:, 0]
+    map_x = np.concatenate([x - nx, x + nx]).astype(np.float32)
+    map_y = np.concatenate([y - ny, y + ny]).astype(np.float32)
+    side = _remap_points(mag, map_x, map_y)
     before, after = side[: x.size].astype(np.float64), side[x.size :].astype(np.float64)
     curv = before - 2.0 * m0 + after
     shift = np.where(curv < 0, 0.5 * (before - after) / np.where(curv < 0, curv, -1.0), 0.0)
     shift = np.clip(shift, -0.5, 0.5)
     xy = np.column_stack([x + shift * nx, y + shift * ny])
     return EdgePoints(xy, np.column_stack([nx, ny]), m0)
+
+
+#: OpenCV's ``remap`` takes maps of fewer rows and columns than this (``SHRT_MAX``).
+_REMAP_MAX = 32767
+
+
+def _remap_points(image: np.ndarray, map_x: np.ndarray, map_y: np.ndarray) -> np.ndarray:
+    """Return ``image`` bilinearly at the points (``map_x``, ``map_y``) (px), edges replicated.
+
+    ``cv2.remap`` of the points as a column; more points than a map's side may hold (a large
+    frame's edges) go as several columns of fewer than :data:`_REMAP_MAX`, each point
+    interpolated as in one column.
+    """
+    step = _REMAP_MAX - 1
+    parts = [
+        cv2.remap(
+            image,
+            map_x[k : k + step, None],
+            map_y[k : k + step, None],
+            cv2.INTER_LINEAR,
+            borderMode=cv2.BORDER_REPLICATE,
+        )[:, 0]
+        for k in range(0, map_x.size, step)
+    ]
+    return parts[0] if len(parts) == 1 else np.concatenate(parts)
 
 
 def _sectors(dx: np.ndarray, dy: np.ndarray) -> float:

@@ -37,7 +37,7 @@ from workbench.imaging import as_float_image
 if TYPE_CHECKING:  # detect imports this module
     from workbench.tracking.detect import DetectorSpec
 
-__all__ = ["POLARITIES", "DetectorChoice", "choose_detector", "locate_spots", "resolve"]
+__all__ = ["POLARITIES", "PROBE_SIDE_PX", "DetectorChoice", "choose_detector", "locate_spots", "resolve"]
 
 #: The particles' polarities a detector takes: brighter or darker than the background.
 POLARITIES = ("bright", "dark")
@@ -470,14 +470,49 @@ def spot_disk_px(radius_px: float, extent_px: float = math.inf) -> float:
     return float(max(min(round(DISK_PER_RADIUS * radius_px), cap), 2))
 
 
+#: The side (px) of the central window of a frame that the large-bead search of :func:`resolve`
+#: reads: its radii reach a third of the window, and its cost grows with the window's pixels
+#: times that radius.
+PROBE_SIDE_PX = 1024
+
+
+class _Window:
+    """The first frames of a recording cut to a window (rows, columns), read frame by frame."""
+
+    ndim = 3
+
+    def __init__(self, frames: Any, rows: slice, cols: slice) -> None:
+        self.frames, self.rows, self.cols = frames, rows, cols
+
+    def __len__(self) -> int:
+        return len(self.frames)
+
+    def __getitem__(self, k: int) -> np.ndarray:
+        return np.asarray(self.frames[k])[self.rows, self.cols]
+
+
+def _probe_window(frames: Any) -> Any:
+    """Return ``frames`` (n, H, W) or (H, W), cut to their central :data:`PROBE_SIDE_PX` window if larger."""
+    shape = getattr(frames, "frame_shape", None) or np.shape(frames)[-2:]
+    h, w = int(shape[0]), int(shape[1])
+    if h <= PROBE_SIDE_PX and w <= PROBE_SIDE_PX:
+        return frames
+    r0, c0 = max((h - PROBE_SIDE_PX) // 2, 0), max((w - PROBE_SIDE_PX) // 2, 0)
+    rows, cols = slice(r0, r0 + PROBE_SIDE_PX), slice(c0, c0 + PROBE_SIDE_PX)
+    stack = frames if getattr(frames, "ndim", np.ndim(frames)) == 3 else np.asarray(frames)[None]
+    return _Window(stack, rows, cols)
+
+
 def resolve(
     spec: DetectorSpec, frames: ArrayLike, *, radius_px: float | None = None, polarity: str = "auto"
 ) -> tuple[DetectorSpec, str | None]:
     """``spec`` with ``kind="auto"`` replaced by :func:`choose_detector`'s choice, and its line.
 
     Frames holding bright-field beads of 12 px radius or more (found by their edges,
-    :func:`~workbench.tracking.hough.large_bead_spec`, when ``radius_px`` is not given) get
-    circle fits of the beads' outer edge (``kind="hough"``, ``refine="circle"``). Otherwise
+    :func:`~workbench.tracking.hough.large_bead_spec`, when ``radius_px`` is not given; in a
+    frame wider or taller than :data:`PROBE_SIDE_PX`, in its central window of that side, so
+    the search's time and memory stay those of a window) get circle fits of the beads' outer
+    edge (``kind="hough"``, ``refine="circle"``). Otherwise
     a spot choice becomes ``kind="spots"`` with the choice's polarity and centroid disk;
     a Hough choice ``kind="hough"`` with radii 0.7-1.4 times the particles' radius (at
     least 2-3 px) and ``min_dist_px`` 1.6 times the smallest. A spec of another kind is
@@ -521,7 +556,7 @@ def resolve(
     choice = choose_detector(frames, radius_px=radius_px, polarity=polarity)
     from workbench.tracking.hough import large_bead_spec  # hough imports this module
 
-    large = large_bead_spec(frames, spec) if radius_px is None else None
+    large = large_bead_spec(_probe_window(frames), spec) if radius_px is None else None
     if large is not None:  # beads of 12 px and more: located by circle fits of their own edge
         return large
     r = choice.radius_px
