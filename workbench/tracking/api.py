@@ -692,13 +692,8 @@ def track(
         camera fills; without it, uint8 and uint16 are scaled by their range (the
         workbench's dtype convention). Not for float frames, already on [0, 1].
     workers : int
-        Threads detecting frames at once (default 1: one frame after the other; -1: one per
-        core this process may use). Each frame is detected on its own and the tables are
-        joined in frame order, so the features are the same, value for value, whatever
-        ``workers``; a streamed recording is read a few frames ahead only
-        (:func:`~workbench.tracking.detect.detect_frames`). The default keeps a call on one
-        core, as when several recordings are tracked side by side; OpenCV's own threads
-        (``cv2.setNumThreads``) are left as they are.
+        Threads detecting frames at once, as for :func:`batch` (default 1; -1: one per core);
+        the tracks are the same whatever it is (the linking runs in this thread).
 
     Returns
     -------
