@@ -112,7 +112,7 @@ from workbench.synth.tracking_sequence import SequenceSpec, synth_sequence
 from workbench.tracking.centroid import refine_on_frame
 from workbench.tracking.circle_fit import ransac_circle, trackpy_ring
 from workbench.tracking.contours import edge_beads
-from workbench.tracking.detect import DetectorSpec, bead_template, detect, detect_frames
+from workbench.tracking.detect import DetectorSpec, bead_template, detect, detect_frames, joined_by_frame
 from workbench.tracking.hough import hough_circles
 from workbench.tracking.linking import TrackerSpec, run_tracker
 from workbench.tracking.motion import TrackSpec, choose_linker, measure_displacements
@@ -445,8 +445,7 @@ def detect_all(
     frames: np.ndarray, spec: DetectorSpec = PIPELINE_DETECTOR, template=None, workers: int = 1
 ) -> pd.DataFrame:
     """Return the detections of every frame, ``frame`` numbered from 1; ``workers`` threads detect frames."""
-    tables = detect_frames(frames, spec, template=template, workers=workers)
-    return pd.concat([t.assign(frame=k) for k, t in enumerate(tables, start=1)], ignore_index=True)
+    return joined_by_frame(detect_frames(frames, spec, template=template, workers=workers))
 
 
 def pipeline(frames: np.ndarray, workers: int = 1) -> pd.DataFrame:

@@ -94,6 +94,7 @@ from workbench.tracking.detect import (
     DetectorSpec,
     bead_template,
     detect_frames,
+    joined_by_frame,
     radius_mismatch,
     worker_count,
 )
@@ -248,10 +249,9 @@ def detect_all(
     # The zncc detector learns its bead template from the strongest Hough beads of frame 1.
     template = bead_template(frames[0], spec) if spec.kind == "zncc" else None
     tables = detect_frames(frames, spec, template=template, workers=workers)
-    passing = tables if bar is None else bar.within(tables, len(frames))
-    parts = [t.assign(frame=k + 1) for k, t in enumerate(passing)]
+    parts = list(tables if bar is None else bar.within(tables, len(frames)))
     elapsed = time.perf_counter() - start
-    det = pd.concat(parts, ignore_index=True) if parts else pd.DataFrame(columns=["x", "y", "r", "frame"])
+    det = joined_by_frame(parts) if parts else pd.DataFrame(columns=["x", "y", "r", "frame"])
     return det[["frame", "x", "y", "r"]], elapsed
 
 

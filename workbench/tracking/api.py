@@ -47,7 +47,7 @@ from workbench.imaging import camera_full_scale, checked_image, checked_stack, t
 from workbench.io.bit_depth import LOW_RANGE_LEVEL
 from workbench.io.sequences import SequenceFrames
 from workbench.tracking.columns import with_plain_names, with_unit_names
-from workbench.tracking.detect import DetectorSpec, bead_template, detect, detect_frames
+from workbench.tracking.detect import DetectorSpec, bead_template, detect, detect_frames, joined_by_frame
 from workbench.tracking.linking import TrackerSpec, checked_detections, run_tracker
 from workbench.tracking.motion import TrackSpec, choose_linker, measure_displacements
 from workbench.tracking.spots import POLARITIES, resolve
@@ -262,19 +262,13 @@ def _detector_record(spec: DetectorSpec, line: str | None) -> dict[str, Any]:
 
 def _batch(frames: Frames, spec: DetectorSpec, template: ArrayLike | None, workers: int = 1) -> pd.DataFrame:
     """Return every frame's features, in frame order; ``workers`` threads detect frames (the same table)."""
-    tables = detect_frames(frames, spec, template=template, workers=workers)
-    return pd.concat([_numbered(t, k) for k, t in enumerate(tables, start=1)], ignore_index=True)
+    return joined_by_frame(detect_frames(frames, spec, template=template, workers=workers))
 
 
 def _locate(
     frame: np.ndarray, spec: DetectorSpec, template: ArrayLike | None, frame_no: int | None
 ) -> pd.DataFrame:
-    return _numbered(detect(frame, spec, template=template), frame_no)
-
-
-def _numbered(features: pd.DataFrame, frame_no: int | None) -> pd.DataFrame:
-    """Return a detector's table indexed from 0, with a ``frame`` column when ``frame_no`` is given."""
-    features = features.reset_index(drop=True)
+    features = detect(frame, spec, template=template).reset_index(drop=True)
     if frame_no is not None:
         features["frame"] = np.int64(frame_no)
     return features

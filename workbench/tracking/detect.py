@@ -51,6 +51,7 @@ __all__ = [
     "detect_frames",
     "detect_hough",
     "detect_zncc",
+    "joined_by_frame",
     "radius_mismatch",
     "refine_centres",
     "worker_count",
@@ -185,3 +186,32 @@ def _detected_on_threads(
         for future in pending:  # a failed frame or a caller that stopped early: no more work
             future.cancel()
         pool.shutdown(wait=True)
+
+
+def joined_by_frame(tables: Iterable[pd.DataFrame]) -> pd.DataFrame:
+    """Return the tables of frames 1, 2, ... as one, indexed from 0, with an int64 ``frame`` column last.
+
+    The value of ``pd.concat([t.assign(frame=k) for k, t in enumerate(tables, 1)], ignore_index=True)``
+    with one column added once instead of a copy of every table.
+
+    Parameters
+    ----------
+    tables : iterable of DataFrame
+        One table a frame, frame 1 first, with the same columns (e.g. :func:`detect_frames`'s).
+
+    Returns
+    -------
+    DataFrame
+        The rows of every table in frame order, then ``frame`` (numbered from 1).
+
+    Examples
+    --------
+    >>> import pandas as pd
+    >>> t = pd.DataFrame({"x": [1.0, 2.0]})
+    >>> joined_by_frame([t, t.iloc[:0], t.iloc[:1]])["frame"].tolist()
+    [1, 1, 3]
+    """
+    parts = list(tables)
+    out = pd.concat(parts, ignore_index=True)
+    out["frame"] = np.repeat(np.arange(1, len(parts) + 1, dtype=np.int64), [len(t) for t in parts])
+    return out
