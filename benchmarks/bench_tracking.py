@@ -221,10 +221,13 @@ def workbench_default_pipeline(frames: np.ndarray) -> tuple[pd.DataFrame, str]:
     )
 
 
-def trackpy_dense(frames: np.ndarray, settings: dict[str, Any] = TRACKPY_DENSE) -> pd.DataFrame:
+def trackpy_dense(
+    frames: np.ndarray, settings: dict[str, Any] = TRACKPY_DENSE, processes: int | str = 1
+) -> pd.DataFrame:
     """Trackpy's locate (dark features, ``settings``) of every frame, then ``trackpy.link``.
 
-    Both with the engine of :func:`trackpy_engine` (numba's when numba is installed).
+    Both with the engine of :func:`trackpy_engine` (numba's when numba is installed);
+    ``batch`` on ``processes`` processes (trackpy's own default is ``"auto"``, one per core).
     """
     import trackpy
 
@@ -237,7 +240,7 @@ def trackpy_dense(frames: np.ndarray, settings: dict[str, Any] = TRACKPY_DENSE) 
             settings["diameter"],
             minmass=settings["minmass"],
             invert=True,
-            processes=1,
+            processes=processes,
             engine=engine["engine"],
         )
         found["frame"] = found["frame"].astype(np.int64) + 1
@@ -392,6 +395,10 @@ def end_to_end_entry(quick: bool) -> Entry:
     seconds for the recording, the median of 3 runs); the alphas are :func:`windowed_alpha`'s
     over windows of :data:`ALPHA_WINDOW` frames; ``choose_s`` (``detector=auto``'s choice, s)
     and ``detect_ms_per_frame`` (detection with that choice) are two of its stages on their own.
+    ``median_s`` and ``reference_median_s`` are each on one core (``workers=1``, trackpy's
+    ``processes=1``); on two cores, ``fps_2_workers`` is ours with ``workers=2`` (frames detected
+    on two threads) and ``fps_reference_2_processes`` trackpy's ``batch`` with ``processes=2``
+    (its default ``"auto"`` on a 2-core machine), one run each, and ``ratio_2_cores`` theirs.
     ``met``: ``ratio`` at least :data:`END_TO_END_RATIO` at an alpha at least trackpy's.
     """
     import workbench as wb
@@ -433,6 +440,13 @@ def end_to_end_entry(quick: bool) -> Entry:
     ref, ref_tracks = _time_kept(lambda: trackpy_dense(frames, TRACKPY_WALKTHROUGH), 1, repeats, 0)
     extra["fps_reference"] = round(n / ref.median_s, 1)
     extra.update(_counts(seq.truth, ref_tracks, "reference", ALPHA_WINDOW))
+    two, two_tracks = _time_kept(lambda: wb.tracking.track(frames, workers=2), 1, 1, 0)
+    if not two_tracks.equals(tracks):
+        raise AssertionError("wb.tracking.track(workers=2) gave other tracks than workers=1")
+    ref_two = time_call(lambda: trackpy_dense(frames, TRACKPY_WALKTHROUGH, processes=2), warmup=0, repeats=1)
+    extra["fps_2_workers"] = round(n / two.median_s, 1)
+    extra["fps_reference_2_processes"] = round(n / ref_two.median_s, 1)
+    extra["ratio_2_cores"] = round(ref_two.median_s / two.median_s, 3)
     extra["loadavg_1min_end"] = _loadavg()
     note += f"; {_trackpy_dense_line(TRACKPY_WALKTHROUGH)}"
     e = entry(name, ours, trackpy_reference("batch+link"), ref, target=target, note=note, **extra)
