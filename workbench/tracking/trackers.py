@@ -119,7 +119,7 @@ class TrackerSpec:
         The gap closing of laptrack: a track may miss up to this many frames (0: no gap
         closing, as trackpy's default ``memory=0``), within ``search_radius_px``.
     trackpy_link_strategy : str
-        trackpy's subnetwork solver, named so that an installed numba does not change the
+        The subnetwork solver of trackpy, named so that an installed numba does not change the
         result: ``"recursive"`` (what trackpy runs without numba), ``"numba"``,
         ``"hybrid"`` (what trackpy picks itself with numba), ``"nonrecursive"``, ``"drop"``.
     lap_memory_frames : int
