@@ -26,6 +26,7 @@ import math
 import operator
 from collections.abc import Callable, Iterator, Mapping
 from dataclasses import dataclass, field, replace
+from functools import partial
 from pathlib import Path
 from typing import Any
 
@@ -183,12 +184,17 @@ class SequenceFrames:
     pass over the file, one frame held at a time), and indexing by frame (from 0).
     Indexing is cheap when the indices rise, as the linker's do: the frame last read
     is kept, and a lower index starts a new pass. ``numpy.asarray`` loads every frame.
-    The frames handed out are read-only, since one may be handed out twice.
+    :meth:`read_range` reads the frames of one stretch of time (a chunk of a long
+    recording) without reading those before it, where the file allows. The frames
+    handed out are read-only, since one may be handed out twice. It pickles without
+    its open pass, so a worker process can read its own stretch of the file.
 
     Parameters
     ----------
     open_pass : callable
-        Starts a pass over the file: returns an iterator of the converted frames.
+        Starts a pass over the file: returns an iterator of the converted frames; called
+        with ``(start, stop)`` (from 0, as a slice) it yields those frames only, when
+        ``ranged`` is true.
     n_frames : int
         Frames counted on opening.
     frame_shape : (int, int)
@@ -197,6 +203,9 @@ class SequenceFrames:
         Type of the frames yielded.
     source : str
         The file or folder, for messages.
+    ranged : bool
+        Whether ``open_pass(start, stop)`` reads from ``start`` without reading the frames
+        before it (TIFF pages, image files); else :meth:`read_range` skips through a pass.
 
     Examples
     --------
@@ -222,8 +231,10 @@ class SequenceFrames:
         frame_shape: tuple[int, int],
         dtype: np.dtype,
         source: str,
+        ranged: bool = False,
     ) -> None:
         self._open_pass = open_pass
+        self.ranged = bool(ranged)
         self.n_frames = int(n_frames)
         self.frame_shape = (int(frame_shape[0]), int(frame_shape[1]))
         self.dtype = np.dtype(dtype)
@@ -252,6 +263,62 @@ class SequenceFrames:
             yield frame
         if count != self.n_frames:
             raise InvalidStackError(f"{self.source} yields {count} frames; {self.n_frames} were counted")
+
+    def read_range(self, start: int, stop: int) -> Iterator[np.ndarray]:
+        """Yield the frames ``start:stop`` (from 0) in order, read-only, one held at a time.
+
+        Parameters
+        ----------
+        start, stop : int
+            The first frame and the one after the last (from 0, ``0 <= start <= stop <= n``).
+
+        Yields
+        ------
+        numpy.ndarray
+            Each frame (H, W), as iteration gives it.
+
+        Raises
+        ------
+        IndexError
+            A range outside the recording.
+
+        Examples
+        --------
+        >>> import tempfile
+        >>> from pathlib import Path
+        >>> import numpy as np
+        >>> import workbench as wb
+        >>> tmp = tempfile.TemporaryDirectory()
+        >>> frames = np.arange(5 * 4 * 4, dtype=np.uint8).reshape(5, 4, 4)
+        >>> seq_frames = wb.io.open_sequence(wb.io.write_sequence(Path(tmp.name) / "s.tif", frames)).frames
+        >>> [int(f[0, 0]) for f in seq_frames.read_range(2, 4)]
+        [32, 48]
+        >>> tmp.cleanup()
+        """
+        if not 0 <= start <= stop <= self.n_frames:
+            raise IndexError(f"frame range {start}:{stop} outside 0:{self.n_frames}")
+        if start == stop:
+            return
+        if not self.ranged:
+            for k, frame in enumerate(self):
+                if k >= start:
+                    yield frame
+                if k + 1 >= stop:
+                    return
+            return
+        count = 0
+        for frame in self._open_pass(start, stop):
+            count += 1
+            frame.flags.writeable = False
+            yield frame
+        if count != stop - start:
+            raise InvalidStackError(
+                f"{self.source} yields {count} frames from frame {start + 1}; {stop - start} were expected"
+            )
+
+    def __getstate__(self) -> dict[str, Any]:
+        """Return the state to pickle: the open pass and the frame last read are left behind."""
+        return {**self.__dict__, "_pass": None, "_next": 0, "_last": None}
 
     def __getitem__(self, index: int) -> np.ndarray:
         """Return frame ``index`` (from 0; negative from the end), decoding forward from the last one read."""
@@ -501,13 +568,16 @@ def _open_video(
         else "video decoded by OpenCV, converted to grey (its channels are equal)"
     )
     scale = full_scale(first.dtype, bit_depth, None, str(p), notes)
-
-    def open_pass() -> Iterator[np.ndarray]:
-        for k, frame in enumerate(_video_pass(p), start=1):
-            yield frame if scale is None else scaled(frame, scale, str(p), k, dtype=scaled_dtype)
-
     dtype = first.dtype if scale is None else np.dtype(scaled_dtype)
+    # a partial of a module function, not a closure: the frames pickle (to a worker process)
+    open_pass = partial(_scaled_video_pass, p, scale, scaled_dtype)
     return open_pass, n, (int(first.shape[0]), int(first.shape[1])), dtype
+
+
+def _scaled_video_pass(p: Path, scale: int | None, scaled_dtype: type) -> Iterator[np.ndarray]:
+    """One pass over a video's grey frames, levels scaled to [0, 1] by ``scale`` when given."""
+    for k, frame in enumerate(_video_pass(p), start=1):
+        yield frame if scale is None else scaled(frame, scale, str(p), k, dtype=scaled_dtype)
 
 
 def open_sequence(
@@ -638,10 +708,12 @@ def open_sequence(
             reader.frame_shape,
             reader.dtype,
         )
+        ranged = True
     elif p.suffix.lower() in VIDEO_SUFFIXES:
         refuse_select(select, p, series)
         notes = []
         open_pass, n, frame_shape, dtype = _open_video(p, bit_depth, notes, np.float32)
+        ranged = False  # a video decodes from its start
         file_pixel, file_dt = (None, None), (video_frame_interval_s(p), "the video container's frame rate")
     else:
         raise DataReadError(f"{p} is neither a folder, a TIFF file nor a video ({', '.join(VIDEO_SUFFIXES)})")
@@ -650,7 +722,7 @@ def open_sequence(
     table = read_truth_csv(truth, n_frames=n) if truth is not None else None
     cal = _calibration(pixel_um, file_pixel, dt_s, file_dt, notes)
     return ImageSequence(
-        frames=SequenceFrames(open_pass, n, frame_shape, dtype, str(p)),
+        frames=SequenceFrames(open_pass, n, frame_shape, dtype, str(p), ranged=ranged),
         name=name or p.stem,
         source=str(p.resolve()),
         truth=table,

@@ -413,8 +413,14 @@ class StackReader:
     z_um_source: str | None = None
     true_z_um: float | None = None
 
-    def iter_frames(self) -> Iterator[np.ndarray]:
+    def iter_frames(self, start: int = 0, stop: int | None = None) -> Iterator[np.ndarray]:
         """Yield the frames in order as 2-D grey arrays; only one frame is held at a time.
+
+        Parameters
+        ----------
+        start, stop : int
+            The frames ``start:stop`` (from 0; ``stop`` None: to the end), as a slice: a TIFF
+            page or an image file before ``start`` is not read.
 
         Yields
         ------
@@ -440,7 +446,8 @@ class StackReader:
         [(4, 4), (4, 4)]
         >>> tmp.cleanup()
         """
-        for k, raw in enumerate(self._iter_raw(), start=1):
+        first = max(0, int(start))
+        for k, raw in enumerate(self._iter_raw(first, stop), start=first + 1):
             yield self._convert(raw, k)
 
     def load(self) -> FocusStack:
@@ -470,13 +477,13 @@ class StackReader:
         record = (self.true_frame, self.notes, self.z_um_source, self.true_z_um)
         return FocusStack(frames, self.z_um, self.name, self.source, *record)
 
-    def _iter_raw(self) -> Iterator[np.ndarray]:
+    def _iter_raw(self, start: int = 0, stop: int | None = None) -> Iterator[np.ndarray]:
         if self.files:
-            for f in self.files:
+            for f in self.files[start:stop]:
                 yield read_image_file(f)
             return
         layout = self.layout or tiff_layout(self.path)
-        yield from iter_planes(self.path, layout)
+        yield from iter_planes(self.path, layout, start, stop)
 
     def _convert(self, raw: np.ndarray, k: int) -> np.ndarray:
         frame = _grey_frame(raw, f"{self.source} frame {k}")

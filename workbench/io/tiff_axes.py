@@ -699,10 +699,10 @@ def read_planes(path: Path, layout: TiffLayout) -> np.ndarray:
     return planes if every else planes[layout.planes]
 
 
-def iter_planes(path: Path, layout: TiffLayout) -> Iterator[np.ndarray]:
-    """Return the frames of ``layout`` one at a time (one page read per frame when pages are planes)."""
+def iter_planes(path: Path, layout: TiffLayout, start: int = 0, stop: int | None = None) -> Iterator[np.ndarray]:
+    """Return the frames ``start:stop`` (from 0) of ``layout`` one at a time, no page before ``start`` read."""
     if not layout.pages_are_planes:
-        yield from read_planes(path, layout)
+        yield from read_planes(path, layout)[start:stop]
         return
     # tifffile is quiet while it reads, not while the frame is out: a pass left open (a streamed
     # recording's) must not hold back its log lines for everyone else
@@ -712,7 +712,7 @@ def iter_planes(path: Path, layout: TiffLayout) -> Iterator[np.ndarray]:
     except Exception as exc:  # tifffile raises several types for corrupt files
         raise DataReadError(f"cannot read {path}: {exc}") from exc
     with tif:
-        for k in layout.planes:
+        for k in layout.planes[start:stop]:
             try:
                 with quiet_tifffile():
                     frame = _page_array(tif.series[layout.series].pages, int(k))
