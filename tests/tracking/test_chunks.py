@@ -61,6 +61,8 @@ TRACKERS = {
     "nearest": TrackerSpec(kind="nearest", search_radius_px=4.0),
     "nearest_predict": TrackerSpec(kind="nearest", search_radius_px=4.0, predict="track"),
     "trackpy_memory3": TrackerSpec(kind="trackpy", search_radius_px=5.0, trackpy_memory=3),
+    "lap": TrackerSpec(kind="lap", search_radius_px=5.0, lap_memory_frames=3),
+    "lap_adaptive": TrackerSpec(kind="lap", search_radius_px=4.0, lap_memory_frames=2, lap_step_history=2),
 }
 
 
@@ -85,6 +87,8 @@ def test_one_pass_numbers_particles_by_first_appearance(recording, one_pass):
         ("nearest_predict", 45, 6),
         ("trackpy_memory3", 80, 16),
         ("trackpy_memory3", 33, 30),  # overlaps as long as the chunks
+        ("lap", 50, 8),
+        ("lap_adaptive", 70, 12),
     ],
 )
 def test_chunked_tracks_csv_is_byte_identical_to_one_pass(
@@ -188,6 +192,7 @@ def test_linker_states():
     assert linker_state(TrackerSpec(kind="trackpy", trackpy_memory=0))[0] == 1
     assert linker_state(TrackerSpec(kind="trackpy", trackpy_predictor="drift"))[0] is None
     assert linker_state(TrackerSpec(kind="laptrack"))[0] is None
+    assert linker_state(TrackerSpec(kind="lap", lap_memory_frames=3))[0] == 4
 
 
 @pytest.mark.parametrize(

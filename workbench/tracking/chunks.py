@@ -12,7 +12,8 @@ The join is exact: the chunked run writes the same ``tracks.csv`` as one pass. I
 on the linker being deterministic and causal, with a state before frame ``f`` fixed by
 the links among the detections of the ``K`` frames before it (:func:`linker_state`:
 ``K`` = 1 for ``nearest`` without prediction, 2 with it and for ``pcss``, memory + 1 for
-trackpy without a predictor). Two runs that link the same frames the same way over
+trackpy without a predictor, :attr:`~workbench.tracking.trackers.TrackerSpec.markov_frames`
+for ``lap``). Two runs that link the same frames the same way over
 ``K`` consecutive frames then link every later frame the same way. So the join looks,
 in the overlap, for the first frame from which the chunk's run and the tracks joined
 so far agree on every link to the chunk's start (at least ``K`` frames); from the
@@ -157,6 +158,12 @@ def linker_state(spec: TrackerSpec) -> tuple[int | None, str]:
     True
     """
     kind = spec.kind
+    if kind == "lap":
+        k = spec.markov_frames
+        return k, (
+            f"lap, memory {spec.lap_memory_frames}, {spec.lap_step_history} steps kept: "
+            f"its state is the last {k} frames of links"
+        )
     if kind == "nearest" and spec.predict == "none":
         return 1, "nearest: its state is the last frame's detections"
     if kind == "nearest" or kind == "pcss":
