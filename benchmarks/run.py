@@ -27,7 +27,7 @@ from workbench.progress import progress_bar
 
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parent
-MODULES = ("focus", "tracking", "rig", "sweep")
+MODULES = ("focus", "tracking", "rig", "sweep", "stream")
 
 
 def machine(argv: list[str]) -> dict[str, object]:

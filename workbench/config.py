@@ -43,6 +43,7 @@ from workbench.synth.scene import BeadAppearance
 from workbench.synth.stack import default_scene, synth_focus_stack
 from workbench.synth.tracking_sequence import SequenceSpec, synth_sequence
 from workbench.synth.two_plane import synth_two_plane_stack
+from workbench.tracking.chunks import ChunkSpec
 from workbench.tracking.detect import DetectorSpec
 from workbench.tracking.linking import TrackerSpec
 from workbench.tracking.motion import TrackSpec
@@ -341,6 +342,25 @@ TrackConfig = schema(
     extra=(("name", str, "track"), ("detector", DetectorConfig, DetectorConfig()), *_TRACK_OUTPUT),
 )
 
+#: ``experiment=track_long``: a long recording tracked in chunks of time, the library's
+#: :class:`ChunkSpec` (``chunk_frames``, ``overlap_frames``, ``workers``, ``backend``), with the
+#: detector under ``experiment.detector``, the linker's choice as ``experiment=track``'s
+#: (``linker``, ``memory_frames``, ``reach_sigmas`` of :class:`TrackSpec`), or a tracker given whole
+#: (``experiment.tracker``, a node of the ``tracker`` group; null: chosen).
+TrackLongConfig = schema(
+    ChunkSpec,
+    name="TrackLongConfig",
+    module=__name__,
+    extra=(
+        ("name", str, "track_long"),
+        ("detector", DetectorConfig, DetectorConfig()),
+        ("linker", str, TrackSpec.linker),
+        ("memory_frames", int, TrackSpec.memory_frames),
+        ("reach_sigmas", float, TrackSpec.reach_sigmas),
+        ("tracker", TrackerConfig | None, None),
+    ),
+)
+
 
 # ------------------------------------------------------- measures, experiments and the top level
 
@@ -427,6 +447,7 @@ SCHEMAS: dict[str, type] = {
     "experiment/focus_noise_sweep": FocusNoiseSweepConfig,
     "experiment/tracking_compare": TrackingCompareConfig,
     "experiment/track": TrackConfig,
+    "experiment/track_long": TrackLongConfig,
     "detector": DetectorConfig,
 }
 

@@ -213,3 +213,46 @@ def test_bad_chunk_options_are_refused_with_the_key(options, key):
 def test_an_overlap_shorter_than_the_linker_state_is_refused(recording, tmp_path):
     with pytest.raises(ConfigError, match="overlap_frames"):
         track_in_chunks(recording, positions, TRACKERS["trackpy_memory3"], ChunkSpec(50, 3), out=tmp_path)
+
+
+def _compose(*overrides: str):
+    from hydra import compose, initialize_config_dir
+
+    from workbench.cli import CONFIG_DIR
+
+    with initialize_config_dir(config_dir=CONFIG_DIR, version_base="1.3"):
+        return compose(config_name="config", overrides=["experiment=track_long", *overrides])
+
+
+@pytest.mark.slow  # experiment=track writes its figures and movie too
+def test_experiment_track_long_writes_the_tracks_of_experiment_track(tmp_path):
+    from workbench.cli import run_experiment
+
+    path = write_sequence(tmp_path / "rec.tif", spots(30))
+    info = run_experiment(
+        _compose(f"dataset.path={path}", "experiment.chunk_frames=8", "progress=false"), tmp_path / "long"
+    )
+    run_experiment(_compose(f"dataset.path={path}", "experiment=track", "progress=false"), tmp_path / "one")
+    long = pd.read_csv(tmp_path / "long" / "tracks.csv")
+    one = pd.read_csv(tmp_path / "one" / "tracks.csv").sort_values(["frame", "particle"], ignore_index=True)
+    pd.testing.assert_frame_equal(long, one)
+    assert info["linker"]["kind"] == "trackpy" and info["chunks"]["chunks"] == 4
+    assert info["chunks"]["frames_per_s"] > 0 and info["chunks"]["frames_per_s_per_worker"] > 0
+    assert pd.read_csv(tmp_path / "long" / "features.csv")["n_features"].sum() == len(long)
+
+
+@pytest.mark.parametrize(
+    ("override", "key"),
+    [
+        ("experiment.chunk_frames=0", "chunk_frames"),
+        ("experiment.backend=spark", "backend"),
+        ("experiment.workers=3", "workers"),
+    ],
+)
+def test_experiment_track_long_refuses_bad_chunks_and_leaves_nothing(tmp_path, override, key):
+    from workbench.cli import run_experiment
+
+    path = write_sequence(tmp_path / "rec.tif", spots(4))
+    with pytest.raises(ConfigError, match=key):
+        run_experiment(_compose(f"dataset.path={path}", override), tmp_path / "run")
+    assert not (tmp_path / "run").exists()

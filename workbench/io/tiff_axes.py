@@ -699,8 +699,10 @@ def read_planes(path: Path, layout: TiffLayout) -> np.ndarray:
     return planes if every else planes[layout.planes]
 
 
-def iter_planes(path: Path, layout: TiffLayout, start: int = 0, stop: int | None = None) -> Iterator[np.ndarray]:
-    """Return the frames ``start:stop`` (from 0) of ``layout`` one at a time, no page before ``start`` read."""
+def iter_planes(
+    path: Path, layout: TiffLayout, start: int = 0, stop: int | None = None
+) -> Iterator[np.ndarray]:
+    """Return the frames ``start:stop`` (from 0) of ``layout`` one at a time, no page before start read."""
     if not layout.pages_are_planes:
         yield from read_planes(path, layout)[start:stop]
         return

@@ -35,6 +35,7 @@ is written chunk by chunk, sorted by frame then particle (one pass of
 
 from __future__ import annotations
 
+import importlib.util
 import math
 import multiprocessing
 import os
@@ -62,6 +63,7 @@ __all__ = [
     "TRACKS_CSV_COLUMNS",
     "ChunkRun",
     "ChunkSpec",
+    "backend_problem",
     "canonical_ids",
     "linker_state",
     "track_in_chunks",
@@ -71,6 +73,7 @@ __all__ = [
 #: Where the chunks run: in this process, on a local process pool, as Ray tasks.
 CHUNK_BACKENDS = ("serial", "process", "ray")
 _EMPTY_DETECTIONS = pd.DataFrame({"frame": [], "x": [], "y": [], "r": []})
+RAY_MISSING = "backend 'ray' needs the ray extra, not installed here (pip install -e '.[ray]')"
 #: The columns of ``tracks.csv`` (px; um empty without a calibration), frames from 1.
 TRACKS_CSV_COLUMNS = ("frame", "particle", "x", "y", "x_um", "y_um")
 
@@ -128,6 +131,20 @@ class ChunkSpec:
             raise ConfigError(f"workers {self.workers} must be >= 1")
         if self.backend == "serial" and self.workers != 1:
             raise ConfigError(f"workers {self.workers} needs backend 'process' or 'ray' ('serial' runs one)")
+
+
+def backend_problem(spec: ChunkSpec) -> str | None:
+    """Return why the chunks cannot run where ``spec`` says (Ray not installed), or None.
+
+    Examples
+    --------
+    >>> from workbench.tracking.chunks import ChunkSpec, backend_problem
+    >>> backend_problem(ChunkSpec(backend="process", workers=2)) is None
+    True
+    """
+    if spec.backend == "ray" and importlib.util.find_spec("ray") is None:
+        return RAY_MISSING
+    return None
 
 
 def linker_state(spec: TrackerSpec) -> tuple[int | None, str]:
@@ -321,9 +338,7 @@ class _Ray:
         try:
             import ray
         except ImportError as exc:
-            raise ConfigError(
-                "backend 'ray' needs the ray extra, not installed here (pip install -e '.[ray]')"
-            ) from exc
+            raise ConfigError(RAY_MISSING) from exc
         self.ray = ray
         if not ray.is_initialized():
             ray.init(include_dashboard=False, log_to_driver=False)
