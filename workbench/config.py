@@ -347,19 +347,16 @@ TrackConfig = schema(
 #: detector under ``experiment.detector``, the linker's choice as ``experiment=track``'s
 #: (``linker``, ``memory_frames``, ``reach_sigmas`` of :class:`TrackSpec`), or a tracker given whole
 #: (``experiment.tracker``, a node of the ``tracker`` group; null: chosen).
-TrackLongConfig = schema(
-    ChunkSpec,
-    name="TrackLongConfig",
-    module=__name__,
-    extra=(
-        ("name", str, "track_long"),
-        ("detector", DetectorConfig, DetectorConfig()),
-        ("linker", str, TrackSpec.linker),
-        ("memory_frames", int, TrackSpec.memory_frames),
-        ("reach_sigmas", float, TrackSpec.reach_sigmas),
-        ("tracker", TrackerConfig | None, None),
+_TRACK_LONG_EXTRA: tuple[Extra, ...] = (
+    ("name", str, "track_long"),
+    ("detector", DetectorConfig, DetectorConfig()),
+    *(
+        (key, type(getattr(TrackSpec, key)), getattr(TrackSpec, key))
+        for key in ("linker", "memory_frames", "reach_sigmas")
     ),
+    ("tracker", TrackerConfig | None, None),
 )
+TrackLongConfig = schema(ChunkSpec, name="TrackLongConfig", module=__name__, extra=_TRACK_LONG_EXTRA)
 
 
 # ------------------------------------------------------- measures, experiments and the top level

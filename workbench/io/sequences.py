@@ -226,7 +226,7 @@ class SequenceFrames:
 
     def __init__(
         self,
-        open_pass: Callable[[], Iterator[np.ndarray]],
+        open_pass: Callable[..., Iterator[np.ndarray]],
         n_frames: int,
         frame_shape: tuple[int, int],
         dtype: np.dtype,
@@ -686,6 +686,7 @@ def open_sequence(
         raise DataReadError(f"sequence path {p} does not exist")
     # float32 when levels are scaled: a recording holds thousands of frames, and the detectors
     # need no finer levels
+    open_pass: Callable[..., Iterator[np.ndarray]]
     if p.is_dir() or p.suffix.lower() in (".tif", ".tiff"):
         reader = open_frames(
             p,

@@ -47,7 +47,7 @@ from collections.abc import Callable, Iterator, Mapping
 from concurrent.futures import Future, ProcessPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, TextIO
+from typing import Any, Protocol, TextIO
 
 import numpy as np
 import pandas as pd
@@ -265,12 +265,13 @@ def _run_task(task: _Task) -> _Result:
     t0 = time.perf_counter()
     found, numbers = [], []
     for k, frame in enumerate(_frames_of(task)):
-        if isinstance(task.detector, DetectorSpec):
-            det = detect(frame, task.detector, template=task.template)
-        else:
-            det = task.detector(frame)
-        x, y = np.asarray(det["x"], np.float64), np.asarray(det["y"], np.float64)
-        r = np.asarray(det["r"], np.float64) if "r" in det else np.full(x.size, np.nan)
+        one: Any = (  # a table, or a mapping of arrays
+            detect(frame, task.detector, template=task.template)
+            if isinstance(task.detector, DetectorSpec)
+            else task.detector(frame)
+        )
+        x, y = np.asarray(one["x"], np.float64), np.asarray(one["y"], np.float64)
+        r = np.asarray(one["r"], np.float64) if "r" in one else np.full(x.size, np.nan)
         found.append(np.column_stack([x, y, r]))
         numbers.append(np.full(x.size, task.first + 1 + k, np.int64))
     xyr = np.concatenate(found) if found else np.zeros((0, 3))
@@ -299,7 +300,7 @@ class _Serial:
     def submit(self, task: _Task) -> _Task:
         return task
 
-    def result(self, handle: _Task) -> _Result:
+    def result(self, handle: Any) -> _Result:
         return _run_task(handle)
 
     def close(self) -> None:
@@ -324,7 +325,7 @@ class _Pool:
     def submit(self, task: _Task) -> Future:
         return self.pool.submit(_run_task, task)
 
-    def result(self, handle: Future) -> _Result:
+    def result(self, handle: Any) -> _Result:
         return handle.result()
 
     def close(self) -> None:
@@ -336,7 +337,7 @@ class _Ray:
 
     def __init__(self, workers: int) -> None:
         try:
-            import ray
+            ray = importlib.import_module("ray")
         except ImportError as exc:
             raise ConfigError(RAY_MISSING) from exc
         self.ray = ray
@@ -354,7 +355,17 @@ class _Ray:
         return None
 
 
-def _runner(spec: ChunkSpec) -> _Serial | _Pool | _Ray:
+class _Runner(Protocol):
+    """Where the tasks run: submit one, get its result (in submission order), close."""
+
+    def submit(self, task: _Task) -> Any: ...
+
+    def result(self, handle: Any) -> _Result: ...
+
+    def close(self) -> None: ...
+
+
+def _runner(spec: ChunkSpec) -> _Runner:
     if spec.backend == "process":
         return _Pool(spec.workers)
     if spec.backend == "ray":
@@ -607,7 +618,8 @@ def track_in_chunks(
     run = ChunkRun(n_frames=n, markov_frames=k, workers=spec.workers, backend=spec.backend)
     run.features_per_frame = np.zeros(n, np.int64)
     chunked = k is not None
-    if chunked and spec.overlap_frames < k:
+    markov = k if k is not None else 0
+    if k is not None and spec.overlap_frames < k:
         raise ConfigError(
             f"overlap_frames {spec.overlap_frames} is shorter than the {k} frames the join needs ({why})"
         )
@@ -617,8 +629,9 @@ def track_in_chunks(
         run.notes.append(note)
         if echo is not None:
             echo(note)
-    zncc = isinstance(detector, DetectorSpec) and detector.kind == "zncc"
-    template = bead_template(frames[0], detector) if zncc and n else None
+    template = None
+    if isinstance(detector, DetectorSpec) and detector.kind == "zncc" and n:
+        template = bead_template(frames[0], detector)
     bounds = [(s, min(s + spec.chunk_frames, n)) for s in range(0, n, spec.chunk_frames)]
     run.chunks = len(bounds)
 
@@ -628,7 +641,7 @@ def track_in_chunks(
         held = frames if isinstance(frames, SequenceFrames) else np.asarray(frames[first:stop])
         return _Task(index, first, start, stop, held, detector, template, tracker, chunked)
 
-    runner = _runner(spec)
+    runner: _Runner = _runner(spec)
     detections: list[pd.DataFrame] = []
     try:
         with open(out, "w", encoding="utf-8", newline="") as fh:
@@ -640,13 +653,13 @@ def track_in_chunks(
                     pending.append(runner.submit(task(submitted, spec.overlap_frames)))
                     submitted += 1
                 result = runner.result(pending.popleft())
-                overlap = spec.overlap_frames
+                overlap, mapped = spec.overlap_frames, None
                 while True:
                     _account(run, result)
                     if not chunked:
                         break
                     assert result.tracks is not None
-                    mapped = _joined(join, result, k)
+                    mapped = _joined(join, result, markov)
                     if mapped is not None:
                         break
                     overlap *= 2
@@ -666,7 +679,7 @@ def track_in_chunks(
                 counts = det["frame"].to_numpy()
                 counts = counts[(counts > start) & (counts <= stop)]
                 run.features_per_frame += np.bincount(counts - 1, minlength=n)[:n]
-                if chunked:
+                if mapped is not None:
                     join.write(mapped, stop)
                 else:
                     detections.append(det)
