@@ -136,6 +136,16 @@ class ChunkSpec:
 def backend_problem(spec: ChunkSpec) -> str | None:
     """Return why the chunks cannot run where ``spec`` says (Ray not installed), or None.
 
+    Parameters
+    ----------
+    spec : ChunkSpec
+        The chunks' backend.
+
+    Returns
+    -------
+    str or None
+        One line naming the missing extra, or None when the backend can run here.
+
     Examples
     --------
     >>> from workbench.tracking.chunks import ChunkSpec, backend_problem
@@ -380,7 +390,7 @@ def _runner(spec: ChunkSpec) -> _Runner:
 class ChunkRun:
     """What :func:`track_in_chunks` did: the counts, the chunks and joins, the times.
 
-    Attributes
+    Parameters
     ----------
     n_frames, n_rows, n_tracks : int
         Frames of the recording, rows of ``tracks.csv``, particles.
@@ -408,6 +418,15 @@ class ChunkRun:
         The processes that ran tasks (``host:pid``).
     notes : list of str
         The lines printed: the linking mode, every rerun.
+
+    Examples
+    --------
+    >>> from workbench.tracking.chunks import ChunkRun
+    >>> run = ChunkRun(n_frames=2000, chunks=4, frames_processed=2048, wall_s=10.0, detect_s=9.0,
+    ...                link_s=1.0, workers=2, backend="process")
+    >>> record = run.record()
+    >>> record["frames_per_s"], record["frames_per_s_per_worker"], record["task_frames_per_s"]
+    (200.0, 100.0, 204.8)
     """
 
     n_frames: int
@@ -434,6 +453,19 @@ class ChunkRun:
         ``frames_per_s`` is the recording's frames over the wall time; ``..._per_worker``
         that over the workers; ``task_frames_per_s`` the frames the tasks processed
         (overlaps included) over their summed seconds: one worker's own speed.
+
+        Returns
+        -------
+        dict
+            ``linking``, ``markov_frames``, ``chunks``, ``reruns``, ``backend``, ``workers``,
+            ``worker_processes``, ``frames``, ``frames_processed``, the times (s) and the
+            throughputs (frames/s).
+
+        Examples
+        --------
+        >>> from workbench.tracking.chunks import ChunkRun
+        >>> ChunkRun(n_frames=100, wall_s=2.0).record()["frames_per_s"]
+        50.0
         """
         fps = self.n_frames / self.wall_s if self.wall_s > 0 else math.nan
         busy = self.detect_s + self.link_s
@@ -465,7 +497,7 @@ def tracks_csv_table(tracks: pd.DataFrame, pixel_um: tuple[float, float] | None)
     tracks : DataFrame
         ``frame`` (from 1), ``particle``, ``x``, ``y`` (px).
     pixel_um : (float, float) or None
-        um per px (x, y); None leaves ``x_um`` and ``y_um`` empty (NaN).
+        Pixel size, um per px (x, y); None leaves ``x_um`` and ``y_um`` empty (NaN).
 
     Returns
     -------
@@ -565,7 +597,7 @@ def track_in_chunks(
     out : str or Path
         The ``tracks.csv`` to write (frame, particle, x, y, x_um, y_um; by frame, then particle).
     pixel_um : (float, float), optional
-        um per px (x, y), for ``x_um`` and ``y_um`` (empty without).
+        Pixel size, um per px (x, y), for ``x_um`` and ``y_um`` (empty without).
     bar : Bar, optional
         A progress bar of the recording's frames, moved as each chunk is joined.
     echo : callable, optional
