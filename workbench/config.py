@@ -353,14 +353,15 @@ TrackConfig = schema(
 #: ``experiment=track_long``: a long recording tracked in chunks of time, the library's
 #: :class:`ChunkSpec` (``chunk_frames``, ``overlap_frames``, ``workers``, ``backend``), with the
 #: detector under ``experiment.detector``, the linker's choice as ``experiment=track``'s
-#: (``linker``, ``memory_frames``, ``reach_sigmas`` of :class:`TrackSpec`), or a tracker given whole
+#: (``linker``, ``memory_frames``, ``lap_memory_frames``, ``reach_sigmas`` of :class:`TrackSpec`), or a
+#: tracker given whole
 #: (``experiment.tracker``, a node of the ``tracker`` group; null: chosen).
 _TRACK_LONG_EXTRA: tuple[Extra, ...] = (
     ("name", str, "track_long"),
     ("detector", DetectorConfig, DetectorConfig()),
     *(
         (key, type(getattr(TrackSpec, key)), getattr(TrackSpec, key))
-        for key in ("linker", "memory_frames", "reach_sigmas")
+        for key in ("linker", "memory_frames", "lap_memory_frames", "reach_sigmas")
     ),
     ("tracker", TrackerConfig | None, None),
 )

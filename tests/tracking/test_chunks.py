@@ -61,7 +61,7 @@ TRACKERS = {
     "nearest": TrackerSpec(kind="nearest", search_radius_px=4.0),
     "nearest_predict": TrackerSpec(kind="nearest", search_radius_px=4.0, predict="track"),
     "trackpy_memory3": TrackerSpec(kind="trackpy", search_radius_px=5.0, trackpy_memory=3),
-    "lap": TrackerSpec(kind="lap", search_radius_px=5.0, lap_memory_frames=3),
+    "lap": TrackerSpec(kind="lap", search_radius_px=5.0, lap_memory_frames=3, lap_step_history=0),
     "lap_adaptive": TrackerSpec(kind="lap", search_radius_px=4.0, lap_memory_frames=2, lap_step_history=2),
 }
 
@@ -89,6 +89,7 @@ def test_one_pass_numbers_particles_by_first_appearance(recording, one_pass):
         ("trackpy_memory3", 33, 30),  # overlaps as long as the chunks
         ("lap", 50, 8),
         ("lap_adaptive", 70, 12),
+        ("lap_adaptive", 60, None),  # the default overlap: twice the linker's K
     ],
 )
 def test_chunked_tracks_csv_is_byte_identical_to_one_pass(
@@ -192,7 +193,7 @@ def test_linker_states():
     assert linker_state(TrackerSpec(kind="trackpy", trackpy_memory=0))[0] == 1
     assert linker_state(TrackerSpec(kind="trackpy", trackpy_predictor="drift"))[0] is None
     assert linker_state(TrackerSpec(kind="laptrack"))[0] is None
-    assert linker_state(TrackerSpec(kind="lap", lap_memory_frames=3))[0] == 4
+    assert linker_state(TrackerSpec(kind="lap", lap_memory_frames=3, lap_step_history=0))[0] == 4
 
 
 @pytest.mark.parametrize(
@@ -236,7 +237,7 @@ def test_experiment_track_long_writes_the_tracks_of_experiment_track(tmp_path):
     long = pd.read_csv(tmp_path / "long" / "tracks.csv")
     one = pd.read_csv(tmp_path / "one" / "tracks.csv").sort_values(["frame", "particle"], ignore_index=True)
     pd.testing.assert_frame_equal(long, one)
-    assert info["linker"]["kind"] == "trackpy" and info["chunks"]["chunks"] == 4
+    assert info["linker"]["kind"] == "lap" and info["chunks"]["chunks"] == 4
     assert info["chunks"]["frames_per_s"] > 0 and info["chunks"]["frames_per_s_per_worker"] > 0
     assert pd.read_csv(tmp_path / "long" / "features.csv")["n_features"].sum() == len(long)
 

@@ -86,10 +86,15 @@ class ChunkSpec:
     ----------
     chunk_frames : int
         Frames per chunk (each chunk is one task: its frames read, detected and linked).
-    overlap_frames : int
+    overlap_frames : int, optional
         Frames before a chunk that its task detects and links too, for the join; at
         least the linker's ``K`` (:func:`linker_state`). A chunk whose run does not agree
         with the tracks before it within the overlap runs again with the overlap doubled.
+        Default ``2 K``: a run started afresh needs about ``K`` frames to reach the one
+        pass's state (the tracks lost before its start closed, its tracks' step history
+        filled), then ``K`` frames of agreeing links. The overlap is detected by both
+        chunks: with the ``lap`` linker's defaults (``K`` = 404) a chunk of 2000 frames
+        detects 40% more frames than it keeps; a shorter ``lap_memory_frames`` costs less.
     workers : int
         Tasks run at once (``process`` and ``ray``); ``serial`` runs one.
     backend : str
@@ -107,15 +112,15 @@ class ChunkSpec:
     >>> from workbench.tracking.chunks import ChunkSpec
     >>> spec = ChunkSpec(chunk_frames=1000, workers=2, backend="process")
     >>> spec.chunk_frames, spec.overlap_frames, spec.workers
-    (1000, 16, 2)
+    (1000, None, 2)
     >>> ChunkSpec(backend="spark")
     Traceback (most recent call last):
     ...
     workbench.errors.ConfigError: backend 'spark' unknown; expected one of ('serial', 'process', 'ray')
     """
 
-    chunk_frames: int = 500
-    overlap_frames: int = 16
+    chunk_frames: int = 2000
+    overlap_frames: int | None = None
     workers: int = 1
     backend: str = "serial"
 
@@ -125,7 +130,7 @@ class ChunkSpec:
             raise ConfigError(f"backend {self.backend!r} unknown; expected one of {CHUNK_BACKENDS}")
         if self.chunk_frames < 1:
             raise ConfigError(f"chunk_frames {self.chunk_frames} must be >= 1")
-        if self.overlap_frames < 1:
+        if self.overlap_frames is not None and self.overlap_frames < 1:
             raise ConfigError(f"overlap_frames {self.overlap_frames} must be >= 1 (the join needs one)")
         if self.workers < 1:
             raise ConfigError(f"workers {self.workers} must be >= 1")
@@ -651,9 +656,10 @@ def track_in_chunks(
     run.features_per_frame = np.zeros(n, np.int64)
     chunked = k is not None
     markov = k if k is not None else 0
-    if k is not None and spec.overlap_frames < k:
+    first_overlap = spec.overlap_frames if spec.overlap_frames is not None else max(2 * markov, 1)
+    if k is not None and first_overlap < k:
         raise ConfigError(
-            f"overlap_frames {spec.overlap_frames} is shorter than the {k} frames the join needs ({why})"
+            f"overlap_frames {first_overlap} is shorter than the {k} frames the join needs ({why})"
         )
     if not chunked:
         run.linking = "one pass"
@@ -677,15 +683,15 @@ def track_in_chunks(
     detections: list[pd.DataFrame] = []
     try:
         with open(out, "w", encoding="utf-8", newline="") as fh:
-            join = _Join(fh, pixel_um, spec.overlap_frames)
+            join = _Join(fh, pixel_um, first_overlap)
             pending: deque[Any] = deque()
             submitted = 0
             for index in range(len(bounds)):
                 while submitted < len(bounds) and len(pending) < spec.workers + 1:
-                    pending.append(runner.submit(task(submitted, spec.overlap_frames)))
+                    pending.append(runner.submit(task(submitted, first_overlap)))
                     submitted += 1
                 result = runner.result(pending.popleft())
-                overlap, mapped = spec.overlap_frames, None
+                overlap, mapped = first_overlap, None
                 while True:
                     _account(run, result)
                     if not chunked:
