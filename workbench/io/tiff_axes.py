@@ -193,6 +193,12 @@ class TiffLayout(FileCalibration):
         ``ZPositionUm``), strictly rising or falling; None when the file records none.
     z_positions_source : str or None
         The metadata ``z_positions_um`` came from; None with the value.
+    data_offset : int or None
+        Where the series' pixels start in the file (bytes), when they are stored as one
+        uncompressed C-ordered block of grey planes (tifffile's ``series.dataoffset``); a
+        frame is then read at its own offset, without listing the file's pages. None otherwise.
+    plane_dtype : str or None
+        The stored pixels' type with the file's byte order (``"<u2"``), with ``data_offset``.
     """
 
     axes: str
@@ -203,6 +209,8 @@ class TiffLayout(FileCalibration):
     pages_are_planes: bool
     notes: tuple[str, ...]
     series: int = 0
+    data_offset: int | None = None
+    plane_dtype: str | None = None
 
     @property
     def n_frames(self) -> int:
@@ -252,6 +260,7 @@ def tiff_layout(path: Path, select: Mapping[str, int] | None = None, series: int
                 else np.zeros(1, np.intp)
             )
             pages_are_planes = n_pages == int(np.prod(outer_shape, dtype=np.int64))
+            block = _contiguous_block(tif, chosen) if pages_are_planes and not rgb else None
             found = _calibration(tif, k, frame_axis, fixed, outer_shape[outer_axes.index(frame_axis)]
                                  if frame_axis else 1, planes if pages_are_planes else None)  # fmt: skip
     except (DataReadError, InvalidStackError, ConfigError):
@@ -259,7 +268,31 @@ def tiff_layout(path: Path, select: Mapping[str, int] | None = None, series: int
     except Exception as exc:  # tifffile raises several types for corrupt files
         raise DataReadError(f"cannot read {path}: {exc}") from exc
     notes = [f"series {k} of {n_series}", *notes] if n_series > 1 else notes
-    return TiffLayout(axes, shape, frame_axis, planes, rgb, pages_are_planes, tuple(notes), k, **vars(found))
+    offset, plane_dtype = block if block is not None else (None, None)
+    return TiffLayout(
+        axes,
+        shape,
+        frame_axis,
+        planes,
+        rgb,
+        pages_are_planes,
+        tuple(notes),
+        k,
+        offset,
+        plane_dtype,
+        **vars(found),
+    )
+
+
+def _contiguous_block(tif: tifffile.TiffFile, series: tifffile.TiffPageSeries) -> tuple[int, str] | None:
+    """Return (offset, dtype) of a series stored as one uncompressed block of whole bytes, else None."""
+    page = series.keyframe
+    dtype = np.dtype(series.dtype)
+    whole = page.bitspersample == 8 * dtype.itemsize and page.fillorder == 1
+    plain = page.compression == 1 and page.predictor == 1
+    if series.dataoffset is None or not (whole and plain):
+        return None
+    return int(series.dataoffset), dtype.newbyteorder(tif.byteorder).str
 
 
 def _series_index(path: Path, n_series: int, series: int | None, ome: bool) -> int:
@@ -699,12 +732,38 @@ def read_planes(path: Path, layout: TiffLayout) -> np.ndarray:
     return planes if every else planes[layout.planes]
 
 
+def _block_planes(path: Path, layout: TiffLayout, start: int, stop: int | None) -> Iterator[np.ndarray]:
+    """Return the frames ``start:stop`` of a one-block series, each read at its own offset.
+
+    tifffile lists every page of a file to build its series (seconds for 20,000 pages);
+    a chunk of a long recording that starts late would pay that at each opening.
+    """
+    assert layout.data_offset is not None and layout.plane_dtype is not None
+    dtype = np.dtype(layout.plane_dtype)
+    rows, cols = layout.shape[-2:]
+    nbytes = rows * cols * dtype.itemsize
+    try:
+        fh = open(path, "rb")
+    except OSError as exc:
+        raise DataReadError(f"cannot read {path}: {exc}") from exc
+    with fh:
+        for k in layout.planes[start:stop]:
+            fh.seek(layout.data_offset + int(k) * nbytes)
+            raw = fh.read(nbytes)
+            if len(raw) != nbytes:
+                raise DataReadError(f"cannot read {path}: plane {int(k) + 1} is cut short")
+            yield np.frombuffer(raw, dtype).reshape(rows, cols).astype(dtype.newbyteorder("="))
+
+
 def iter_planes(
     path: Path, layout: TiffLayout, start: int = 0, stop: int | None = None
 ) -> Iterator[np.ndarray]:
     """Return the frames ``start:stop`` (from 0) of ``layout`` one at a time, no page before start read."""
     if not layout.pages_are_planes:
         yield from read_planes(path, layout)[start:stop]
+        return
+    if layout.data_offset is not None and layout.plane_dtype is not None:
+        yield from _block_planes(path, layout, start, stop)
         return
     # tifffile is quiet while it reads, not while the frame is out: a pass left open (a streamed
     # recording's) must not hold back its log lines for everyone else
