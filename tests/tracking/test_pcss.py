@@ -8,7 +8,13 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from workbench.errors import ConfigError
-from workbench.tracking.pcss import PatternSpec, neighbour_patterns, similarity, similarity_above
+from workbench.tracking.pcss import (
+    PatternSpec,
+    frame_patterns,
+    neighbour_patterns,
+    similarity,
+    similarity_above,
+)
 
 # Pole at the origin, neighbours at 10 px east, 10 px south (y down), 10 px west.
 FRAME_K = np.array([[0.0, 0.0], [10.0, 0.0], [0.0, 10.0], [-10.0, 0.0]])
@@ -177,3 +183,23 @@ def test_similarity_equals_eq10_neighbour_by_neighbour(seed, eps_theta, normalis
         assert residual[c] == pytest.approx(res, rel=1e-12, abs=1e-12)
         if s > rho:
             assert (above[0][c], above[2][c]) == (score[c], residual[c])
+
+
+def test_frame_patterns_reuse_the_same_points_reordered_and_only_those():
+    rng = np.random.default_rng(7)
+    pts = rng.uniform(0.0, 200.0, (60, 2))
+    spec = PatternSpec(radius_px=50.0)
+    first = frame_patterns(pts, spec)
+    order = rng.permutation(60)
+    again = frame_patterns(pts[order], spec, previous=first)
+    fresh = neighbour_patterns(pts[order], spec)
+    assert again.pairs is not None and first.pairs is not None
+    assert not np.array_equal(again.pairs[0], first.pairs[0])  # renumbered, not the old pairs
+    for got, want in zip(again.pattern, fresh, strict=True):
+        assert got.shape == want.shape and np.array_equal(got, want)
+    moved = pts[order].copy()
+    moved[3, 0] += 1e-9  # one point moved: searched again, not re-used
+    for got, want in zip(
+        frame_patterns(moved, spec, previous=first).pattern, neighbour_patterns(moved, spec), strict=True
+    ):
+        assert np.array_equal(got, want)

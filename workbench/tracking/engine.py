@@ -22,7 +22,7 @@ from workbench.errors import InvalidImageError
 from workbench.imaging import as_float_image, as_float_stack
 from workbench.io.sequences import SequenceFrames
 from workbench.tracking.detect import refine_centres
-from workbench.tracking.pcss import neighbour_patterns, similarity_above
+from workbench.tracking.pcss import FramePatterns, frame_patterns, similarity_above
 from workbench.tracking.template import Match, match_template
 from workbench.tracking.trackers import TRACK_COLUMNS, TrackerSpec
 
@@ -120,6 +120,8 @@ class _Engine:
         self.rows: list[tuple[int, np.ndarray, np.ndarray]] = []  # (frame, ids, xy) per recorded batch
         self.t = _Tracks()
         self.stats = {"pcss_accepted": 0, "fallback_tried": 0, "fallback_found": 0, "tracks_ended": 0}
+        # The last frame's detection patterns: the next frame pair's tracks are mostly those detections.
+        self.q_patterns: FramePatterns | None = None
 
     # -- track bookkeeping --------------------------------------------------------------
     def _start(self, frame_no: int, xy: np.ndarray) -> None:
@@ -244,8 +246,9 @@ class _Engine:
         accepted = np.zeros(n, bool)
         if pi.size == 0:
             return accepted
-        pat_p = neighbour_patterns(p, spec.pattern)
-        pat_q = neighbour_patterns(q, spec.pattern)
+        pat_p = frame_patterns(p, spec.pattern, previous=self.q_patterns).pattern
+        self.q_patterns = frame_patterns(q, spec.pattern)
+        pat_q = self.q_patterns.pattern
         # Only pairs scoring above rho are kept, so only those get their score (exact; most are wrong).
         score, m_count, residual = similarity_above(pat_p, pat_q, pi, pj, spec.pattern, spec.rho)
         ok = (m_count >= spec.min_neighbours) & (score > spec.rho)

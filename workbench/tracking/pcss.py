@@ -30,7 +30,9 @@ from workbench.errors import ConfigError
 
 __all__ = [
     "NORMALISATIONS",
+    "FramePatterns",
     "PatternSpec",
+    "frame_patterns",
     "neighbour_patterns",
     "similarity",
     "similarity_above",
@@ -115,29 +117,128 @@ def neighbour_patterns(points: np.ndarray, spec: PatternSpec) -> _Pattern:
         Polar radius (px) and angle (rad, atan2 of dy, dx) of each neighbour
         about its pole; ``valid`` marks real entries (first in each row).
     """
-    pts = np.asarray(points, dtype=np.float64).reshape(-1, 2)
+    return frame_patterns(points, spec).pattern
+
+
+@dataclass(frozen=True)
+class FramePatterns:
+    """A frame's neighbour patterns and the neighbour pairs they were built from.
+
+    Attributes
+    ----------
+    points : ndarray, shape (n, 2)
+        The poles (x, y) in px.
+    pattern : (r, theta, valid)
+        As :func:`neighbour_patterns` returns them.
+    pairs : (pole, other, r, theta) or None
+        Every ordered pair of neighbours within ``radius_px``, sorted by pole then
+        neighbour index, with its polar coordinates (px, rad); None for ``"knn"``.
+    """
+
+    points: np.ndarray
+    pattern: _Pattern
+    pairs: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray] | None
+
+
+def frame_patterns(
+    points: ArrayLike, spec: PatternSpec, previous: FramePatterns | None = None
+) -> FramePatterns:
+    """:func:`neighbour_patterns` of ``points``, re-using ``previous`` when they are its points reordered.
+
+    A linker compares the tracks' positions of frame k with the detections of frame
+    k + 1, and on the next frame pair the tracks' positions are mostly those same
+    detections in another order. When ``points`` hold exactly the values of
+    ``previous.points`` (bit for bit, in any order), the pairs within ``radius_px``
+    and their polar coordinates are the same numbers: they are renumbered and
+    re-sorted instead of searched and computed again. The result is identical to
+    :func:`neighbour_patterns` either way.
+
+    Parameters
+    ----------
+    points : array_like, shape (n, 2)
+        (x, y) in px.
+    spec : PatternSpec
+    previous : FramePatterns, optional
+        The patterns of another frame (or of the same points in another order).
+
+    Returns
+    -------
+    FramePatterns
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from workbench.tracking.pcss import PatternSpec, frame_patterns
+    >>> pts = np.array([[0.0, 0.0], [3.0, 4.0], [20.0, 0.0]])
+    >>> spec = PatternSpec(radius_px=10.0)
+    >>> first = frame_patterns(pts, spec)
+    >>> again = frame_patterns(pts[::-1], spec, previous=first)
+    >>> again.pattern[0].tolist() == frame_patterns(pts[::-1], spec).pattern[0].tolist()
+    True
+    """
+    pts = np.ascontiguousarray(np.asarray(points, dtype=np.float64).reshape(-1, 2))
     n = pts.shape[0]
     if n < 2:
-        return np.zeros((n, 0)), np.zeros((n, 0)), np.zeros((n, 0), bool)
-    tree = cKDTree(pts)
-    x, y = pts[:, 0].copy(), pts[:, 1].copy()  # contiguous: gathers and ufuncs on 1-D runs
+        return FramePatterns(pts, (np.zeros((n, 0)), np.zeros((n, 0)), np.zeros((n, 0), bool)), None)
     if spec.neighbours == "knn":
+        tree = cKDTree(pts)
+        x, y = pts[:, 0].copy(), pts[:, 1].copy()  # contiguous: gathers and ufuncs on 1-D runs
         k = min(spec.k + 1, n)
         dist, idx = cast("tuple[np.ndarray, np.ndarray]", tree.query(pts, k=k))
         valid = np.isfinite(dist[:, 1:])
         dx, dy = x[idx[:, 1:]] - x[:, None], y[idx[:, 1:]] - y[:, None]
-        return np.where(valid, np.hypot(dx, dy), 0.0), np.where(valid, np.arctan2(dy, dx), 0.0), valid
-    # All pairs within R at once, both ways round, grouped by pole (ragged rows padded); the polar
-    # coordinates of the pairs alone, then scattered into the padded rows.
-    pairs = tree.query_pairs(spec.radius_px, output_type="ndarray")
-    key = np.sort(np.concatenate([pairs[:, 0] * n + pairs[:, 1], pairs[:, 1] * n + pairs[:, 0]]))
-    pole, other = np.divmod(key, n)  # by pole, then neighbour index
+        pattern = (np.where(valid, np.hypot(dx, dy), 0.0), np.where(valid, np.arctan2(dy, dx), 0.0), valid)
+        return FramePatterns(pts, pattern, None)
+    renumber = _renumbering(previous, pts)
+    if renumber is not None and previous is not None and previous.pairs is not None:
+        pole_old, other_old, r_old, theta_old = previous.pairs
+        key = renumber[pole_old] * n + renumber[other_old]
+        order = np.argsort(key)  # keys are distinct: any sort gives this order
+        pole, other = np.divmod(key[order], n)
+        pairs = (pole, other, r_old[order], theta_old[order])
+    else:
+        pairs = _pairs_within(pts, spec.radius_px)
+    return FramePatterns(pts, _padded(n, pairs[0], pairs[2], pairs[3]), pairs)
+
+
+def _renumbering(previous: FramePatterns | None, pts: np.ndarray) -> np.ndarray | None:
+    """Return the index in ``pts`` of each of ``previous.points`` when both hold the same values, else None.
+
+    The same values bit for bit, in any order.
+    """
+    if previous is None or previous.pairs is None or previous.points.shape != pts.shape:
+        return None
+    old = previous.points
+    order_new = np.lexsort((pts[:, 1], pts[:, 0]))
+    order_old = np.lexsort((old[:, 1], old[:, 0]))
+    # Compared as bits: -0.0 and 0.0 (or two NaNs) are not the same numbers for the polar angles.
+    if not np.array_equal(pts[order_new].view(np.int64), old[order_old].view(np.int64)):
+        return None
+    renumber = np.empty(pts.shape[0], dtype=np.int64)
+    renumber[order_old] = order_new
+    return renumber
+
+
+def _pairs_within(pts: np.ndarray, radius_px: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Every ordered pair of points within ``radius_px``, sorted by pole then neighbour, with (r, theta)."""
+    n = pts.shape[0]
+    tree = cKDTree(pts)
+    x, y = pts[:, 0].copy(), pts[:, 1].copy()  # contiguous: gathers and ufuncs on 1-D runs
+    # All pairs within R at once, both ways round, grouped by pole (then neighbour index).
+    found = tree.query_pairs(radius_px, output_type="ndarray")
+    key = np.sort(np.concatenate([found[:, 0] * n + found[:, 1], found[:, 1] * n + found[:, 0]]))
+    pole, other = np.divmod(key, n)
+    dx, dy = x[other] - x[pole], y[other] - y[pole]
+    return pole, other, np.hypot(dx, dy), np.arctan2(dy, dx)
+
+
+def _padded(n: int, pole: np.ndarray, r_pair: np.ndarray, theta_pair: np.ndarray) -> _Pattern:
+    """Return the pairs' polar coordinates scattered into rows of one width per pole (ragged rows padded)."""
     count = np.bincount(pole, minlength=n)
     width = int(count.max())
     at = pole * width + np.arange(pole.size) - np.repeat(np.cumsum(count) - count, count)  # flat (row, slot)
-    dx, dy = x[other] - x[pole], y[other] - y[pole]
     r, theta, valid = np.zeros(n * width), np.zeros(n * width), np.zeros(n * width, bool)
-    r[at], theta[at], valid[at] = np.hypot(dx, dy), np.arctan2(dy, dx), True
+    r[at], theta[at], valid[at] = r_pair, theta_pair, True
     return r.reshape(n, width), theta.reshape(n, width), valid.reshape(n, width)
 
 
@@ -195,8 +296,9 @@ def _compared(
     pairs_i = np.asarray(pairs_i, dtype=np.int64)
     pairs_j = np.asarray(pairs_j, dtype=np.int64)
     c = pairs_i.size
-    m_count = va[pairs_i].sum(axis=1) if va.shape[1] else np.zeros(c, dtype=np.int64)
-    n_count = vb[pairs_j].sum(axis=1) if vb.shape[1] else np.zeros(c, dtype=np.int64)
+    # M and N per row once, then read per pair
+    m_count = va.sum(axis=1)[pairs_i] if va.shape[1] else np.zeros(c, dtype=np.int64)
+    n_count = vb.sum(axis=1)[pairs_j] if vb.shape[1] else np.zeros(c, dtype=np.int64)
     if c == 0 or va.shape[1] == 0 or vb.shape[1] == 0:
         return pairs_i, pairs_j, m_count, n_count, None
     rb, tb, _ = pattern_b
