@@ -47,8 +47,11 @@ class _Tracks:
     ids: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))
     pos: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))
     vel: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))
-    templates: list = field(default_factory=list)
-    offsets: list = field(default_factory=list)  # bead centre minus template centre (px)
+    # One template (or None) per track, an object array so tracks are kept by one mask.
+    templates: np.ndarray = field(default_factory=lambda: np.zeros(0, object))
+    offsets: np.ndarray = field(
+        default_factory=lambda: np.zeros((0, 2))
+    )  # bead centre minus template centre (px)
     next_id: int = 0
 
 
@@ -131,15 +134,15 @@ class _Engine:
         self.t.ids = np.concatenate([self.t.ids, ids])
         self.t.pos = np.vstack([self.t.pos, xy])
         self.t.vel = np.vstack([self.t.vel, np.full((n, 2), np.nan)])
-        for i in range(n):
-            if self.spec.kind == "enhanced_pcss" and self.frames is not None:
-                tmpl, off = _cut_template(
-                    self.frames[frame_no - 1], xy[i, 0], xy[i, 1], self.spec.template_half_px
+        templates, offsets = np.full(n, None, dtype=object), np.zeros((n, 2))
+        if self.spec.kind == "enhanced_pcss" and self.frames is not None:
+            frame = self.frames[frame_no - 1]
+            for i in range(n):
+                templates[i], offsets[i] = _cut_template(
+                    frame, xy[i, 0], xy[i, 1], self.spec.template_half_px
                 )
-            else:
-                tmpl, off = None, np.zeros(2)
-            self.t.templates.append(tmpl)
-            self.t.offsets.append(off)
+        self.t.templates = np.concatenate([self.t.templates, templates])
+        self.t.offsets = np.vstack([self.t.offsets, offsets])
         self._record(frame_no, ids, xy)
 
     def _record(self, frame_no: int, ids: np.ndarray, xy: np.ndarray) -> None:
@@ -178,8 +181,7 @@ class _Engine:
 
     def _keep(self, mask: np.ndarray) -> None:
         self.t.ids, self.t.pos, self.t.vel = self.t.ids[mask], self.t.pos[mask], self.t.vel[mask]
-        self.t.templates = [tm for tm, k in zip(self.t.templates, mask, strict=True) if k]
-        self.t.offsets = [o for o, k in zip(self.t.offsets, mask, strict=True) if k]
+        self.t.templates, self.t.offsets = self.t.templates[mask], self.t.offsets[mask]
 
     # -- one frame pair -----------------------------------------------------------------
     def _search_centres(self) -> np.ndarray:
@@ -220,13 +222,15 @@ class _Engine:
         self.t.pos = np.where(found[:, None], new_pos, p)
         if spec.kind == "enhanced_pcss" and self.frames is not None:
             # A track started at the frame edge gets its template once the particle is wholly inside.
-            recut = spec.template_update == "last"
-            for i in np.flatnonzero(found):
-                if recut or self.t.templates[i] is None:
-                    x, y = self.t.pos[i]
-                    tmpl, off = _cut_template(self.frames[frame_no - 1], x, y, spec.template_half_px)
-                    if tmpl is not None:
-                        self.t.templates[i], self.t.offsets[i] = tmpl, off
+            recut = found.copy()
+            if spec.template_update != "last":
+                recut &= np.fromiter((tm is None for tm in self.t.templates), bool, count=n)
+            frame = self.frames[frame_no - 1]
+            for i in np.flatnonzero(recut):
+                x, y = self.t.pos[i]
+                tmpl, off = _cut_template(frame, x, y, spec.template_half_px)
+                if tmpl is not None:
+                    self.t.templates[i], self.t.offsets[i] = tmpl, off
         self._record(frame_no, self.t.ids[found], self.t.pos[found])
         self._keep(found)
         self._start(frame_no, q[~claimed])
@@ -343,7 +347,7 @@ class _Engine:
         matches = [mt for mt in matches if not edge[mt[1]]]
         matched = {mt[1] for mt in matches}  # tracks the template found (taken or given up on a conflict)
         matches.sort(key=lambda t: (-t[0], t[1]))
-        taken = [new_pos[k] for k in np.flatnonzero(np.isfinite(new_pos[:, 0]))]
+        taken = list(new_pos[np.isfinite(new_pos[:, 0])])
         for _score, i, mx, my in matches:
             free = np.flatnonzero(~claimed)
             pos = None
