@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
 from hypothesis import given, settings
@@ -105,22 +107,31 @@ def _literal_patterns(points: np.ndarray, spec: PatternSpec) -> list[list[tuple[
     return rows
 
 
-def _literal_similarity(pa, pb, i: int, j: int, spec: PatternSpec) -> tuple[float, int, float]:
-    """Eqs. 10-11 for one pair, neighbour by neighbour: normalised S, M and the residual."""
-    eps_r, eps_t = spec.eps_r_px, np.deg2rad(spec.eps_theta_deg)
-    (ra, ta, va), (rb, tb, vb) = pa, pb
+def _literal_rows(pattern) -> list[tuple[list[float], list[float]]]:
+    """Each pole's valid neighbours of a pattern, in order, as Python floats: (r list, theta list)."""
+    r, theta, valid = pattern
+    return [(r[i][valid[i]].tolist(), theta[i][valid[i]].tolist()) for i in range(len(valid))]
+
+
+def _literal_similarity(rows_a, rows_b, i: int, j: int, spec: PatternSpec) -> tuple[float, int, float]:
+    """Eqs. 10-11 for one pair, neighbour by neighbour: normalised S, M and the residual.
+
+    ``rows_a``, ``rows_b``: the patterns of frames k and k + 1 as :func:`_literal_rows` gives them.
+    """
+    eps_r, eps_t = spec.eps_r_px, float(np.deg2rad(spec.eps_theta_deg))
+    (ra, ta), (rb, tb) = rows_a[i], rows_b[j]
     devs = []
-    for m in np.flatnonzero(va[i]):
-        best = np.inf
-        for k in np.flatnonzero(vb[j]):
-            dr = abs(ra[i, m] - rb[j, k])
-            dt = abs(ta[i, m] - tb[j, k])
-            dt = min(dt, 2.0 * np.pi - dt)
+    for r_m, t_m in zip(ra, ta, strict=True):
+        best = math.inf
+        for r_k, t_k in zip(rb, tb, strict=True):
+            dr = abs(r_m - r_k)
+            dt = abs(t_m - t_k)
+            dt = min(dt, 2.0 * math.pi - dt)
             if eps_r - dr > 0 and eps_t - dt > 0:
                 best = min(best, dr / eps_r + dt / eps_t)
-        if np.isfinite(best):
+        if math.isfinite(best):
             devs.append(best)
-    s, m_count, n_count = len(devs), int(va[i].sum()), int(vb[j].sum())
+    s, m_count, n_count = len(devs), len(ra), len(rb)
     if spec.normalisation == "s_over_m":
         score = s / max(m_count, 1)
     else:
@@ -171,9 +182,12 @@ def test_similarity_equals_eq10_neighbour_by_neighbour(seed, eps_theta, normalis
     pi, pj = np.repeat(np.arange(n), n), np.tile(np.arange(n), n)
     score, m_count, residual = similarity(pa, pb, pi, pj, spec, return_residual=True)
     above = similarity_above(pa, pb, pi, pj, spec, rho)
-    for c, (i, j) in enumerate(zip(pi, pj, strict=True)):
-        s, m, res = _literal_similarity(pa, pb, i, j, spec)
-        assert (score[c], m_count[c]) == (pytest.approx(s, abs=1e-12), m)
-        assert residual[c] == pytest.approx(res, rel=1e-12, abs=1e-12)
-        if s > rho:
-            assert (above[0][c], above[2][c]) == (score[c], residual[c])
+    rows_a, rows_b = _literal_rows(pa), _literal_rows(pb)
+    want = [_literal_similarity(rows_a, rows_b, i, j, spec) for i, j in zip(pi, pj, strict=True)]
+    s, m, res = (np.array(column) for column in zip(*want, strict=True))
+    np.testing.assert_array_equal(m_count, m)
+    assert np.all(np.abs(score - s) <= 1e-12), np.abs(score - s).max()
+    assert np.all(np.abs(residual - res) <= np.maximum(1e-12 * np.abs(res), 1e-12))
+    kept = s > rho
+    np.testing.assert_array_equal(above[0][kept], score[kept])
+    np.testing.assert_array_equal(above[2][kept], residual[kept])
