@@ -4,7 +4,6 @@ and no noise added to recorded data unless asked for."""
 from __future__ import annotations
 
 import json
-import subprocess
 import sys
 from pathlib import Path
 
@@ -273,7 +272,7 @@ def test_recorded_data_gets_no_noise_by_default_and_chosen_noise_is_recorded(tmp
     assert f"sequence rec: {note}" in capsys.readouterr().out
 
 
-def test_focus_compare_on_a_recorded_stack_through_the_command_line(tmp_path):
+def test_focus_compare_on_a_recorded_stack_through_the_command_line(tmp_path, cli):
     from workbench.io import write_stack
 
     frames = np.random.default_rng(0).integers(0, 256, (5, 32, 32), dtype=np.uint8)
@@ -283,8 +282,8 @@ def test_focus_compare_on_a_recorded_stack_through_the_command_line(tmp_path):
         run_dir = tmp_path / f"run{len(extra)}"
         args = ["experiment=focus_compare", "dataset=tiff_stack", f"dataset.path={path}"]
         args += ["experiment.print_table=false", f"hydra.run.dir={run_dir}", *extra]
-        cmd = [sys.executable, "-m", "workbench", *args]
-        subprocess.run(cmd, check=True, capture_output=True, cwd=PROJECT_ROOT, timeout=300)
+        result = cli(*args, cwd=PROJECT_ROOT)
+        assert result.returncode == 0, result.stderr
         return json.loads((run_dir / "run.json").read_text())
 
     plain = run()

@@ -404,24 +404,9 @@ def test_saved_sequences_read_back_as_recorded_data(tmp_path):
     assert len(back.truth) == len(truth[truth["sequence"] == "paper_drift"])
 
 
-def test_cli_bad_sequence_path_is_one_line_and_exit_2(tmp_path):
-    import subprocess
-    import sys
-
+def test_cli_bad_sequence_path_is_one_line_and_exit_2(tmp_path, cli):
     run_dir = tmp_path / "run"
-    proc = subprocess.run(
-        [
-            sys.executable,
-            "-m",
-            "workbench",
-            *RECORDING,
-            f"dataset.path={tmp_path / 'missing.tif'}",
-            f"hydra.run.dir={run_dir}",
-        ],
-        capture_output=True,
-        text=True,
-        check=False,
-    )
+    proc = cli(*RECORDING, f"dataset.path={tmp_path / 'missing.tif'}", f"hydra.run.dir={run_dir}")
     assert proc.returncode == 2
     assert proc.stderr.strip().splitlines()[-1].startswith("workbench: error: sequence path")
     assert not run_dir.exists()

@@ -9,8 +9,6 @@ from __future__ import annotations
 
 import json
 import math
-import subprocess
-import sys
 from pathlib import Path
 
 import cv2
@@ -32,12 +30,6 @@ UM_AND_S = ["drift_um_s_x", "drift_um_s_y", "msd_A_um2_s", "diffusion_um2_s"]
 PX_AND_FRAMES = ["drift_px_frame_x", "drift_px_frame_y", "msd_A_px2_frame", "diffusion_px2_frame"]
 
 
-def _cli(*args: str) -> subprocess.CompletedProcess:
-    return subprocess.run(
-        [sys.executable, "-m", "workbench", *args], capture_output=True, text=True, timeout=300
-    )
-
-
 def _compose(*overrides: str):
     with initialize_config_dir(config_dir=CONFIG_DIR, version_base="1.3"):
         return compose(config_name="config", overrides=list(overrides))
@@ -51,10 +43,10 @@ def _brightfield_frames() -> np.ndarray:
 
 
 @pytest.fixture(scope="module")
-def bare_run(tmp_path_factory):
+def bare_run(tmp_path_factory, cli):
     """``experiment=track`` on the frames as they are, from the command line."""
     run_dir = tmp_path_factory.mktemp("bare") / "run"
-    result = _cli(
+    result = cli(
         "experiment=track",
         "dataset=tiff_sequence",
         f"dataset.path={BRIGHTFIELD}",
@@ -129,9 +121,9 @@ def test_an_imagej_file_s_calibration_gives_what_the_options_give(tmp_path):
     np.testing.assert_allclose(tracks["x_um"], tracks["x"] * PX_UM, rtol=1e-9)
 
 
-def test_a_size_in_um_without_a_calibration_is_a_config_error(tmp_path):
+def test_a_size_in_um_without_a_calibration_is_a_config_error(tmp_path, cli):
     run_dir = tmp_path / "run"
-    result = _cli(
+    result = cli(
         "experiment=track",
         "dataset=tiff_sequence",
         f"dataset.path={BRIGHTFIELD}",
@@ -180,13 +172,13 @@ def test_tracking_compare_on_an_uncalibrated_recording_reports_speeds_in_px_a_fr
     assert "median_speed_px_frame" in printed and "median_speed_mm_s" not in printed
 
 
-def test_a_colour_recording_s_conversion_to_grey_is_one_warning_line(tmp_path, capsys):
+def test_a_colour_recording_s_conversion_to_grey_is_one_warning_line(tmp_path, capsys, cli):
     grey = _brightfield_frames()
     rgb = np.stack([grey, grey, (grey * 0.9).astype(np.uint8)], axis=-1)  # a slight tint
     path = tmp_path / "rgb.tif"
     tifffile.imwrite(path, rgb, photometric="rgb")
     run_dir = tmp_path / "run"
-    result = _cli("experiment=track", "dataset=tiff_sequence", f"dataset.path={path}", *SHORT,
+    result = cli("experiment=track", "dataset=tiff_sequence", f"dataset.path={path}", *SHORT,
                   f"hydra.run.dir={run_dir}")  # fmt: skip
     assert result.returncode == 0, result.stderr
     warned = [line for line in result.stdout.splitlines() if line.startswith("warning: ")]
@@ -215,13 +207,13 @@ def test_a_colour_recording_s_conversion_to_grey_is_one_warning_line(tmp_path, c
     ]
 
 
-def test_a_truncated_tiff_is_one_line_on_stderr_and_no_run(tmp_path):
+def test_a_truncated_tiff_is_one_line_on_stderr_and_no_run(tmp_path, cli):
     path = tmp_path / "rec.tif"
     tifffile.imwrite(path, _brightfield_frames())
     whole = path.read_bytes()
     path.write_bytes(whole[: len(whole) // 2])  # the frames' data cut in the middle
     run_dir = tmp_path / "run"
-    result = _cli(
+    result = cli(
         "experiment=track", "dataset=tiff_sequence", f"dataset.path={path}", f"hydra.run.dir={run_dir}"
     )
     assert result.returncode == 2
