@@ -61,7 +61,7 @@ def test_the_readme_cheat_sheet_and_every_experiment_default_are_documented_comm
     defaults = [d.command for d in every if d.source == "experiments"]
     # an experiment whose dataset is a recording of one's own runs on the stand-in recording
     expected = [
-        f"workbench experiment={n}" + (" dataset.path=run.tif" if n == "track" else "")
+        f"workbench experiment={n}" + (" dataset.path=run.tif" if n in ("track", "track_long") else "")
         for n in experiment_names()
     ]
     assert defaults == expected
