@@ -6,7 +6,7 @@ uint8 frames, 12 bright Brownian spots that blink, 6 KB a frame: 2,000 frames ar
 20,000 frames 123 MB), and tracks it with
 :func:`workbench.tracking.chunks.track_in_chunks` (the spot detector, the ``lap`` linker
 with memory 3, chunks of 500 frames, overlap 16) in a fresh Python process each time, so
-that the peak resident memory (``ru_maxrss``) is that run's alone:
+that the peak resident memory (``VmHWM``: ``ru_maxrss`` would keep the parent's) is that run's alone:
 
 * ``stream N frames, chunked (serial)`` for N = 2,000 and 20,000: ``median_s`` the wall
   time of the tracking (one run; the file opened, read, detected, linked and written),
@@ -73,7 +73,12 @@ else:  # one pass held in memory: every frame's detections, one table, one linki
     tracks, _ = run_tracker(found, tracker, n_frames=seq.n_frames)
     tracks_csv_table(tracks, None).to_csv(out, index=False, lineterminator="\n")
 wall = time.perf_counter() - start
-rss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
+# VmHWM is this program's own peak: ru_maxrss keeps the parent's from before exec (Linux)
+try:
+    hwm = [line for line in open("/proc/self/status") if line.startswith("VmHWM:")]
+    rss = float(hwm[0].split()[1]) / 1024.0
+except (OSError, IndexError):
+    rss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
 print(json.dumps({"wall_s": wall, "peak_rss_mb": rss, **record}))
 """
 
