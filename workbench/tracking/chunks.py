@@ -189,19 +189,17 @@ def linker_state(spec: TrackerSpec) -> tuple[int | None, str]:
     >>> linker_state(TrackerSpec(kind="enhanced_pcss"))[0] is None
     True
     """
-    kind = spec.kind
+    kind, k = spec.kind, spec.markov_frames
     if kind == "lap":
-        k = spec.markov_frames
         return k, (
             f"lap, memory {spec.lap_memory_frames}, {spec.lap_step_history} steps kept: "
             f"its state is the last {k} frames of links"
         )
-    if kind == "nearest" and spec.predict == "none":
-        return 1, "nearest: its state is the last frame's detections"
-    if kind == "nearest" or kind == "pcss":
-        return 2, f"{kind}: its state is the last frame's detections and their last step"
-    if kind == "trackpy" and spec.trackpy_predictor == "none":
-        k = spec.trackpy_memory + 1
+    if k == 1:
+        return k, f"{kind}: its state is the last frame's detections"
+    if kind in ("nearest", "pcss"):
+        return k, f"{kind}: its state is the last frame's detections and their last step"
+    if k is not None:
         return k, f"trackpy, memory {spec.trackpy_memory}: its state is the last {k} frames of links"
     if kind == "trackpy":
         return None, f"trackpy's {spec.trackpy_predictor} predictor learns from every frame before"

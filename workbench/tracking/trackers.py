@@ -224,8 +224,10 @@ class TrackerSpec:
 
         ``lap``: ``(lap_memory_frames + 1) (lap_step_history + 1)``
         (:attr:`~workbench.tracking.lap.LapLinker.markov_frames`); ``nearest``: 1, or 2
-        with ``predict="track"`` (the last velocity); the others keep templates or
-        patterns from the tracks' first frames, or are peers: None.
+        with ``predict="track"`` (the last velocity); ``pcss``: 2 (the last frame's
+        detections and their last step); ``trackpy`` without a predictor: its memory + 1.
+        ``enhanced_pcss`` keeps each track's template from where it began, trackpy's
+        predictors learn from every frame before, laptrack links globally: None.
 
         Examples
         --------
@@ -239,6 +241,10 @@ class TrackerSpec:
             return (self.lap_memory_frames + 1) * (self.lap_step_history + 1)
         if self.kind == "nearest":
             return 2 if self.predict == "track" else 1
+        if self.kind == "pcss":
+            return 2
+        if self.kind == "trackpy" and self.trackpy_predictor == "none":
+            return self.trackpy_memory + 1
         return None
 
 
