@@ -322,16 +322,18 @@ class TrackingCompareConfig:
     overlay_frame: int = 10
     save_sequences: bool = False
     print_table: bool = True
-    #: threads detecting frames at once (-1: one per core); the detections are the same whatever it is
+    #: frames detected at once (-1: one per core); the detections are the same whatever it is
     workers: int = 1
+    #: where the workers detect: "threads" or "processes" (no shared GIL; a pool to start)
+    pool: str = "threads"
 
 
 #: ``experiment=track``: one recording's tracks, drift and ensemble MSD, the library's
 #: :class:`TrackSpec` (linker choice, memory, long-track length, MSD lags), with the detector
 #: (``detector`` group: ``auto`` by default) under ``experiment.detector``; ``overlay_frame`` is the
 #: frame (from 1) the tracks are drawn over, ``overlay_tail_frames`` the recent path drawn behind
-#: each particle in the movie of the tracks; ``workers`` the threads detecting frames at once (-1: one
-#: per core; the detections are the same whatever it is).
+#: each particle in the movie of the tracks; ``workers`` the frames detected at once (-1: one
+#: per core; the detections are the same whatever it is), on ``pool`` (``threads`` or ``processes``).
 #: What ``experiment=track`` shows beside its tables: the frame of the overlay figure, the summary.
 _TRACK_OUTPUT: tuple[Extra, ...] = (
     ("overlay_frame", int, 1),
@@ -347,6 +349,7 @@ TrackConfig = schema(
         ("detector", DetectorConfig, DetectorConfig()),
         *_TRACK_OUTPUT,
         ("workers", int, 1),
+        ("pool", str, "threads"),
     ),
 )
 

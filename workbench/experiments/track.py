@@ -49,7 +49,12 @@ from matplotlib.figure import Figure
 
 from workbench.errors import ConfigError
 from workbench.experiments.datasets import SequenceSource, dataset_source, require
-from workbench.experiments.tracking_compare import detect_all, experiment_workers, recording_lines
+from workbench.experiments.tracking_compare import (
+    detect_all,
+    experiment_pool,
+    experiment_workers,
+    recording_lines,
+)
 from workbench.io.results import RunOutput
 from workbench.params import build, make
 from workbench.progress import progress_bar
@@ -82,7 +87,7 @@ def run(cfg: Any, out: RunOutput) -> dict[str, Any]:
     """Track one recording; see the module docstring for what is written."""
     exp = cfg.experiment
     track_spec = build(TrackSpec, exp, "experiment")
-    workers = experiment_workers(exp)
+    workers, pool = experiment_workers(exp), experiment_pool(exp)
     if int(exp.overlay_frame) < 1:
         raise ConfigError(
             f"experiment.overlay_frame {exp.overlay_frame} must be >= 1 (frames are numbered from 1)"
@@ -106,7 +111,7 @@ def run(cfg: Any, out: RunOutput) -> dict[str, Any]:
         print(chosen)
     # a bar of the recording's frames (detection), then the linking: the long part of a long recording
     with progress_bar(seq.n_frames, f"track {seq.name}: frames", bool(cfg.get("progress", True))) as bar:
-        features, _ = detect_all(seq.frames, det_spec, bar, workers)
+        features, _ = detect_all(seq.frames, det_spec, bar, workers, pool)
         counts = features.groupby("frame").size().reindex(range(1, seq.n_frames + 1), fill_value=0)
         empty = [int(k) for k in counts.index[counts.to_numpy() == 0]]
         if empty:

@@ -91,6 +91,7 @@ from workbench.progress import Bar, progress_bar
 from workbench.synth import NoiseSpec, apply_noise
 from workbench.synth.motion import drift_px_per_frame
 from workbench.tracking.detect import (
+    POOLS,
     DetectorSpec,
     bead_template,
     detect_frames,
@@ -202,7 +203,7 @@ def _default_target(seq: ImageSequence, target: int | None) -> int | None:
 
 
 def experiment_workers(exp: Any) -> int:
-    """Return ``experiment.workers``, the threads that detect frames (1 when the key is absent).
+    """Return ``experiment.workers``, the frames detected at once (1 when the key is absent).
 
     Raises
     ------
@@ -214,14 +215,32 @@ def experiment_workers(exp: Any) -> int:
         worker_count(workers)
     except ConfigError:
         raise ConfigError(
-            f"experiment.workers {workers!r} must be a whole number >= 1 (threads detecting frames), "
+            f"experiment.workers {workers!r} must be a whole number >= 1 (frames detected at once), "
             "or -1 for one per core"
         ) from None
     return int(workers)
 
 
+def experiment_pool(exp: Any) -> str:
+    """Return ``experiment.pool``, where workers detect: ``"threads"`` (when absent) or ``"processes"``.
+
+    Raises
+    ------
+    ConfigError
+        Any other value, naming the key.
+    """
+    pool = exp.get("pool", "threads")
+    if pool not in POOLS:
+        raise ConfigError(f"experiment.pool {pool!r} must be one of {POOLS} (where workers detect frames)")
+    return str(pool)
+
+
 def detect_all(
-    frames: np.ndarray | SequenceFrames, spec: DetectorSpec, bar: Bar | None = None, workers: int = 1
+    frames: np.ndarray | SequenceFrames,
+    spec: DetectorSpec,
+    bar: Bar | None = None,
+    workers: int = 1,
+    pool: str = "threads",
 ) -> tuple[pd.DataFrame, float]:
     """Return the detections of every frame and the seconds taken; one pass over the frames.
 
@@ -236,9 +255,11 @@ def detect_all(
         A progress bar whose open step the pass moves frame by frame as frames are detected
         (:meth:`workbench.progress.Bar.within`).
     workers : int
-        Threads detecting frames at once (``experiment.workers``; -1: one per core); the
+        Frames detected at once (``experiment.workers``; -1: one per core); the
         detections are the same whatever it is
         (:func:`~workbench.tracking.detect.detect_frames`).
+    pool : {"threads", "processes"}
+        Where the workers detect (``experiment.pool``).
 
     Returns
     -------
@@ -248,7 +269,7 @@ def detect_all(
     start = time.perf_counter()
     # The zncc detector learns its bead template from the strongest Hough beads of frame 1.
     template = bead_template(frames[0], spec) if spec.kind == "zncc" else None
-    tables = detect_frames(frames, spec, template=template, workers=workers)
+    tables = detect_frames(frames, spec, template=template, workers=workers, pool=pool)
     parts = list(tables if bar is None else bar.within(tables, len(frames)))
     elapsed = time.perf_counter() - start
     det = joined_by_frame(parts) if parts else pd.DataFrame(columns=["x", "y", "r", "frame"])
@@ -342,7 +363,7 @@ def run(cfg: Any, out: RunOutput) -> dict[str, Any]:
     if not trackers:
         raise ConfigError("no trackers selected; expected at least one in experiment.trackers")
     det_spec = make(exp.detector, "experiment.detector")
-    workers = experiment_workers(exp)
+    workers, pool = experiment_workers(exp), experiment_pool(exp)
     eps = float(exp.eps_px)
     variants = list(exp.detector_variants)
     unknown = [v for v in variants if v not in DETECTOR_VARIANTS]
@@ -441,7 +462,7 @@ def run(cfg: Any, out: RunOutput) -> dict[str, Any]:
     with progress_bar(steps, "tracking_compare", bool(cfg.get("progress", True))) as bar:
         for seq, sweeps, params, target in seqs:
             bar.step(f"{seq.name}: detecting")
-            det_all, det_s = detect_all(seq.frames, det_spec, bar, workers)
+            det_all, det_s = detect_all(seq.frames, det_spec, bar, workers, pool)
             det = det_all
             # frames without a detection are a result: counted (0 included), said on one line
             counts, empty_note = _empty_frames_note(det_all, seq.n_frames)
@@ -500,7 +521,7 @@ def run(cfg: Any, out: RunOutput) -> dict[str, Any]:
                         d, s = (
                             (det_all, det_s)
                             if variant == det_spec
-                            else detect_all(seq.frames, variant, bar, workers)
+                            else detect_all(seq.frames, variant, bar, workers, pool)
                         )
                     except InvalidImageError:  # no bead in frame 1 to learn the zncc template from
                         d, s = det.iloc[0:0], math.nan

@@ -37,10 +37,8 @@ from __future__ import annotations
 
 import importlib.util
 import math
-import multiprocessing
 import os
 import socket
-import threading
 import time
 from collections import deque
 from collections.abc import Callable, Iterator, Mapping
@@ -57,6 +55,7 @@ from workbench.io.sequences import SequenceFrames
 from workbench.progress import Bar
 from workbench.tracking.detect import DetectorSpec, bead_template, detect
 from workbench.tracking.linking import TrackerSpec, checked_detections, run_tracker
+from workbench.tracking.pools import process_context
 
 __all__ = [
     "CHUNK_BACKENDS",
@@ -321,18 +320,10 @@ class _Serial:
 
 
 class _Pool:
-    """A local process pool: fork when this process runs one thread, else a fork server."""
+    """A local process pool (:func:`~workbench.tracking.pools.process_context`: fork or a fork server)."""
 
     def __init__(self, workers: int) -> None:
-        methods = multiprocessing.get_all_start_methods()
-        # fork copies the parent at once (no re-import) but is unsafe beside other threads
-        # (a progress bar's refresh): then a fork server, whose children import the workbench once
-        method = "fork" if "fork" in methods and threading.active_count() == 1 else "forkserver"
-        if method not in methods:
-            method = "spawn"
-        ctx = multiprocessing.get_context(method)
-        if method == "forkserver":
-            ctx.set_forkserver_preload(["workbench.tracking.chunks"])
+        ctx = process_context("workbench.tracking.chunks")
         self.pool = ProcessPoolExecutor(max_workers=workers, mp_context=ctx)
 
     def submit(self, task: _Task) -> Future:

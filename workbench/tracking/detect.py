@@ -25,7 +25,7 @@ from __future__ import annotations
 import os
 from collections import deque
 from collections.abc import Iterable, Iterator
-from concurrent.futures import Future, ThreadPoolExecutor
+from concurrent.futures import Executor, Future
 
 import numpy as np
 import pandas as pd
@@ -36,6 +36,7 @@ from workbench.tracking.centroid import refine_centres
 from workbench.tracking.contours import detect_edges
 from workbench.tracking.detectors import COLUMNS, DETECTORS, REFINEMENTS, DetectorSpec, radius_mismatch
 from workbench.tracking.hough import detect_hough
+from workbench.tracking.pools import POOLS, checked_pool, executor
 from workbench.tracking.spots import POLARITIES, locate_spots, resolve
 from workbench.tracking.zncc_detect import bead_template, detect_zncc
 
@@ -43,6 +44,7 @@ __all__ = [
     "COLUMNS",
     "DETECTORS",
     "POLARITIES",
+    "POOLS",
     "REFINEMENTS",
     "DetectorSpec",
     "bead_template",
@@ -124,15 +126,20 @@ def detect_frames(
     *,
     template: ArrayLike | None = None,
     workers: int = 1,
+    pool: str = "threads",
 ) -> Iterator[pd.DataFrame]:
     """Return :func:`detect`'s tables of the frames, in frame order, ``workers`` frames detected at a time.
 
     Each frame is detected on its own, so the tables are those of one :func:`detect` call
-    per frame whatever ``workers``. With more than one worker the frames go to a pool of
-    threads (OpenCV and numpy's array work release the GIL); ``frames`` is read in this
-    thread, in order, at most :data:`FRAMES_IN_FLIGHT_PER_WORKER` frames a worker ahead of
-    the oldest table not yet yielded, so a recording streamed from disk stays streamed.
-    OpenCV's own thread count (``cv2.setNumThreads``) is left as the caller set it.
+    per frame whatever ``workers`` and ``pool``. With more than one worker the frames go to
+    a pool of threads (OpenCV and numpy's array work release the GIL, but not the Python
+    between them, so two threads detect well under twice as fast as one) or of worker
+    processes (no shared GIL; each frame is sent to its worker, and the pool takes a
+    moment to start: worth it for a recording of hundreds of frames or more). ``frames``
+    is read in this thread, in order, at most :data:`FRAMES_IN_FLIGHT_PER_WORKER` frames a
+    worker ahead of the oldest table not yet yielded, so a recording streamed from disk
+    stays streamed. OpenCV's own thread count (``cv2.setNumThreads``) is left as the
+    caller set it in threads; worker processes start with OpenCV's default.
 
     Parameters
     ----------
@@ -143,8 +150,11 @@ def detect_frames(
     template : array_like, optional
         The bead template of a ``zncc`` detector.
     workers : int
-        Threads detecting frames (1: one frame after the other in this thread; -1: one per
+        Frames detected at once (1: one frame after the other in this thread; -1: one per
         core, :func:`worker_count`).
+    pool : {"threads", "processes"}
+        Where more than one worker detects: threads of this process (default) or worker
+        processes (:func:`workbench.tracking.pools.executor`).
 
     Returns
     -------
@@ -154,7 +164,8 @@ def detect_frames(
     Raises
     ------
     ConfigError
-        ``workers`` out of range, or what :func:`detect` refuses (the first failing frame's).
+        ``workers`` out of range, an unknown ``pool``, or what :func:`detect` refuses (the
+        first failing frame's).
 
     Examples
     --------
@@ -164,20 +175,21 @@ def detect_frames(
     [0, 0, 0]
     """
     n = worker_count(workers)  # refused here, before a frame is read
+    checked_pool(pool)
     if n == 1:
         return (detect(frame, spec, template=template) for frame in frames)
-    return _detected_on_threads(frames, spec, template, n)
+    return _detected_on_pool(frames, spec, template, n, pool)
 
 
-def _detected_on_threads(
-    frames: Iterable[ArrayLike], spec: DetectorSpec | None, template: ArrayLike | None, n: int
+def _detected_on_pool(
+    frames: Iterable[ArrayLike], spec: DetectorSpec | None, template: ArrayLike | None, n: int, pool: str
 ) -> Iterator[pd.DataFrame]:
-    """:func:`detect_frames` on ``n`` threads, a bounded number of frames in flight."""
-    pool = ThreadPoolExecutor(n, thread_name_prefix="detect")
+    """:func:`detect_frames` on ``n`` threads or processes, a bounded number of frames in flight."""
+    workers: Executor = executor(pool, n, __name__)
     pending: deque[Future[pd.DataFrame]] = deque()
     try:
         for frame in frames:
-            pending.append(pool.submit(detect, frame, spec, template=template))
+            pending.append(workers.submit(detect, np.asarray(frame), spec, template=template))
             if len(pending) >= FRAMES_IN_FLIGHT_PER_WORKER * n:
                 yield pending.popleft().result()
         while pending:
@@ -185,7 +197,7 @@ def _detected_on_threads(
     finally:
         for future in pending:  # a failed frame or a caller that stopped early: no more work
             future.cancel()
-        pool.shutdown(wait=True)
+        workers.shutdown(wait=True)
 
 
 def joined_by_frame(tables: Iterable[pd.DataFrame]) -> pd.DataFrame:
