@@ -48,6 +48,7 @@ from workbench.io.bit_depth import LOW_RANGE_LEVEL
 from workbench.io.sequences import SequenceFrames
 from workbench.tracking.columns import with_plain_names, with_unit_names
 from workbench.tracking.detect import DetectorSpec, bead_template, detect, detect_frames, joined_by_frame
+from workbench.tracking.engine import FRAME_TO_FRAME_KINDS, link_as_detected
 from workbench.tracking.linking import TrackerSpec, checked_detections, run_tracker
 from workbench.tracking.motion import TrackSpec, choose_linker, measure_displacements
 from workbench.tracking.spots import POLARITIES, resolve
@@ -260,9 +261,34 @@ def _detector_record(spec: DetectorSpec, line: str | None) -> dict[str, Any]:
     return {"kind": spec.kind, "polarity": polarity, "radius_px": list(spec.radius_px), "choice": line}
 
 
-def _batch(frames: Frames, spec: DetectorSpec, template: ArrayLike | None, workers: int = 1) -> pd.DataFrame:
-    """Return every frame's features, in frame order; ``workers`` threads detect frames (the same table)."""
-    return joined_by_frame(detect_frames(frames, spec, template=template, workers=workers))
+def _batch(
+    frames: Frames, spec: DetectorSpec, template: ArrayLike | None, workers: int = 1, pool: str = "threads"
+) -> pd.DataFrame:
+    """Return every frame's features, in frame order; ``workers`` threads or processes detect frames."""
+    return joined_by_frame(detect_frames(frames, spec, template=template, workers=workers, pool=pool))
+
+
+def _batch_and_link(
+    frames: Frames,
+    spec: DetectorSpec,
+    template: ArrayLike | None,
+    workers: int,
+    pool: str,
+    tracker: TrackerSpec,
+) -> tuple[pd.DataFrame, tuple[pd.DataFrame, dict[str, int]]]:
+    """Return :func:`_batch`'s features and the engine's tracks of them, each frame linked once detected."""
+    tables: list[pd.DataFrame] = []
+
+    def kept(stream: Iterator[pd.DataFrame]) -> Iterator[np.ndarray]:
+        for table in stream:
+            tables.append(table)
+            xy = table[["x", "y"]].to_numpy(dtype=np.float64)
+            # in the order checked_detections gives run_tracker: by y, then x (stable)
+            yield xy[np.lexsort((xy[:, 0], xy[:, 1]))]
+
+    stream = detect_frames(frames, spec, template=template, workers=workers, pool=pool)
+    linked = link_as_detected(kept(stream), tracker, frames)
+    return joined_by_frame(tables), linked
 
 
 def _locate(
@@ -398,6 +424,7 @@ def batch(
     template: ArrayLike | None = None,
     bit_depth: int | None = None,
     workers: int = 1,
+    pool: str = "threads",
 ) -> pd.DataFrame:
     """Locate the particles of every frame of a sequence, as trackpy's ``batch``: one table.
 
@@ -433,6 +460,10 @@ def batch(
         (:func:`~workbench.tracking.detect.detect_frames`). The default keeps a call on one
         core, as when several recordings are tracked side by side; OpenCV's own threads
         (``cv2.setNumThreads``) are left as they are.
+    pool : {"threads", "processes"}
+        Where ``workers`` > 1 detect: threads of this process (default; no start-up) or
+        worker processes (no shared GIL, so more cores do more; a start-up of the pool and
+        each frame sent to a worker, for recordings of hundreds of frames or more).
 
     Returns
     -------
@@ -450,8 +481,8 @@ def batch(
         As :func:`locate`, naming the frame.
     ConfigError
         A ``bit_depth`` that does not fit the frames' type, a detector in um for frames
-        without a calibration, ``workers`` neither >= 1 nor -1, or options as
-        :func:`locate` refuses them.
+        without a calibration, ``workers`` neither >= 1 nor -1, an unknown ``pool``, or
+        options as :func:`locate` refuses them.
 
     References
     ----------
@@ -470,7 +501,7 @@ def batch(
     """
     stack, pixel_um = _sequence(frames, bit_depth)
     spec, template, line = _detector(detector, radius_px, polarity, template, stack, bit_depth, pixel_um)
-    features = with_unit_names(_batch(stack, spec, template, workers))
+    features = with_unit_names(_batch(stack, spec, template, workers, pool))
     features.attrs["detector"] = _detector_record(spec, line)
     return features
 
@@ -625,10 +656,17 @@ def _linker_record(spec: TrackerSpec, line: str | None) -> dict[str, Any]:
 
 
 def _link(
-    features: pd.DataFrame, tracker: TrackerSpec, frames: Frames | None, n_frames: int | None
+    features: pd.DataFrame,
+    tracker: TrackerSpec,
+    frames: Frames | None,
+    n_frames: int | None,
+    linked: tuple[pd.DataFrame, dict[str, int]] | None = None,
 ) -> pd.DataFrame:
-    """Return the engine's tracks of plain-named ``features``, with their other columns, in the API names."""
-    tracks, stats = run_tracker(features, tracker, frames=frames, n_frames=n_frames)
+    """Return the engine's tracks of plain-named ``features``, with their other columns, in the API names.
+
+    ``linked``: the tracks and counters already linked (:func:`_batch_and_link`), else linked here.
+    """
+    tracks, stats = linked or run_tracker(features, tracker, frames=frames, n_frames=n_frames)
     tracks = tracks.astype({"frame": np.int64, "particle": np.int64, "x": np.float64, "y": np.float64})
     extra = [c for c in features.columns if c not in (*_KEYS, "particle")]
     if extra:
@@ -653,6 +691,7 @@ def track(
     template: ArrayLike | None = None,
     bit_depth: int | None = None,
     workers: int = 1,
+    pool: str = "threads",
 ) -> pd.DataFrame:
     """Track the particles of a sequence: :func:`batch`, then :func:`link`, as ``experiment=track`` does.
 
@@ -689,8 +728,12 @@ def track(
         camera fills; without it, uint8 and uint16 are scaled by their range (the
         workbench's dtype convention). Not for float frames, already on [0, 1].
     workers : int
-        Threads detecting frames at once, as for :func:`batch` (default 1; -1: one per core);
-        the tracks are the same whatever it is (the linking runs in this thread).
+        Frames detected at once, as for :func:`batch` (default 1; -1: one per core); the
+        tracks are the same whatever it is (the linking runs in this thread). With a
+        ``tracker`` of kind ``nearest``, ``pcss`` or ``enhanced_pcss``, each frame is
+        linked as soon as it is detected, while the workers detect the next ones.
+    pool : {"threads", "processes"}
+        Where the workers detect, as for :func:`batch`.
 
     Returns
     -------
@@ -711,8 +754,8 @@ def track(
         :mod:`workbench.io` reads them), or no particle standing out of the noise.
     ConfigError
         A ``bit_depth`` that does not fit the frames' type, a detector in um for frames
-        without a calibration, ``workers`` neither >= 1 nor -1, or options as
-        :func:`locate` and :func:`link` refuse them.
+        without a calibration, ``workers`` neither >= 1 nor -1, an unknown ``pool``, or
+        options as :func:`locate` and :func:`link` refuse them.
 
     References
     ----------
@@ -736,9 +779,15 @@ def track(
     """
     stack, pixel_um = _sequence(frames, bit_depth)
     spec, template, line = _detector(detector, radius_px, polarity, template, stack, bit_depth, pixel_um)
-    features = _batch(stack, spec, template, workers)
-    chosen, why = _tracker(features, tracker, search_range_px, memory, True)
-    tracks = _link(features, chosen, stack, len(stack))
+    if tracker is not None and tracker.kind in FRAME_TO_FRAME_KINDS:
+        _tracker(pd.DataFrame(), tracker, search_range_px, memory, True)  # the options refused first
+        features, linked = _batch_and_link(stack, spec, template, workers, pool, tracker)
+        chosen, why = tracker, None
+    else:
+        features = _batch(stack, spec, template, workers, pool)
+        chosen, why = _tracker(features, tracker, search_range_px, memory, True)
+        linked = None
+    tracks = _link(features, chosen, stack, len(stack), linked)
     tracks.attrs["detector"] = _detector_record(spec, line)
     tracks.attrs["linker"] = _linker_record(chosen, why)
     return tracks

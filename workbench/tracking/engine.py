@@ -4,12 +4,14 @@ One pass over the frames: each frame pair is assigned one-to-one (nearest neighb
 distances, or PCSS on the similarity of the particles' neighbour patterns, Eqs. 10-11);
 the tracks PCSS cannot place fall back to the nearest free detection around the
 position predicted by the accepted matches' flow, or, for ``enhanced_pcss``, to ZNCC
-template matching there (Eqs. 12-13, Figure 10). :func:`link_frame_to_frame` runs it.
+template matching there (Eqs. 12-13, Figure 10). :func:`link_frame_to_frame` runs it on
+a detections table, :func:`link_as_detected` on each frame's detections as they come.
 """
 
 from __future__ import annotations
 
 import itertools
+from collections.abc import Iterable
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -18,7 +20,7 @@ from numpy.typing import ArrayLike
 from scipy.optimize import linear_sum_assignment
 from scipy.spatial import cKDTree
 
-from workbench.errors import InvalidImageError
+from workbench.errors import ConfigError, InvalidImageError
 from workbench.imaging import as_float_image, as_float_stack
 from workbench.io.sequences import SequenceFrames
 from workbench.tracking.detect import refine_centres
@@ -26,8 +28,10 @@ from workbench.tracking.pcss import FramePatterns, frame_patterns, similarity_ab
 from workbench.tracking.template import Match, match_template
 from workbench.tracking.trackers import TRACK_COLUMNS, TrackerSpec
 
-__all__ = ["as_frames", "link_frame_to_frame"]
+__all__ = ["FRAME_TO_FRAME_KINDS", "as_frames", "link_as_detected", "link_frame_to_frame"]
 
+#: The trackers this engine runs.
+FRAME_TO_FRAME_KINDS = ("nearest", "pcss", "enhanced_pcss")
 _BIG = 1e9
 
 
@@ -156,8 +160,11 @@ class _Engine:
         frame_col = det["frame"].to_numpy()
         xy_all = det[["x", "y"]].to_numpy(dtype=np.float64)
         bounds = np.searchsorted(frame_col, np.arange(1, n_frames + 2))
-        for frame_no in range(1, n_frames + 1):
-            q = xy_all[bounds[frame_no - 1] : bounds[frame_no]]
+        return self.run_frames(xy_all[bounds[k - 1] : bounds[k]] for k in range(1, n_frames + 1))
+
+    def run_frames(self, frames_xy: Iterable[np.ndarray]) -> pd.DataFrame:
+        """Link the detections ``(x, y)`` (px) of frames 1, 2, ... as they come; the tracks table."""
+        for frame_no, q in enumerate(frames_xy, 1):
             if frame_no == 1 or self.t.ids.size == 0:
                 self._end_all()
                 self._start(frame_no, q)
@@ -427,4 +434,55 @@ def link_frame_to_frame(
     """
     engine = _Engine(spec, frames)
     tracks = engine.run(det, n_frames)
+    return tracks, engine.stats
+
+
+def link_as_detected(
+    frames_xy: Iterable[np.ndarray], spec: TrackerSpec, frames: np.ndarray | SequenceFrames | None
+) -> tuple[pd.DataFrame, dict[str, int]]:
+    """Link each frame's detections as they come, frame 1 first: the tracks and the counters.
+
+    The tracks and counters of :func:`link_frame_to_frame` on the same detections (one
+    array a frame, rows sorted by y then x as the detectors give them), linked while the
+    next frames are still being detected: frame k is linked once its detections and
+    those of the frames before it have come.
+
+    Parameters
+    ----------
+    frames_xy : iterable of ndarray, each (n_k, 2)
+        Each frame's detections ``(x, y)`` (px), frame 1 first; an empty array for a frame
+        without any.
+    spec : TrackerSpec
+        A tracker of kind ``nearest``, ``pcss`` or ``enhanced_pcss`` (which needs ``frames``).
+    frames : ndarray, shape (n, H, W), or SequenceFrames, optional
+        The frames (:func:`as_frames`), read in frame order.
+
+    Returns
+    -------
+    (DataFrame, dict)
+        As :func:`link_frame_to_frame`.
+
+    Raises
+    ------
+    ConfigError
+        A tracker of another kind (a peer, or ``lap``), or ``enhanced_pcss`` without frames.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from workbench.tracking.engine import link_as_detected
+    >>> from workbench.tracking.trackers import TrackerSpec
+    >>> xy = [np.array([[5.0, 5.0]]), np.array([[6.0, 5.0]])]
+    >>> tracks, stats = link_as_detected(iter(xy), TrackerSpec(kind="nearest"), None)
+    >>> tracks["particle"].tolist(), stats["tracks_ended"]
+    ([0, 0], 0)
+    """
+    if spec.kind not in FRAME_TO_FRAME_KINDS:
+        raise ConfigError(
+            f"tracker {spec.kind!r} links a whole detections table; frame by frame: {FRAME_TO_FRAME_KINDS}"
+        )
+    if spec.kind == "enhanced_pcss" and frames is None:
+        raise ConfigError("tracker 'enhanced_pcss' needs the frames for template matching; pass frames=")
+    engine = _Engine(spec, frames)
+    tracks = engine.run_frames(np.asarray(q, dtype=np.float64).reshape(-1, 2) for q in frames_xy)
     return tracks, engine.stats
