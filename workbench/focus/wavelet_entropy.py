@@ -67,13 +67,16 @@ def haar_entropy(g: FloatImage, *, level: int) -> float:
 
     Neither is ever held whole. A block of rows at a time, each pair of neighbouring
     pixels ``(a, b)`` is read as one complex number ``a + ib``: one complex product by
-    ``(1 + i) s`` (``s`` the orthonormal scale, 1/2 per level) gives ``s (a - b)`` and
-    ``s (a + b)`` side by side, so the pairs along a row come out of one contiguous
-    operation instead of two stride-2 ones; at level 2 one complex difference with a
-    conjugate takes the pairs of pairs. Rows are then combined with contiguous
-    operations, and the terms take OpenCV's logarithm (within an ulp of numpy's, several
-    times faster). The score agrees with :func:`additive_shannon_entropy` of the bands
-    to rounding (1.2e-15 relative measured, 1e-12 tested).
+    ``(1 + i) s`` (``s`` the orthonormal scale) gives ``s (a - b)`` and ``s (a + b)``
+    side by side, so the pairs along a row come out of one contiguous operation instead
+    of two stride-2 ones, and one complex difference with a conjugate takes the pairs of
+    pairs. Level 1 takes the pairs along the rows first, then combines rows; level 2
+    combines each group of 4 rows first (whole rows added by OpenCV: ``+ + + +`` and
+    ``+ - - +`` down the rows, a quarter of the frame each), then takes the groups of 4
+    along those two, so its complex products run on half the pixels. The terms take
+    OpenCV's logarithm (within an ulp of numpy's, several times faster). The score
+    agrees with :func:`additive_shannon_entropy` of the bands to rounding (1.2e-15
+    relative measured, 1e-12 tested).
 
     Parameters
     ----------
@@ -113,48 +116,63 @@ def haar_entropy(g: FloatImage, *, level: int) -> float:
     h, w = g.shape
     block = 2**level
     rows = min(h, max(block, (_BLOCK_PX[level] // max(w, 1)) // block * block))
-    pairs = workspace(f"level{level} pairs", (rows, w // 2), np.complex128)
     # One row of coefficients per ``block`` rows: two bands interleaved, then the third.
     coeffs = workspace(f"level{level} coefficients", (rows // block, 3 * w // block))
     scratch = workspace(f"level{level} scratch", coeffs.shape)
-    fill = _level1_coefficients if level == 1 else _level2_coefficients
     total = 0.0
     for start in range(0, h, rows):
         rows_in = g[start : start + rows]
-        y = pairs[: rows_in.shape[0]]
-        np.multiply(rows_in.view(np.complex128), _SUM_DIFF[level], out=y)  # s (a - b) + i s (a + b)
         c = coeffs[: rows_in.shape[0] // block]
-        fill(y, c)
+        if level == 1:
+            _level1_coefficients(rows_in, c)
+        else:
+            _level2_coefficients(rows_in, c)
         total += _term_sum(c, scratch[: c.shape[0]])
     return -total
 
 
-def _level1_coefficients(y: np.ndarray, c: np.ndarray) -> None:
-    """Fill ``c`` with (d, h) interleaved, then v, from the scaled pair differences and sums ``y``."""
+def _level1_coefficients(rows: np.ndarray, c: np.ndarray) -> None:
+    """Fill ``c`` with (d, h) interleaved, then v, from a block of image ``rows`` (an even count)."""
+    y = workspace("level1 pairs", (rows.shape[0], rows.shape[1] // 2), np.complex128)
+    np.multiply(rows.view(np.complex128), _SUM_DIFF[1], out=y)  # (a - b) / 2 + i (a + b) / 2
     half = y.shape[1]
     pairs_f = y.view(np.float64)  # OpenCV's row operations: twice numpy's speed on these views
     cv2.subtract(pairs_f[0::2], pairs_f[1::2], dst=c[:, : 2 * half])  # d + i h
     np.add(y[0::2].real, y[1::2].real, out=c[:, 2 * half :])  # v
 
 
-def _level2_coefficients(y: np.ndarray, c: np.ndarray) -> None:
-    """Fill ``c`` with (dd, hh) interleaved, then vv, from the scaled pair differences and sums ``y``."""
-    n, quarter = y.shape[0], y.shape[1] // 2
-    quads = workspace("level2 quads", (n, quarter), np.complex128)
-    np.conjugate(y[:, 1::2], out=quads)
-    np.subtract(
-        y[:, 0::2], quads, out=quads
-    )  # per 4 pixels a..d: (a - b - c + d) / 4 + i (a + b + c + d) / 4
-    quads_f = quads.view(np.float64)
-    lower = workspace("level2 lower", (n // 4, 2 * quarter))
-    dh = c[:, : 2 * quarter]
-    cv2.subtract(quads_f[0::4], quads_f[1::4], dst=dh)
-    cv2.subtract(quads_f[2::4], quads_f[3::4], dst=lower)
-    cv2.subtract(dh, lower, dst=dh)  # the same + - - + pattern down the rows: dd + i hh
-    vv, lower_sum = c[:, 2 * quarter :], lower[:, :quarter]
-    np.add(quads[0::4].real, quads[1::4].real, out=vv)
-    np.add(quads[2::4].real, quads[3::4].real, out=lower_sum)
-    vv += lower_sum  # + + + + down the rows of the + - - + along them: vv
+def _level2_coefficients(rows: np.ndarray, c: np.ndarray) -> None:
+    """Fill ``c`` with (dd, hh) interleaved, then vv, from a block of image ``rows`` (a multiple of 4).
+
+    Down the rows first: per group of 4 rows r0..r3, ``low = r0 + r1 + r2 + r3`` and
+    ``high = r0 - r1 - r2 + r3``; then along each, per 4 pixels a..d, the complex pair
+    products give ``(a - b - c + d) / 4 + i (a + b + c + d) / 4``: of ``high``, dd and hh;
+    of ``low``, vv (its real part).
+    """
+    n, w = rows.shape[0] // 4, rows.shape[1]
+    groups = rows.reshape(n, 4, w)  # rows r0..r3 of each group as 2-D views (OpenCV reads them as they are)
+    outer, low, high = (workspace(f"level2 {name}", (n, w)) for name in ("outer", "low", "high"))
+    cv2.add(groups[:, 0], groups[:, 3], dst=outer)
+    cv2.add(groups[:, 1], groups[:, 2], dst=high)
+    cv2.add(outer, high, dst=low)  # + + + + down the rows
+    cv2.subtract(outer, high, dst=high)  # + - - + down the rows
+    quarter = w // 4
+    c[:, : 2 * quarter] = _quads(high).view(np.float64)  # dd + i hh, interleaved
+    c[:, 2 * quarter :] = _quads(low).real  # vv
+
+
+def _quads(lines: np.ndarray) -> np.ndarray:
+    """Return, per 4 pixels a..d along each row of ``lines``, ``(a - b - c + d) / 4 + i (a + b + c + d) / 4``.
+
+    A view of this thread's workspace, overwritten by the next call.
+    """
+    n, w = lines.shape
+    pairs = workspace("level2 pairs", (n, w // 2), np.complex128)
+    np.multiply(lines.view(np.complex128), _SUM_DIFF[2], out=pairs)  # (a - b) / 4 + i (a + b) / 4
+    quads = workspace("level2 quads", (n, w // 4), np.complex128)
+    np.conjugate(pairs[:, 1::2], out=quads)
+    np.subtract(pairs[:, 0::2], quads, out=quads)
+    return quads
 
 
 # Each pixel pair (a, b) read as a + ib, times these: the pair's difference and sum at once,
