@@ -139,7 +139,8 @@ def detect_frames(
     is read in this thread, in order, at most :data:`FRAMES_IN_FLIGHT_PER_WORKER` frames a
     worker ahead of the oldest table not yet yielded, so a recording streamed from disk
     stays streamed. OpenCV's own thread count (``cv2.setNumThreads``) is left as the
-    caller set it in threads; worker processes start with OpenCV's default.
+    caller set it in threads, and forked worker processes inherit it; a fork server's
+    workers (:func:`workbench.tracking.pools.process_context`) start with OpenCV's default.
 
     Parameters
     ----------
