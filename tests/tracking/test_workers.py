@@ -143,3 +143,10 @@ def test_linking_as_detected_is_for_the_frame_to_frame_trackers():
         link_as_detected(iter([]), TrackerSpec(kind="lap"), None)
     with pytest.raises(ConfigError, match="frames"):
         link_as_detected(iter([]), TrackerSpec(kind="enhanced_pcss"), None)
+
+
+def test_a_given_tracker_with_a_search_range_or_memory_beside_it_is_refused():
+    frames = np.zeros((2, 32, 32))
+    for options in ({"memory": 3}, {"search_range_px": 5.0}):
+        with pytest.raises(ConfigError, match="not both"):
+            wbt.track(frames, detector=DetectorSpec(), tracker=TrackerSpec(kind="nearest"), **options)

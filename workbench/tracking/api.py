@@ -506,6 +506,16 @@ def batch(
     return features
 
 
+def _given_tracker(tracker: TrackerSpec, search_range_px: float | None, memory: int | None) -> TrackerSpec:
+    """Return the linker given whole, refusing a search range or memory given beside it."""
+    if search_range_px is not None or memory is not None:
+        raise ConfigError(
+            "give the linker's search range and memory either in tracker=TrackerSpec(...) or as "
+            "search_range_px= and memory=, not both"
+        )
+    return tracker
+
+
 def _tracker(
     features: pd.DataFrame,
     tracker: TrackerSpec | None,
@@ -515,12 +525,7 @@ def _tracker(
 ) -> tuple[TrackerSpec, str | None]:
     """Return the linker and the line of its automatic choice (None when ``tracker`` was given)."""
     if tracker is not None:
-        if search_range_px is not None or memory is not None:
-            raise ConfigError(
-                "give the linker's search range and memory either in tracker=TrackerSpec(...) or as "
-                "search_range_px= and memory=, not both"
-            )
-        return tracker, None
+        return _given_tracker(tracker, search_range_px, memory), None
     if search_range_px is not None and not (math.isfinite(search_range_px) and search_range_px > 0):
         raise ConfigError(f"search_range_px {search_range_px} must be a finite distance > 0 (px)")
     if memory is not None and (int(memory) != memory or memory < 0):
@@ -780,9 +785,8 @@ def track(
     stack, pixel_um = _sequence(frames, bit_depth)
     spec, template, line = _detector(detector, radius_px, polarity, template, stack, bit_depth, pixel_um)
     if tracker is not None and tracker.kind in FRAME_TO_FRAME_KINDS:
-        _tracker(pd.DataFrame(), tracker, search_range_px, memory, True)  # the options refused first
-        features, linked = _batch_and_link(stack, spec, template, workers, pool, tracker)
-        chosen, why = tracker, None
+        chosen, why = _given_tracker(tracker, search_range_px, memory), None
+        features, linked = _batch_and_link(stack, spec, template, workers, pool, chosen)
     else:
         features = _batch(stack, spec, template, workers, pool)
         chosen, why = _tracker(features, tracker, search_range_px, memory, True)
